@@ -1,0 +1,1 @@
+//! Discrete-element engine: spheres, clumps, Hertz-Mindlin / Burgers / bonded contacts (no FMI).

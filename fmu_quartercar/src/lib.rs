@@ -1,0 +1,1 @@
+//! Quarter-car co-simulation FMU.

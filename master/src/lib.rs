@@ -1,0 +1,1 @@
+//! Co-simulation master: loads FMI 3.0/2.0 FMUs, runs SSP scenes.

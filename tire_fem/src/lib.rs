@@ -1,0 +1,1 @@
+//! Finite-element tire kernel: belt, foundations, brush tread, rolling contact (no FMI).

@@ -1,0 +1,2 @@
+//! Build automation: packaging FMUs, CI.
+fn main() {}
