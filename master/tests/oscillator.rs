@@ -1,0 +1,163 @@
+//! Two-mass oscillator split into two units (in-process models): global error order of
+//! explicit coupling with extrapolation 0/1/2, and iterative coupling with rollback.
+
+use std::f64::consts::PI;
+
+use master::coupling::{
+    Algorithm, Connection, IterMethod, Master, Settings, Signal, System, VecObserver,
+};
+use master::unit::{OscillatorMass, Unit};
+
+fn sig(name: &str, unit: usize, r: u32) -> Signal {
+    Signal {
+        name: name.into(),
+        unit,
+        refs: vec![r],
+        len: 1,
+        unit_name: String::new(),
+    }
+}
+
+/// m1 = m2 = 1, k1 = k3 = 4π², k12 = 16π², u1(0) = 1.
+fn system() -> System {
+    let k1 = 4.0 * PI * PI;
+    let k12 = 16.0 * PI * PI;
+    let a = OscillatorMass::new("mass1", 1.0, k1, 0.0, 1.0, 0.0);
+    let b = OscillatorMass::new("mass2", 1.0, k1, k12, 0.0, 0.0);
+    System {
+        units: vec![Box::new(a) as Box<dyn Unit>, Box::new(b)],
+        signals: vec![
+            sig("mass1.x", 0, 8),
+            sig("mass2.Fc", 1, 10),
+            sig("mass2.x", 1, 8),
+        ],
+        connections: vec![
+            Connection {
+                signal: 1,
+                unit: 0,
+                refs: vec![6],
+                factor: 1.0,
+                offset: 0.0,
+            },
+            Connection {
+                signal: 0,
+                unit: 1,
+                refs: vec![7],
+                factor: 1.0,
+                offset: 0.0,
+            },
+        ],
+    }
+}
+
+fn exact(t: f64) -> (f64, f64) {
+    let (a, b) = ((2.0 * PI * t).cos(), (6.0 * PI * t).cos());
+    (0.5 * (a + b), 0.5 * (a - b))
+}
+
+fn max_error(set: Settings) -> (f64, master::coupling::Stats) {
+    let mut m = Master::new(system(), set).unwrap();
+    let mut obs = VecObserver::default();
+    let stats = m.run(&mut obs).unwrap();
+    let mut e: f64 = 0.0;
+    for (t, v) in obs.t.iter().zip(&obs.v) {
+        let (u1, u2) = exact(*t);
+        e = e.max((v[0][0] - u1).abs()).max((v[2][0] - u2).abs());
+    }
+    assert!((obs.t.last().unwrap() - 1.0).abs() < 1e-12);
+    (e, stats)
+}
+
+fn settings(h: f64, p: usize, alg: Algorithm) -> Settings {
+    Settings {
+        stop: 1.0,
+        step: h,
+        extrapolation: p,
+        algorithm: alg,
+        ..Default::default()
+    }
+}
+
+fn measured_order(p: usize, alg: Algorithm) -> f64 {
+    let hs = [1.0 / 400.0, 1.0 / 800.0, 1.0 / 1600.0];
+    let errs: Vec<f64> = hs
+        .iter()
+        .map(|&h| max_error(settings(h, p, alg)).0)
+        .collect();
+    let o = (errs[1] / errs[2]).log2();
+    eprintln!("{alg:?} order {p}: errors {errs:?} -> measured order {o:.3}");
+    o
+}
+
+#[test]
+fn jacobi_error_orders_match_extrapolation_order_plus_one() {
+    for p in 0..=2 {
+        let o = measured_order(p, Algorithm::Jacobi);
+        assert!(
+            (o - (p as f64 + 1.0)).abs() <= 0.2,
+            "extrapolation {p}: measured order {o}"
+        );
+    }
+}
+
+#[test]
+fn gauss_seidel_error_orders() {
+    for p in 0..=2 {
+        let o = measured_order(p, Algorithm::GaussSeidel);
+        assert!(
+            (o - (p as f64 + 1.0)).abs() <= 0.2,
+            "extrapolation {p}: measured order {o}"
+        );
+    }
+}
+
+#[test]
+fn iteration_converges_and_methods_agree() {
+    let h = 1.0 / 200.0;
+    let mut results = Vec::new();
+    for (method, alg) in [
+        (IterMethod::FixedPoint, Algorithm::Jacobi),
+        (IterMethod::IqnIls, Algorithm::Jacobi),
+        (IterMethod::Aitken, Algorithm::GaussSeidel),
+        (IterMethod::IqnIls, Algorithm::GaussSeidel),
+    ] {
+        let mut set = settings(h, 2, alg);
+        set.iteration = method;
+        set.iter_abs = 1e-12;
+        set.iter_rel = 1e-12;
+        set.max_iterations = 200;
+        let mut m = Master::new(system(), set).unwrap();
+        let mut obs = VecObserver::default();
+        let stats = m.run(&mut obs).unwrap();
+        eprintln!(
+            "{method:?}/{alg:?}: {} sweeps over {} steps, unconverged {}",
+            stats.iterations, stats.steps, stats.unconverged_steps
+        );
+        assert_eq!(stats.unconverged_steps, 0, "{method:?} did not converge");
+        results.push((stats.iterations, obs));
+    }
+    // all reach the same fixed point (the coupled discrete solution) to the tolerance
+    for (_, o) in &results[1..] {
+        for (a, b) in o.v.iter().zip(&results[0].1.v) {
+            assert!((a[0][0] - b[0][0]).abs() < 1e-9 && (a[2][0] - b[2][0]).abs() < 1e-9);
+        }
+    }
+    // quasi-Newton needs fewer sweeps than plain relaxation
+    assert!(
+        results[1].0 < results[0].0,
+        "IQN-ILS {} vs fixed point {}",
+        results[1].0,
+        results[0].0
+    );
+    // the implicit (iterated) scheme is more accurate than the explicit one at this step
+    let (e_explicit, _) = max_error(settings(h, 2, Algorithm::Jacobi));
+    let mut e_impl: f64 = 0.0;
+    for (t, v) in results[0].1.t.iter().zip(&results[0].1.v) {
+        e_impl = e_impl.max((v[0][0] - exact(*t).0).abs());
+    }
+    eprintln!("max error explicit {e_explicit:.3e}, iterated {e_impl:.3e}");
+    assert!(
+        e_impl < e_explicit,
+        "iterated {e_impl} vs explicit {e_explicit}"
+    );
+}
