@@ -1,0 +1,1533 @@
+//! The tire: state, inputs/outputs that map 1:1 onto the FMU variables, the implicit
+//! time stepper with contact, the static equilibrium solver and the field mapping.
+//!
+//! # Time integration
+//! Newmark (γ = ½ + a, β = (γ + ½)²/4; `a = newmark_dissipation`) on the belt DOFs and
+//! the rim rotation, written in the rim frame:
+//!
+//! (K + a₀M + a₁C) u_{n+1} = f(u_{n+1}) + M(a₀uₙ + a₂u̇ₙ + a₃üₙ) + C(a₁uₙ + a₄u̇ₙ + a₅üₙ)
+//!
+//! with a₀ = 1/(βh²), a₁ = γ/(βh), a₂ = 1/(βh), a₃ = 1/(2β) − 1, a₄ = γ/β − 1,
+//! a₅ = h(γ/β − 2)/2. The effective matrix is constant for a given sub-step h and
+//! drive mode: it is factorised once (envelope Cholesky) and reused. The nonlinear part
+//! f — tread contact with Coulomb stick/slip, Coriolis, centrifugal, Euler and hub-
+//! acceleration forces of the rotating frame — is iterated to convergence (fixed point
+//! on the displacement update; the contraction rate is ≈ k_tread/(a₀m) ≈ 0.06 at
+//! h = 1e-4 s). A sub-step that does not converge is halved (twice) before the step
+//! is rejected with a `Discard`-class error and the state rolled back.
+//!
+//! # Contact
+//! Only tread points of belt elements inside the angular window |α| ≤ `contact_window`
+//! around the bottom are searched. A tread point k is a brush element between the belt
+//! (Catmull–Rom × linear interpolation of 8 nodes) and its tip; undeformed tip P₀, tip
+//! on the road s (stuck) with deflection d = s − P₀. Force on the tire
+//! F = A(c_s d + (c_n − c_s)(n·d) n) (n the tilted crown normal), normal load N = F_z.
+//! Stick if |F_h| ≤ μN, else the tip slides (return mapping) until |F_h| = μN.
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::envelope::Envelope;
+use crate::error::{Result, TireError};
+use crate::grid::{ContactField, ContactGrid};
+use crate::model::Model;
+use crate::params::Params;
+
+/// How the wheel spin is driven.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum DriveMode {
+    /// ω from the torque balance I ω̇ = T_drive + M_contact (free rolling: T = 0).
+    #[default]
+    Torque,
+    /// ω prescribed from the longitudinal slip k (seed 000 eq. 1):
+    /// k ≤ 0: ω = ω₀(1 + k); k > 0: ω = ω₀/(1 − k); ω₀ = v/r_w. k = −1 locks the wheel.
+    Slip,
+}
+
+/// Inputs of one communication step (values at the end of the interval; the kernel
+/// interpolates linearly from the previous values). FMU variable names in brackets.
+#[derive(Debug, Clone, Copy)]
+pub struct Inputs<'a> {
+    /// Wheel-centre height above the pavement datum z = 0 [m] (`hub_z`, from the
+    /// quarter car).
+    pub hub_z: f64,
+    /// Wheel-centre vertical velocity [m/s] (`hub_vz`).
+    pub hub_vz: f64,
+    /// Forward speed v of the wheel centre [m/s], 0 ≤ v ≤ 100 (`speed`).
+    pub speed: f64,
+    /// Drive mode (`drive_mode`: 0 = torque/free rolling, 1 = slip).
+    pub drive_mode: DriveMode,
+    /// Longitudinal slip k, −1 ≤ k ≤ 0.95, used in `Slip` mode (`slip`).
+    pub slip: f64,
+    /// Drive (+) / brake (−) torque on the rim about +y [N·m], `Torque` mode (`drive_torque`).
+    pub drive_torque: f64,
+    /// Road base height q under the wheel from the road profile [m] (`road_height`).
+    pub road_height: f64,
+    /// Pavement surface displacement u_z on the contact grid, nx·ny values, x fastest
+    /// [m] (`surface_uz[i]`); `None` = rigid road.
+    pub surface_uz: Option<&'a [f64]>,
+}
+
+impl Default for Inputs<'_> {
+    fn default() -> Self {
+        Self {
+            hub_z: 0.311,
+            hub_vz: 0.0,
+            speed: 0.0,
+            drive_mode: DriveMode::Torque,
+            slip: 0.0,
+            drive_torque: 0.0,
+            road_height: 0.0,
+            surface_uz: None,
+        }
+    }
+}
+
+/// Outputs after a communication step. FMU variable names in brackets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    /// Contact-force field on the pavement (`Fx[i]`, `Fy[i]`, `Fz[i]`) [N].
+    pub field: ContactField,
+    /// Longitudinal force of the tire on the hub [N] (`hub_fx`; < 0 when braking).
+    pub hub_fx: f64,
+    /// Lateral force of the tire on the hub [N] (`hub_fy`).
+    pub hub_fy: f64,
+    /// Vertical force of the tire on the hub [N] (`hub_fz`; > 0 carries the car).
+    pub hub_fz: f64,
+    /// Torque of the tire (sidewall/air path) on the rim about +y [N·m] (`hub_my`).
+    pub hub_my: f64,
+    /// Rolling-resistance moment Σ (x_k − x_w) N_k [N·m] (`rolling_resistance_moment`;
+    /// > 0 when the pressure centre is ahead of the wheel centre).
+    pub rolling_resistance_moment: f64,
+    /// Contact patch length [m] (`patch_length`).
+    pub patch_length: f64,
+    /// Contact patch width [m] (`patch_width`).
+    pub patch_width: f64,
+    /// Peak contact pressure [Pa] (`peak_pressure`).
+    pub peak_pressure: f64,
+    /// Mean contact pressure over the loaded rib area [Pa] (`mean_pressure`).
+    pub mean_pressure: f64,
+    /// Wheel-centre position along the pavement [m] (`x_w`).
+    pub x_w: f64,
+    /// Wheel angular velocity [rad/s] (`omega`).
+    pub omega: f64,
+    /// Realised longitudinal slip k (eq. 1) [-] (`slip_out`).
+    pub slip: f64,
+    /// Total force of the tread on the pavement, Σ over tread points [N].
+    pub contact_force: [f64; 3],
+    /// Moment of the tread forces on the pavement about the wheel centre [N·m].
+    pub contact_moment: [f64; 3],
+    /// Number of tread points in contact.
+    pub contact_points: usize,
+    /// Total mechanical energy (ground frame) when energy tracking is on [J].
+    pub energy: f64,
+    /// Energy balance residual (E − E₀ − W_in + D)/E₀ when tracking is on [-].
+    pub energy_error: f64,
+}
+
+/// Brush-tip state of one tread point.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Tip {
+    /// In contact.
+    pub active: bool,
+    /// Tip position on the road, x (pavement frame) [m].
+    pub x: f64,
+    /// Tip position on the road, y [m].
+    pub y: f64,
+}
+
+/// Complete, serialisable state (rollback / checkpoint).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Simulation time [s].
+    pub time: f64,
+    /// Wheel-centre position x_w [m].
+    pub x_w: f64,
+    /// Hub height [m].
+    pub hub_z: f64,
+    /// Hub vertical velocity [m/s].
+    pub hub_vz: f64,
+    /// Forward speed [m/s].
+    pub speed: f64,
+    /// Road base height [m].
+    pub road_height: f64,
+    /// Drive mode of the last step.
+    pub drive_mode: DriveMode,
+    /// Displacements (3 per belt node, rim frame) + rim angle θ (last).
+    pub u: Vec<f64>,
+    /// Velocities (+ ω last).
+    pub v: Vec<f64>,
+    /// Accelerations (+ ω̇ last).
+    pub a: Vec<f64>,
+    /// Tip states of all tread points.
+    pub tips: Vec<Tip>,
+    /// Energy ledger: work done on the tire by rim and hub since tracking began [J].
+    pub work_in: f64,
+    /// Energy dissipated by sliding and dampers since tracking began [J].
+    pub dissipated: f64,
+    /// Input power at the last committed step [W].
+    pub last_power: f64,
+    /// Damper power at the last committed step [W].
+    pub last_damper_power: f64,
+    /// Reference energy E₀ [J] (0 = tracking off).
+    pub energy0: f64,
+}
+
+/// Stage counters and timers (seconds) since construction.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Counters {
+    /// Communication steps.
+    pub macro_steps: u64,
+    /// Internal sub-steps.
+    pub substeps: u64,
+    /// Fixed-point iterations (each = one contact evaluation + one solve).
+    pub iterations: u64,
+    /// Matrix factorisations.
+    pub factorizations: u64,
+    /// Sub-steps halved after non-convergence.
+    pub halvings: u64,
+    /// Tread points evaluated (window search).
+    pub tread_evaluations: u64,
+    /// Time in contact search and brush forces [s].
+    pub t_contact: f64,
+    /// Time in the frame (inertial) forces [s].
+    pub t_inertia: f64,
+    /// Time in the linear solves [s].
+    pub t_solve: f64,
+    /// Time in factorisations [s].
+    pub t_factor: f64,
+    /// Time in output mapping [s].
+    pub t_mapping: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct ContactPoint {
+    k: u32,
+    tip: Tip,
+    /// Force of the road on the tire (global) [N].
+    f: [f64; 3],
+    /// Tip height (road surface) [m].
+    z: f64,
+    e_new: f64,
+    e_diss: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Factor {
+    h: f64,
+    prescribed: bool,
+    mat: Envelope,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Hub {
+    x_w: f64,
+    z: f64,
+    theta: f64,
+}
+
+struct Road<'a> {
+    q: f64,
+    uz: &'a [f64],
+    has_field: bool,
+    grid: ContactGrid,
+    x_w: f64,
+}
+
+impl Road<'_> {
+    #[inline]
+    fn height(&self, x: f64, y: f64) -> f64 {
+        if self.has_field {
+            self.q + self.grid.interpolate(self.uz, x - self.x_w, y)
+        } else {
+            self.q
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct SubInputs {
+    hub_z: f64,
+    hub_vz: f64,
+    hub_az: f64,
+    speed: f64,
+    accel_x: f64,
+    q: f64,
+    mode: DriveMode,
+    slip: f64,
+    torque: f64,
+}
+
+fn newmark(h: f64, diss: f64) -> [f64; 8] {
+    let gamma = 0.5 + diss;
+    let beta = 0.25 * (gamma + 0.5) * (gamma + 0.5);
+    [
+        1.0 / (beta * h * h),
+        gamma / (beta * h),
+        1.0 / (beta * h),
+        0.5 / beta - 1.0,
+        gamma / beta - 1.0,
+        0.5 * h * (gamma / beta - 2.0),
+        gamma,
+        beta,
+    ]
+}
+
+#[inline]
+fn rot(theta: f64, v: [f64; 3]) -> [f64; 3] {
+    let (s, c) = theta.sin_cos();
+    [c * v[0] + s * v[2], v[1], -s * v[0] + c * v[2]]
+}
+
+#[inline]
+fn rot_t(theta: f64, v: [f64; 3]) -> [f64; 3] {
+    let (s, c) = theta.sin_cos();
+    [c * v[0] - s * v[2], v[1], s * v[0] + c * v[2]]
+}
+
+/// The FEM tire kernel.
+#[derive(Debug)]
+pub struct Tire {
+    params: Params,
+    model: Model,
+    grid: ContactGrid,
+    state: State,
+    backup: State,
+    out: Outputs,
+    m_rim: Vec<f64>,
+    factors: Vec<Factor>,
+    rhs0: Vec<f64>,
+    rhs: Vec<f64>,
+    x: Vec<f64>,
+    xnew: Vec<f64>,
+    vel: Vec<f64>,
+    acc: Vec<f64>,
+    tmp: Vec<f64>,
+    fc: Vec<f64>,
+    points: Vec<ContactPoint>,
+    uz: Vec<f64>,
+    has_field: bool,
+    counters: Counters,
+    static_k: Option<Envelope>,
+}
+
+impl Tire {
+    /// Builds the mesh and operators for validated parameters. The tire starts
+    /// unloaded (hub at R0 above the road, at rest); call [`Tire::initialize`] to set
+    /// up the static equilibrium at the first inputs.
+    pub fn new(params: Params) -> Result<Self> {
+        params.validate()?;
+        let model = Model::new(&params);
+        let grid = ContactGrid {
+            nx: params.grid_nx,
+            ny: params.grid_ny,
+            dx: params.grid_dx,
+            dy: params.grid_dy,
+        };
+        let n = model.ndof;
+        let state = State {
+            time: 0.0,
+            x_w: 0.0,
+            hub_z: params.radius,
+            hub_vz: 0.0,
+            speed: 0.0,
+            road_height: 0.0,
+            drive_mode: DriveMode::Torque,
+            u: vec![0.0; n],
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            tips: vec![Tip::default(); model.tread.len()],
+            work_in: 0.0,
+            dissipated: 0.0,
+            last_power: 0.0,
+            last_damper_power: 0.0,
+            energy0: 0.0,
+        };
+        let m_rim: Vec<f64> = (0..n)
+            .map(|i| {
+                if i == model.rim_dof {
+                    0.0
+                } else {
+                    model.m.get(i, model.rim_dof)
+                }
+            })
+            .collect();
+        let out = Outputs {
+            field: ContactField::new(grid),
+            hub_fx: 0.0,
+            hub_fy: 0.0,
+            hub_fz: 0.0,
+            hub_my: 0.0,
+            rolling_resistance_moment: 0.0,
+            patch_length: 0.0,
+            patch_width: 0.0,
+            peak_pressure: 0.0,
+            mean_pressure: 0.0,
+            x_w: 0.0,
+            omega: 0.0,
+            slip: 0.0,
+            contact_force: [0.0; 3],
+            contact_moment: [0.0; 3],
+            contact_points: 0,
+            energy: 0.0,
+            energy_error: 0.0,
+        };
+        let cap = model.tread.len();
+        Ok(Self {
+            backup: state.clone(),
+            state,
+            out,
+            m_rim,
+            factors: Vec::new(),
+            rhs0: vec![0.0; n],
+            rhs: vec![0.0; n],
+            x: vec![0.0; n],
+            xnew: vec![0.0; n],
+            vel: vec![0.0; n],
+            acc: vec![0.0; n],
+            tmp: vec![0.0; n],
+            fc: vec![0.0; n],
+            points: Vec::with_capacity(cap),
+            uz: vec![0.0; grid.len()],
+            has_field: false,
+            counters: Counters::default(),
+            static_k: None,
+            params,
+            model,
+            grid,
+        })
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Mesh and operators.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Contact grid geometry.
+    pub fn grid(&self) -> ContactGrid {
+        self.grid
+    }
+
+    /// Current state (clone it to save; see [`Tire::set_state`]).
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Outputs of the last step.
+    pub fn outputs(&self) -> &Outputs {
+        &self.out
+    }
+
+    /// Stage counters and timers.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Restores a saved state (rollback) and recomputes the outputs from it.
+    pub fn set_state(&mut self, s: State) -> Result<()> {
+        let n = self.model.ndof;
+        if s.u.len() != n || s.v.len() != n || s.a.len() != n {
+            return Err(TireError::StateMismatch {
+                what: format!(
+                    "vectors of length {}/{}/{} for {} DOFs",
+                    s.u.len(),
+                    s.v.len(),
+                    s.a.len(),
+                    n
+                ),
+            });
+        }
+        if s.tips.len() != self.model.tread.len() {
+            return Err(TireError::StateMismatch {
+                what: format!(
+                    "{} tips for {} tread points",
+                    s.tips.len(),
+                    self.model.tread.len()
+                ),
+            });
+        }
+        if !s.u.iter().chain(&s.v).chain(&s.a).all(|v| v.is_finite()) {
+            return Err(TireError::StateMismatch {
+                what: "non-finite values".into(),
+            });
+        }
+        self.state = s;
+        self.refresh_contact()?;
+        self.compute_outputs()?;
+        Ok(())
+    }
+
+    /// Starts the energy ledger at the current state (E₀ = current energy).
+    pub fn start_energy_tracking(&mut self) {
+        self.state.work_in = 0.0;
+        self.state.dissipated = 0.0;
+        let e = self.energy();
+        self.state.energy0 = e.max(f64::MIN_POSITIVE);
+        self.state.last_power = self.input_power();
+        self.state.last_damper_power = self.damper_power();
+    }
+
+    fn check_inputs(&mut self, inp: &Inputs) -> Result<()> {
+        for (name, v) in [
+            ("hub_z", inp.hub_z),
+            ("hub_vz", inp.hub_vz),
+            ("speed", inp.speed),
+            ("slip", inp.slip),
+            ("drive_torque", inp.drive_torque),
+            ("road_height", inp.road_height),
+        ] {
+            if !v.is_finite() {
+                return Err(TireError::NonFiniteInput { name, value: v });
+            }
+        }
+        if !(0.0..=100.0).contains(&inp.speed) {
+            return Err(TireError::InvalidInput {
+                name: "speed",
+                value: inp.speed,
+                expected: "0 <= speed <= 100 m/s",
+            });
+        }
+        if !(-1.0..=0.95).contains(&inp.slip) {
+            return Err(TireError::InvalidInput {
+                name: "slip",
+                value: inp.slip,
+                expected: "-1 <= slip <= 0.95",
+            });
+        }
+        if inp.drive_torque.abs() > 1e5 {
+            return Err(TireError::InvalidInput {
+                name: "drive_torque",
+                value: inp.drive_torque,
+                expected: "|drive_torque| <= 1e5 N·m",
+            });
+        }
+        if inp.hub_vz.abs() > 50.0 {
+            return Err(TireError::InvalidInput {
+                name: "hub_vz",
+                value: inp.hub_vz,
+                expected: "|hub_vz| <= 50 m/s",
+            });
+        }
+        let rim_z = inp.hub_z - self.params.rim_radius;
+        if inp.road_height >= rim_z {
+            return Err(TireError::RoadPenetratesRim {
+                road_z: inp.road_height,
+                rim_z,
+                x: 0.0,
+            });
+        }
+        match inp.surface_uz {
+            None => {
+                self.has_field = false;
+            }
+            Some(f) => {
+                if f.len() != self.grid.len() {
+                    return Err(TireError::FieldSize {
+                        got: f.len(),
+                        expected: self.grid.len(),
+                    });
+                }
+                if let Some(bad) = f.iter().find(|v| !v.is_finite()) {
+                    return Err(TireError::NonFiniteInput {
+                        name: "surface_uz",
+                        value: *bad,
+                    });
+                }
+                for (ix, &v) in f.iter().enumerate() {
+                    if inp.road_height + v >= rim_z {
+                        let (x, _) = self.grid.node_offset(ix % self.grid.nx, ix / self.grid.nx);
+                        // only nodes under the rim matter
+                        if x.abs() < self.params.rim_radius {
+                            return Err(TireError::RoadPenetratesRim {
+                                road_z: inp.road_height + v,
+                                rim_z,
+                                x,
+                            });
+                        }
+                    }
+                }
+                self.uz.copy_from_slice(f);
+                self.has_field = f.iter().any(|v| *v != 0.0);
+            }
+        }
+        Ok(())
+    }
+
+    fn omega_from_slip(&self, speed: f64, k: f64) -> f64 {
+        let w0 = speed / self.params.effective_rolling_radius();
+        if k <= 0.0 {
+            w0 * (1.0 + k)
+        } else {
+            w0 / (1.0 - k)
+        }
+    }
+
+    /// Static equilibrium at the inputs (hub held at `hub_z`), reached by lowering the
+    /// hub from first touch in increments with a full Newton method (belt + contact
+    /// tangent, refactorised per iteration). The spin is set from the inputs (ω = v/r_w
+    /// in torque mode, from k in slip mode) and the centrifugal load of that spin is
+    /// included. Resets time-stepping history; the field outputs are computed.
+    pub fn initialize(&mut self, inp: &Inputs) -> Result<&Outputs> {
+        self.check_inputs(inp)?;
+        let omega = match inp.drive_mode {
+            DriveMode::Torque => inp.speed / self.params.effective_rolling_radius(),
+            DriveMode::Slip => self.omega_from_slip(inp.speed, inp.slip),
+        };
+        let n = self.model.ndof;
+        let rim = self.model.rim_dof;
+        let s = &mut self.state;
+        s.u.iter_mut().for_each(|v| *v = 0.0);
+        s.v.iter_mut().for_each(|v| *v = 0.0);
+        s.a.iter_mut().for_each(|v| *v = 0.0);
+        s.tips.iter_mut().for_each(|t| *t = Tip::default());
+        s.v[rim] = omega;
+        s.hub_vz = inp.hub_vz;
+        s.speed = inp.speed;
+        s.road_height = inp.road_height;
+        s.drive_mode = inp.drive_mode;
+        let top = inp.road_height
+            + if self.has_field {
+                self.uz.iter().cloned().fold(0.0, f64::max)
+            } else {
+                0.0
+            };
+        let z_touch = top + self.params.radius + 1e-4;
+        let delta = (z_touch - inp.hub_z).max(0.0);
+        let n_inc = ((delta / 0.004).ceil() as usize).max(1);
+        for inc in 1..=n_inc {
+            self.state.hub_z = z_touch - delta * inc as f64 / n_inc as f64;
+            self.static_solve(omega)?;
+        }
+        debug_assert_eq!(self.state.u.len(), n);
+        self.state.hub_z = inp.hub_z;
+        self.static_solve(omega)?;
+        self.compute_outputs()?;
+        Ok(&self.out)
+    }
+
+    /// Static equilibrium at the current hub position; tips stick from the committed
+    /// state (new contacts at vertical projection), slip by return mapping.
+    fn static_solve(&mut self, omega: f64) -> Result<()> {
+        let rim = self.model.rim_dof;
+        let n = self.model.ndof;
+        if self.static_k.is_none() {
+            self.static_k = Some(self.model.k.clone());
+        }
+        let mut kt = self.static_k.take().unwrap_or_else(|| self.model.k.clone());
+        let mut ok = false;
+        let mut last = f64::INFINITY;
+        for _it in 0..80 {
+            kt.copy_from(&self.model.k);
+            self.fc.iter_mut().for_each(|v| *v = 0.0);
+            let hub = Hub {
+                x_w: self.state.x_w,
+                z: self.state.hub_z,
+                theta: self.state.u[rim],
+            };
+            let road = Road {
+                q: self.state.road_height,
+                uz: &self.uz,
+                has_field: self.has_field,
+                grid: self.grid,
+                x_w: self.state.x_w,
+            };
+            let t0 = Instant::now();
+            let res = eval_contact(
+                &self.model,
+                &self.params,
+                &self.state.u,
+                hub,
+                &road,
+                &self.state.tips,
+                &mut self.points,
+                &mut self.fc,
+                Some(&mut kt),
+            );
+            self.counters.t_contact += t0.elapsed().as_secs_f64();
+            if let Err(e) = res {
+                self.static_k = Some(kt);
+                return Err(e);
+            }
+            // centrifugal load of steady spin (explicit)
+            for (a, x) in self.model.xref.iter().enumerate() {
+                let m = self.model.mass[a];
+                let w2 = omega * omega * m;
+                self.fc[3 * a] += w2 * (x[0] + self.state.u[3 * a]);
+                self.fc[3 * a + 2] += w2 * (x[2] + self.state.u[3 * a + 2]);
+            }
+            // residual r = f − K u
+            self.model.k.mul_vec(&self.state.u, &mut self.tmp);
+            for i in 0..n {
+                self.rhs[i] = self.fc[i] - self.tmp[i];
+            }
+            self.rhs[rim] = 0.0;
+            kt.set_identity_row(rim);
+            let t0 = Instant::now();
+            if let Err((row, pivot)) = kt.factorize() {
+                self.static_k = Some(kt);
+                return Err(TireError::Factorization {
+                    row,
+                    pivot,
+                    what: "static tangent",
+                });
+            }
+            self.counters.factorizations += 1;
+            self.counters.t_factor += t0.elapsed().as_secs_f64();
+            kt.solve_in_place(&mut self.rhs);
+            let mut dmax = 0.0f64;
+            for i in 0..n {
+                if i != rim {
+                    self.state.u[i] += self.rhs[i];
+                    dmax = dmax.max(self.rhs[i].abs());
+                }
+            }
+            if !dmax.is_finite() {
+                self.static_k = Some(kt);
+                return Err(TireError::Diverged {
+                    stage: "static equilibrium",
+                    time: self.state.time,
+                    what: "non-finite displacement".into(),
+                });
+            }
+            // commit tips of this iterate (incremental stick/slip)
+            if dmax < 1e-10 || (dmax < 1e-8 && dmax >= 0.9 * last) {
+                ok = true;
+                break;
+            }
+            last = dmax;
+        }
+        self.static_k = Some(kt);
+        // final contact evaluation at the converged displacement; commit tips
+        self.refresh_contact()?;
+        for p in &self.points {
+            self.state.tips[p.k as usize] = p.tip;
+        }
+        if !ok {
+            return Err(TireError::NoConvergence {
+                time: self.state.time,
+                iterations: 80,
+                residual: last,
+                step: 0.0,
+            });
+        }
+        Ok(())
+    }
+
+    /// Re-evaluates the contact at the committed state (no tip update).
+    fn refresh_contact(&mut self) -> Result<()> {
+        let rim = self.model.rim_dof;
+        let hub = Hub {
+            x_w: self.state.x_w,
+            z: self.state.hub_z,
+            theta: self.state.u[rim],
+        };
+        let road = Road {
+            q: self.state.road_height,
+            uz: &self.uz,
+            has_field: self.has_field,
+            grid: self.grid,
+            x_w: self.state.x_w,
+        };
+        self.fc.iter_mut().for_each(|v| *v = 0.0);
+        eval_contact(
+            &self.model,
+            &self.params,
+            &self.state.u,
+            hub,
+            &road,
+            &self.state.tips,
+            &mut self.points,
+            &mut self.fc,
+            None,
+        )?;
+        Ok(())
+    }
+
+    /// Advances the tire by one communication step `interval` [s] to the given inputs
+    /// (linear interpolation inside the interval, sub-steps h ≤ `max_substep`). On any
+    /// error the state is rolled back to the start of the step; errors with
+    /// [`TireError::is_discard`] may succeed with a smaller interval.
+    pub fn advance(&mut self, interval: f64, inp: &Inputs) -> Result<&Outputs> {
+        if !(interval.is_finite() && interval > 0.0 && interval <= 10.0) {
+            return Err(TireError::InvalidInput {
+                name: "interval",
+                value: interval,
+                expected: "0 < interval <= 10 s",
+            });
+        }
+        self.check_inputs(inp)?;
+        self.backup.clone_from(&self.state);
+        match self.advance_inner(interval, inp) {
+            Ok(()) => {
+                self.counters.macro_steps += 1;
+                Ok(&self.out)
+            }
+            Err(e) => {
+                self.state.clone_from(&self.backup);
+                Err(e)
+            }
+        }
+    }
+
+    fn advance_inner(&mut self, interval: f64, inp: &Inputs) -> Result<()> {
+        let nsub = ((interval / self.params.max_substep) * (1.0 - 1e-12))
+            .ceil()
+            .max(1.0) as usize;
+        let h = interval / nsub as f64;
+        let s0 = (
+            self.state.hub_z,
+            self.state.hub_vz,
+            self.state.speed,
+            self.state.road_height,
+        );
+        let hub_az = (inp.hub_vz - s0.1) / interval;
+        let accel_x = (inp.speed - s0.2) / interval;
+        for s in 0..nsub {
+            let tau = (s + 1) as f64 / nsub as f64;
+            let sub = SubInputs {
+                hub_z: s0.0 + tau * (inp.hub_z - s0.0),
+                hub_vz: s0.1 + tau * (inp.hub_vz - s0.1),
+                hub_az,
+                speed: s0.2 + tau * (inp.speed - s0.2),
+                accel_x,
+                q: s0.3 + tau * (inp.road_height - s0.3),
+                mode: inp.drive_mode,
+                slip: inp.slip,
+                torque: inp.drive_torque,
+            };
+            self.substep_robust(h, sub, 0)?;
+        }
+        self.compute_outputs()
+    }
+
+    fn substep_robust(&mut self, h: f64, end: SubInputs, depth: usize) -> Result<()> {
+        match self.substep(h, end) {
+            Ok(()) => Ok(()),
+            Err(e) if e.is_discard() && depth < 2 => {
+                self.counters.halvings += 1;
+                // linear interpolation to the midpoint
+                let st = &self.state;
+                let mid = SubInputs {
+                    hub_z: 0.5 * (st.hub_z + end.hub_z),
+                    hub_vz: 0.5 * (st.hub_vz + end.hub_vz),
+                    speed: 0.5 * (st.speed + end.speed),
+                    q: 0.5 * (st.road_height + end.q),
+                    ..end
+                };
+                self.substep_robust(0.5 * h, mid, depth + 1)?;
+                self.substep_robust(0.5 * h, end, depth + 1)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    fn factor_index(&mut self, h: f64, prescribed: bool) -> Result<usize> {
+        if let Some(i) = self
+            .factors
+            .iter()
+            .position(|f| f.prescribed == prescribed && (f.h - h).abs() <= 1e-12 * h)
+        {
+            return Ok(i);
+        }
+        let t0 = Instant::now();
+        let c = newmark(h, self.params.newmark_dissipation);
+        let mut mat = self.model.k.clone();
+        mat.add_scaled(c[0], &self.model.m);
+        mat.add_scaled(c[1], &self.model.c);
+        if prescribed {
+            mat.set_identity_row(self.model.rim_dof);
+        }
+        mat.factorize()
+            .map_err(|(row, pivot)| TireError::Factorization {
+                row,
+                pivot,
+                what: "effective Newmark matrix",
+            })?;
+        self.counters.factorizations += 1;
+        self.counters.t_factor += t0.elapsed().as_secs_f64();
+        if self.factors.len() >= 6 {
+            self.factors.remove(0);
+        }
+        self.factors.push(Factor { h, prescribed, mat });
+        Ok(self.factors.len() - 1)
+    }
+
+    /// One implicit sub-step of length h to the sub-step end inputs.
+    fn substep(&mut self, h: f64, end: SubInputs) -> Result<()> {
+        let prescribed = end.mode == DriveMode::Slip;
+        let fi = self.factor_index(h, prescribed)?;
+        let c = newmark(h, self.params.newmark_dissipation);
+        let (a0, a1, a2, a3, a4, a5, gamma) = (c[0], c[1], c[2], c[3], c[4], c[5], c[6]);
+        let n = self.model.ndof;
+        let rim = self.model.rim_dof;
+        let st = &self.state;
+        // prescribed spin
+        let omega_n = st.v[rim];
+        let omega_p = self.omega_from_slip(end.speed, end.slip);
+        let theta_p = st.u[rim] + 0.5 * h * (omega_n + omega_p);
+        let alpha_p = (omega_p - omega_n) / h;
+        // rhs0 = M(a0 u + a2 v + a3 a) + C(a1 u + a4 v + a5 a)
+        for i in 0..n {
+            self.tmp[i] = a0 * st.u[i] + a2 * st.v[i] + a3 * st.a[i];
+        }
+        if prescribed {
+            self.tmp[rim] = 0.0;
+        }
+        self.model.m.mul_vec(&self.tmp, &mut self.rhs0);
+        for i in 0..n {
+            self.tmp[i] = a1 * st.u[i] + a4 * st.v[i] + a5 * st.a[i];
+        }
+        self.model.c.mul_vec(&self.tmp, &mut self.rhs);
+        for i in 0..n {
+            self.rhs0[i] += self.rhs[i];
+        }
+        if prescribed {
+            for i in 0..n {
+                self.rhs0[i] -= self.m_rim[i] * alpha_p;
+            }
+        }
+        // predictor
+        for i in 0..n {
+            self.x[i] = st.u[i] + h * st.v[i] + 0.5 * h * h * st.a[i];
+        }
+        if prescribed {
+            self.x[rim] = theta_p;
+        }
+        let x_w_end = st.x_w + 0.5 * h * (st.speed + end.speed);
+        let time = st.time;
+        let tol = self.params.tolerance;
+        let mut converged = false;
+        let mut dlast = f64::INFINITY;
+        let mut iters = 0;
+        for it in 0..self.params.max_iterations {
+            iters = it + 1;
+            // kinematics of the iterate
+            let st = &self.state;
+            for i in 0..n {
+                let du = self.x[i] - st.u[i];
+                self.acc[i] = a0 * du - a2 * st.v[i] - a3 * st.a[i];
+                self.vel[i] = st.v[i] + h * ((1.0 - gamma) * st.a[i] + gamma * self.acc[i]);
+            }
+            let (omega, omega_dot) = if prescribed {
+                (omega_p, alpha_p)
+            } else {
+                (self.vel[rim], self.acc[rim])
+            };
+            let theta = self.x[rim];
+            // contact forces
+            self.fc.iter_mut().for_each(|v| *v = 0.0);
+            let hub = Hub {
+                x_w: x_w_end,
+                z: end.hub_z,
+                theta,
+            };
+            let road = Road {
+                q: end.q,
+                uz: &self.uz,
+                has_field: self.has_field,
+                grid: self.grid,
+                x_w: x_w_end,
+            };
+            let t0 = Instant::now();
+            let nevals = eval_contact(
+                &self.model,
+                &self.params,
+                &self.x,
+                hub,
+                &road,
+                &self.state.tips,
+                &mut self.points,
+                &mut self.fc,
+                None,
+            )?;
+            let t1 = Instant::now();
+            self.counters.t_contact += (t1 - t0).as_secs_f64();
+            self.counters.tread_evaluations += nevals as u64;
+            // frame forces
+            let a_hub = rot_t(theta, [end.accel_x, 0.0, end.hub_az]);
+            let t_fict = inertia_forces(
+                &self.model,
+                &self.x,
+                &self.vel,
+                &self.acc,
+                omega,
+                omega_dot,
+                a_hub,
+                &mut self.fc,
+            );
+            self.counters.t_inertia += t1.elapsed().as_secs_f64();
+            for i in 0..n {
+                self.rhs[i] = self.rhs0[i] + self.fc[i];
+            }
+            if prescribed {
+                self.rhs[rim] = theta_p;
+            } else {
+                self.rhs[rim] += t_fict + end.torque;
+            }
+            let t2 = Instant::now();
+            self.factors[fi].mat.solve_in_place(&mut self.rhs);
+            self.counters.t_solve += t2.elapsed().as_secs_f64();
+            self.counters.iterations += 1;
+            let mut dmax = 0.0f64;
+            for i in 0..n {
+                let d = (self.rhs[i] - self.x[i]).abs();
+                if i != rim {
+                    dmax = dmax.max(d);
+                } else {
+                    dmax = dmax.max(d * self.model.rb);
+                }
+            }
+            std::mem::swap(&mut self.x, &mut self.rhs);
+            if !dmax.is_finite() {
+                return Err(TireError::Diverged {
+                    stage: "implicit sub-step",
+                    time,
+                    what: "non-finite displacement update".into(),
+                });
+            }
+            if dmax < tol {
+                converged = true;
+                break;
+            }
+            dlast = dmax;
+        }
+        if !converged {
+            return Err(TireError::NoConvergence {
+                time,
+                iterations: iters,
+                residual: dlast,
+                step: h,
+            });
+        }
+        // bound check: belt displacement must stay below the tread-to-rim distance
+        let umax = self.x.iter().take(rim).map(|v| v.abs()).fold(0.0, f64::max);
+        if umax > self.params.radius - self.params.rim_radius {
+            return Err(TireError::Diverged {
+                stage: "implicit sub-step",
+                time,
+                what: format!("belt displacement {umax:.3} m exceeds the sidewall height"),
+            });
+        }
+        // commit
+        let st = &mut self.state;
+        for i in 0..n {
+            let du = self.x[i] - st.u[i];
+            let acc = a0 * du - a2 * st.v[i] - a3 * st.a[i];
+            let vel = st.v[i] + h * ((1.0 - gamma) * st.a[i] + gamma * acc);
+            st.u[i] = self.x[i];
+            st.v[i] = vel;
+            st.a[i] = acc;
+        }
+        if prescribed {
+            st.u[rim] = theta_p;
+            st.v[rim] = omega_p;
+            st.a[rim] = alpha_p;
+        }
+        // clear tips of the previous window, then write the new ones
+        for t in st.tips.iter_mut().filter(|t| t.active) {
+            t.active = false;
+        }
+        let mut diss = 0.0;
+        for p in &self.points {
+            st.tips[p.k as usize] = p.tip;
+            diss += p.e_diss;
+        }
+        st.time += h;
+        st.x_w = x_w_end;
+        st.hub_z = end.hub_z;
+        st.hub_vz = end.hub_vz;
+        st.speed = end.speed;
+        st.road_height = end.q;
+        st.drive_mode = end.mode;
+        self.counters.substeps += 1;
+        if self.state.energy0 > 0.0 {
+            let p_in = self.input_power_with(end.torque, end.accel_x, end.hub_az);
+            let p_d = self.damper_power();
+            let st = &mut self.state;
+            st.work_in += 0.5 * h * (st.last_power + p_in);
+            st.dissipated += diss + 0.5 * h * (st.last_damper_power + p_d);
+            st.last_power = p_in;
+            st.last_damper_power = p_d;
+        }
+        Ok(())
+    }
+
+    /// Total mechanical energy in the ground frame [J]: kinetic (belt + rim) + belt
+    /// strain/foundation/pressure potential ½uᵀKu + tread strain.
+    pub fn energy(&mut self) -> f64 {
+        let rim = self.model.rim_dof;
+        let st = &self.state;
+        let theta = st.u[rim];
+        let omega = st.v[rim];
+        let vh = rot_t(theta, [st.speed, 0.0, st.hub_vz]);
+        let mut ke = 0.5 * self.params.rim_inertia * omega * omega;
+        for (a, x) in self.model.xref.iter().enumerate() {
+            let u = &st.u[3 * a..3 * a + 3];
+            let ud = &st.v[3 * a..3 * a + 3];
+            let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
+            // e_y × r = (r_z, 0, −r_x)
+            let vg = [
+                vh[0] + ud[0] + omega * r[2],
+                vh[1] + ud[1],
+                vh[2] + ud[2] - omega * r[0],
+            ];
+            ke += 0.5 * self.model.mass[a] * (vg[0] * vg[0] + vg[1] * vg[1] + vg[2] * vg[2]);
+        }
+        self.xnew.copy_from_slice(&self.state.u);
+        self.xnew[rim] = 0.0;
+        self.model.k.mul_vec(&self.xnew, &mut self.tmp);
+        let pe: f64 = 0.5
+            * self
+                .xnew
+                .iter()
+                .zip(&self.tmp)
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+        let te: f64 = self.points.iter().map(|p| p.e_new).sum();
+        ke + pe + te
+    }
+
+    fn damper_power(&mut self) -> f64 {
+        let st = &self.state;
+        self.model.c.mul_vec(&st.v, &mut self.tmp);
+        st.v.iter().zip(&self.tmp).map(|(a, b)| a * b).sum()
+    }
+
+    fn input_power(&mut self) -> f64 {
+        let torque = 0.0;
+        self.input_power_with(torque, 0.0, 0.0)
+    }
+
+    /// Power delivered to the tire by the hub (kinematic translation) and the rim
+    /// (drive torque, or the torque needed to impose ω in slip mode).
+    fn input_power_with(&mut self, torque: f64, accel_x: f64, hub_az: f64) -> f64 {
+        let rim = self.model.rim_dof;
+        let st = &self.state;
+        let theta = st.u[rim];
+        let omega = st.v[rim];
+        let omega_dot = st.a[rim];
+        let ah = rot_t(theta, [accel_x, 0.0, hub_az]);
+        // Σ m a (rim frame) and dL/dt
+        let mut ma = [0.0; 3];
+        let mut dl = self.params.rim_inertia * omega_dot;
+        for (a, x) in self.model.xref.iter().enumerate() {
+            let m = self.model.mass[a];
+            let u = &st.u[3 * a..3 * a + 3];
+            let ud = &st.v[3 * a..3 * a + 3];
+            let ua = &st.a[3 * a..3 * a + 3];
+            let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
+            let acc = [
+                ua[0] + 2.0 * omega * ud[2] - omega * omega * r[0] + omega_dot * r[2] + ah[0],
+                ua[1] + ah[1],
+                ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0] + ah[2],
+            ];
+            for c in 0..3 {
+                ma[c] += m * acc[c];
+            }
+            // (r × m acc)_y = r_z a_x − r_x a_z
+            dl += m * (r[2] * acc[0] - r[0] * acc[2]);
+        }
+        // contact force on tire (global) and its moment about the axle
+        let mut fcon = [0.0; 3];
+        let mut mcon = 0.0;
+        let hubx = st.x_w;
+        let hubz = st.hub_z;
+        for p in &self.points {
+            fcon[0] += p.f[0];
+            fcon[1] += p.f[1];
+            fcon[2] += p.f[2];
+            mcon += (p.z - hubz) * p.f[0] - (p.tip.x - hubx) * p.f[2];
+        }
+        let mag = rot(theta, ma);
+        // force the hub applies on the tire = Σ m a − F_contact
+        let f_hub = [mag[0] - fcon[0], mag[1] - fcon[1], mag[2] - fcon[2]];
+        let p_hub = f_hub[0] * st.speed + f_hub[2] * st.hub_vz;
+        let t_rim = match st.drive_mode {
+            DriveMode::Torque => torque,
+            DriveMode::Slip => dl - mcon,
+        };
+        p_hub + t_rim * omega
+    }
+
+    fn compute_outputs(&mut self) -> Result<()> {
+        let t0 = Instant::now();
+        let rim = self.model.rim_dof;
+        let st = &self.state;
+        let theta = st.u[rim];
+        let omega = st.v[rim];
+        let out = &mut self.out;
+        out.field.clear();
+        let (hx, hy) = self.grid.half_extent();
+        let mut fsum = [0.0; 3];
+        let mut msum = [0.0; 3];
+        let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        let mut nsum = 0.0;
+        let mut asum = 0.0;
+        let mut peak = 0.0f64;
+        let mut mrr = 0.0;
+        let centre = [st.x_w, 0.0, st.hub_z];
+        for p in &self.points {
+            let fp = [-p.f[0], -p.f[1], -p.f[2]];
+            let xr = p.tip.x - st.x_w;
+            if !out.field.spread(xr, p.tip.y, p.z - st.road_height, fp) {
+                return Err(TireError::GridTooSmall {
+                    x: xr,
+                    y: p.tip.y,
+                    half_x: hx,
+                    half_y: hy,
+                });
+            }
+            let r = [p.tip.x - centre[0], p.tip.y - centre[1], p.z - centre[2]];
+            for c in 0..3 {
+                fsum[c] += fp[c];
+            }
+            msum[0] += r[1] * fp[2] - r[2] * fp[1];
+            msum[1] += r[2] * fp[0] - r[0] * fp[2];
+            msum[2] += r[0] * fp[1] - r[1] * fp[0];
+            let tp = &self.model.tread[p.k as usize];
+            let nk = p.f[2];
+            if nk > 0.0 {
+                xmin = xmin.min(p.tip.x);
+                xmax = xmax.max(p.tip.x);
+                ymin = ymin.min(p.tip.y);
+                ymax = ymax.max(p.tip.y);
+                nsum += nk;
+                asum += tp.area;
+                peak = peak.max(nk / tp.area);
+                mrr += xr * nk;
+            }
+        }
+        let n_pts = self.points.len();
+        if n_pts > 0 && nsum > 0.0 {
+            let ds_sub = self.params.radius * self.model.dphi / self.model.n_sub as f64;
+            let w_col = (self.params.tread_width
+                - (self.params.ribs as f64 - 1.0) * self.params.groove_width)
+                / (self.params.ribs * self.params.tread_cols_per_rib) as f64;
+            out.patch_length = xmax - xmin + ds_sub;
+            out.patch_width = ymax - ymin + w_col;
+            out.mean_pressure = nsum / asum;
+        } else {
+            out.patch_length = 0.0;
+            out.patch_width = 0.0;
+            out.mean_pressure = 0.0;
+        }
+        out.peak_pressure = peak;
+        out.rolling_resistance_moment = mrr;
+        out.contact_force = fsum;
+        out.contact_moment = msum;
+        out.contact_points = n_pts;
+        // hub force through the foundations (sidewall + air) onto the rim
+        let mut fr = [0.0; 3];
+        let mut my = 0.0;
+        for (a, x) in self.model.xref.iter().enumerate() {
+            let phi = (a / self.model.nw) as f64 * self.model.dphi;
+            let er = crate::model::e_r(phi);
+            let et = crate::model::e_t(phi);
+            let u = &st.u[3 * a..3 * a + 3];
+            let ud = &st.v[3 * a..3 * a + 3];
+            let k = self.model.kfound[a];
+            let cd = self.model.cfound[a];
+            let ur = u[0] * er[0] + u[2] * er[2];
+            let ut = u[0] * et[0] + u[2] * et[2];
+            let vr = ud[0] * er[0] + ud[2] * er[2];
+            let vt = ud[0] * et[0] + ud[2] * et[2];
+            let fr_ = k[0] * ur + cd[0] * vr;
+            let ft_ = k[1] * ut + cd[1] * vt;
+            let f = [
+                fr_ * er[0] + ft_ * et[0],
+                k[2] * u[1] + cd[2] * ud[1],
+                fr_ * er[2] + ft_ * et[2],
+            ];
+            for c in 0..3 {
+                fr[c] += f[c];
+            }
+            my += x[2] * f[0] - x[0] * f[2];
+        }
+        let fg = rot(theta, fr);
+        out.hub_fx = fg[0];
+        out.hub_fy = fg[1];
+        out.hub_fz = fg[2];
+        out.hub_my = my;
+        out.x_w = st.x_w;
+        out.omega = omega;
+        let rw = self.params.effective_rolling_radius();
+        out.slip = if st.speed > 0.0 {
+            let vr = omega * rw;
+            if vr <= st.speed {
+                (vr - st.speed) / st.speed
+            } else {
+                (vr - st.speed) / vr
+            }
+        } else {
+            0.0
+        };
+        let all_finite = out.hub_fx.is_finite()
+            && out.hub_fz.is_finite()
+            && out.hub_my.is_finite()
+            && fsum.iter().all(|v| v.is_finite());
+        if !all_finite {
+            return Err(TireError::Diverged {
+                stage: "outputs",
+                time: st.time,
+                what: "non-finite forces".into(),
+            });
+        }
+        if self.state.energy0 > 0.0 {
+            let e = self.energy();
+            let st = &self.state;
+            self.out.energy = e;
+            self.out.energy_error = (e - st.energy0 - st.work_in + st.dissipated) / st.energy0;
+        }
+        self.counters.t_mapping += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+}
+
+/// Frame forces of the rotating rim frame on the belt (added to `f`); returns the
+/// nonlinear part of the rim-row generalised force. Per node (mass m, r = X + u):
+/// f = −m[2Ω e_y × u̇ + Ω² e_y × (e_y × r) + Ω̇ e_y × u + Qᵀa_hub]; the linear Euler
+/// term m Ω̇ e_y × X is in the mass matrix.
+#[allow(clippy::too_many_arguments)]
+fn inertia_forces(
+    model: &Model,
+    x: &[f64],
+    vel: &[f64],
+    acc: &[f64],
+    omega: f64,
+    omega_dot: f64,
+    ah: [f64; 3],
+    f: &mut [f64],
+) -> f64 {
+    let w2 = omega * omega;
+    let mut trim = 0.0;
+    for (a, xr) in model.xref.iter().enumerate() {
+        let m = model.mass[a];
+        let i = 3 * a;
+        let u = [x[i], x[i + 1], x[i + 2]];
+        let ud = [vel[i], vel[i + 1], vel[i + 2]];
+        let ua = [acc[i], acc[i + 1], acc[i + 2]];
+        let r = [xr[0] + u[0], xr[1] + u[1], xr[2] + u[2]];
+        f[i] -= m * (2.0 * omega * ud[2] - w2 * r[0] + omega_dot * u[2] + ah[0]);
+        f[i + 1] -= m * ah[1];
+        f[i + 2] -= m * (-2.0 * omega * ud[0] - w2 * r[2] - omega_dot * u[0] + ah[2]);
+        // rim row: −m[(e_y×u)·ü + Ω̇(2X⊥·u⊥ + |u⊥|²) + 2Ω r⊥·u̇⊥ + (e_y×r)·a_h]
+        let eyu = u[2] * ua[0] - u[0] * ua[2];
+        let xu = 2.0 * (xr[0] * u[0] + xr[2] * u[2]) + u[0] * u[0] + u[2] * u[2];
+        let ru = r[0] * ud[0] + r[2] * ud[2];
+        let rah = r[2] * ah[0] - r[0] * ah[2];
+        trim -= m * (eyu + omega_dot * xu + 2.0 * omega * ru + rah);
+    }
+    trim
+}
+
+/// Contact search over the angular window and brush forces. Adds generalised forces
+/// to `f` (belt DOFs and the rim row), fills `points` with the trial tip states, and
+/// optionally adds the stick tangent to `tangent`. Returns the number of tread points
+/// evaluated.
+#[allow(clippy::too_many_arguments)]
+fn eval_contact(
+    model: &Model,
+    p: &Params,
+    u: &[f64],
+    hub: Hub,
+    road: &Road,
+    tips: &[Tip],
+    points: &mut Vec<ContactPoint>,
+    f: &mut [f64],
+    mut tangent: Option<&mut Envelope>,
+) -> Result<usize> {
+    points.clear();
+    let nc = model.nc as isize;
+    let dphi = model.dphi;
+    let theta = hub.theta;
+    let w = p.contact_window;
+    let i_lo = ((-w - theta) / dphi).ceil() as isize;
+    let i_hi = ((w - theta) / dphi).floor() as isize;
+    let (s, c) = theta.sin_cos();
+    let kn = p.tread_normal_stiffness;
+    let ks = p.tread_shear_stiffness;
+    let rim_z = hub.z - p.rim_radius;
+    let nsub = model.n_sub;
+    let ncols = model.n_cols;
+    let rim = model.rim_dof;
+    let mut evaluated = 0usize;
+    for e in (i_lo - 1)..=i_hi {
+        let st = e.rem_euclid(nc) as usize;
+        let edge = e == i_lo - 1 || e == i_hi;
+        for sub in 0..nsub {
+            for col in 0..ncols {
+                let k = (st * nsub + sub) * ncols + col;
+                let tp = &model.tread[k];
+                evaluated += 1;
+                // base displacement
+                let mut ub = [0.0; 3];
+                for q in 0..8 {
+                    let nd = 3 * tp.nodes[q] as usize;
+                    let wq = tp.weights[q];
+                    ub[0] += wq * u[nd];
+                    ub[1] += wq * u[nd + 1];
+                    ub[2] += wq * u[nd + 2];
+                }
+                let t0 = [
+                    tp.tip_ref[0] + ub[0],
+                    tp.tip_ref[1] + ub[1],
+                    tp.tip_ref[2] + ub[2],
+                ];
+                let p0 = [
+                    hub.x_w + c * t0[0] + s * t0[2],
+                    t0[1],
+                    hub.z - s * t0[0] + c * t0[2],
+                ];
+                let nrm = [
+                    c * tp.normal[0] + s * tp.normal[2],
+                    tp.normal[1],
+                    -s * tp.normal[0] + c * tp.normal[2],
+                ];
+                let old = tips[k];
+                let (tx, ty) = if old.active {
+                    (old.x, old.y)
+                } else {
+                    (p0[0], p0[1])
+                };
+                let zr = road.height(tx, ty);
+                if zr > rim_z {
+                    return Err(TireError::RoadPenetratesRim {
+                        road_z: zr,
+                        rim_z,
+                        x: tx - hub.x_w,
+                    });
+                }
+                let g = zr - p0[2];
+                if !old.active && g <= 0.0 {
+                    continue;
+                }
+                let area = tp.area;
+                let mut d = [tx - p0[0], ty - p0[1], g];
+                let force = |d: &[f64; 3]| -> [f64; 3] {
+                    let nd = nrm[0] * d[0] + nrm[1] * d[1] + nrm[2] * d[2];
+                    [
+                        area * (ks * d[0] + (kn - ks) * nd * nrm[0]),
+                        area * (ks * d[1] + (kn - ks) * nd * nrm[1]),
+                        area * (ks * d[2] + (kn - ks) * nd * nrm[2]),
+                    ]
+                };
+                let mut fk = force(&d);
+                if fk[2] <= 0.0 {
+                    continue; // released
+                }
+                if edge {
+                    return Err(TireError::ContactWindowTooSmall { window: w });
+                }
+                let e_trial = 0.5 * (fk[0] * d[0] + fk[1] * d[1] + fk[2] * d[2]);
+                let mut tip = Tip {
+                    active: true,
+                    x: tx,
+                    y: ty,
+                };
+                let fh = (fk[0] * fk[0] + fk[1] * fk[1]).sqrt();
+                let fmax = p.mu * fk[2];
+                if fh > fmax {
+                    // return mapping: slide the tip horizontally until |F_h| = μ N
+                    let eh = [fk[0] / fh, fk[1] / fh];
+                    let khh = [
+                        [
+                            area * (ks + (kn - ks) * nrm[0] * nrm[0]),
+                            area * (kn - ks) * nrm[0] * nrm[1],
+                        ],
+                        [
+                            area * (kn - ks) * nrm[1] * nrm[0],
+                            area * (ks + (kn - ks) * nrm[1] * nrm[1]),
+                        ],
+                    ];
+                    let det = khh[0][0] * khh[1][1] - khh[0][1] * khh[1][0];
+                    let d0 = d;
+                    let f0 = fk;
+                    let mut delta = [0.0, 0.0];
+                    for _ in 0..4 {
+                        let ntr = force(&[d0[0] + delta[0], d0[1] + delta[1], d0[2]])[2].max(0.0);
+                        let target = [p.mu * ntr * eh[0] - f0[0], p.mu * ntr * eh[1] - f0[1]];
+                        delta = [
+                            (khh[1][1] * target[0] - khh[0][1] * target[1]) / det,
+                            (-khh[1][0] * target[0] + khh[0][0] * target[1]) / det,
+                        ];
+                    }
+                    d = [d0[0] + delta[0], d0[1] + delta[1], d0[2]];
+                    tip.x = tx + delta[0];
+                    tip.y = ty + delta[1];
+                    if road.has_field {
+                        d[2] = road.height(tip.x, tip.y) - p0[2];
+                    }
+                    fk = force(&d);
+                }
+                let e_new = 0.5 * (fk[0] * d[0] + fk[1] * d[1] + fk[2] * d[2]);
+                let zt = if road.has_field {
+                    road.height(tip.x, tip.y)
+                } else {
+                    zr
+                };
+                points.push(ContactPoint {
+                    k: k as u32,
+                    tip,
+                    f: fk,
+                    z: zt,
+                    e_new,
+                    e_diss: (e_trial - e_new).max(0.0),
+                });
+                // generalised forces: node a gets W_a Qᵀ F; rim row Σ W_a (e_y × r_a)·QᵀF
+                let fr = [c * fk[0] - s * fk[2], fk[1], s * fk[0] + c * fk[2]];
+                let mut qtheta = 0.0;
+                for q in 0..8 {
+                    let a = tp.nodes[q] as usize;
+                    let nd = 3 * a;
+                    let wq = tp.weights[q];
+                    f[nd] += wq * fr[0];
+                    f[nd + 1] += wq * fr[1];
+                    f[nd + 2] += wq * fr[2];
+                    let xr = model.xref[a];
+                    let r = [xr[0] + u[nd], xr[2] + u[nd + 2]];
+                    qtheta += wq * (r[1] * fr[0] - r[0] * fr[2]);
+                }
+                f[rim] += qtheta;
+                if let Some(kt) = tangent.as_deref_mut() {
+                    // stick tangent A(c_s I + (c_n − c_s) n nᵀ) in the rim frame
+                    let nr = tp.normal;
+                    let mut kk = [[0.0; 3]; 3];
+                    for r in 0..3 {
+                        for q in 0..3 {
+                            let id = if r == q { 1.0 } else { 0.0 };
+                            kk[r][q] = area * (ks * id + (kn - ks) * nr[r] * nr[q]);
+                        }
+                    }
+                    for qa in 0..8 {
+                        let a = tp.nodes[qa] as usize;
+                        let wa = tp.weights[qa];
+                        for qb in 0..8 {
+                            let b = tp.nodes[qb] as usize;
+                            if b > a {
+                                continue;
+                            }
+                            let wb = tp.weights[qb];
+                            let ww = wa * wb;
+                            for r in 0..3 {
+                                for q in 0..3 {
+                                    let (i, j) = (3 * a + r, 3 * b + q);
+                                    if a == b && j > i {
+                                        continue;
+                                    }
+                                    kt.add(i, j, ww * kk[r][q]);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(evaluated)
+}
