@@ -481,14 +481,30 @@ impl Master {
     /// Sets inputs of unit `u` from `self.poly` for a step of size `h`; `order` is the
     /// highest derivative order in use this step.
     fn set_inputs(&mut self, u: usize, h: f64, order: usize) -> Result<()> {
-        let interp = self.sys.units[u].can_interpolate_inputs();
+        self.set_inputs_at(u, h, order, None)
+    }
+
+    /// After a step of a unit that holds inputs constant: set inputs to the polynomial's
+    /// value at the step end, so direct-feedthrough outputs read now are consistent.
+    fn set_inputs_end(&mut self, u: usize, h: f64, order: usize) -> Result<()> {
+        if order == 0 || self.sys.units[u].can_interpolate_inputs() || self.inputs_of[u].is_empty()
+        {
+            return Ok(());
+        }
+        self.set_inputs_at(u, h, order, Some(h))
+    }
+
+    fn set_inputs_at(&mut self, u: usize, h: f64, order: usize, at: Option<f64>) -> Result<()> {
+        let interp = at.is_none() && self.sys.units[u].can_interpolate_inputs();
         for k in 0..self.inputs_of[u].len() {
             let ci = self.inputs_of[u][k];
             let c = &self.sys.connections[ci];
             let (fa, of) = (c.factor, c.offset);
             let p = &self.poly[c.signal];
             self.scratch.clear();
-            if interp || order == 0 {
+            if let Some(sv) = at {
+                self.scratch.extend(p.iter().map(|q| fa * eval(q, sv) + of));
+            } else if interp || order == 0 {
                 self.scratch.extend(p.iter().map(|q| fa * q[0] + of));
             } else {
                 self.scratch
@@ -566,6 +582,7 @@ impl Master {
                         StepOutcome::Done => {}
                         other => return Ok(other),
                     }
+                    self.set_inputs_end(u, h, order)?;
                 }
                 self.read_all()?;
             }
@@ -590,6 +607,7 @@ impl Master {
                         StepOutcome::Done => {}
                         other => return Ok(other),
                     }
+                    self.set_inputs_end(u, h, order)?;
                     self.read_unit_signals(u)?;
                     updated[u] = true;
                 }
@@ -687,6 +705,7 @@ impl Master {
                     StepOutcome::Done => {}
                     other => return Ok((other, k + 1)),
                 }
+                self.set_inputs_end(u, h, order)?;
                 if self.set.algorithm == Algorithm::GaussSeidel {
                     self.read_unit_signals(u)?;
                 }

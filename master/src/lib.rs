@@ -10,7 +10,11 @@ pub mod archive;
 pub mod coupling;
 pub mod error;
 pub mod ffi;
+pub mod fixture;
+pub mod fmu;
 pub mod md;
+pub mod results;
+pub mod ssp;
 pub mod unit;
 pub mod xml;
 

@@ -145,6 +145,8 @@ pub struct ModelDescription {
     pub can_serialize_state: bool,
     /// `canHandleVariableCommunicationStepSize`.
     pub can_handle_variable_step: bool,
+    /// FMI 2 `canInterpolateInputs` (inputs given with derivatives).
+    pub can_interpolate_inputs: bool,
     /// Variables in document order.
     pub variables: Vec<Variable>,
     /// Unit definitions.
@@ -295,6 +297,8 @@ impl ModelDescription {
         let can_serialize_state = parse_bool(file, cs, k_ser)?;
         let can_handle_variable_step =
             parse_bool(file, cs, "canHandleVariableCommunicationStepSize")?;
+        let can_interpolate_inputs =
+            version == FmiVersion::V2 && parse_bool(file, cs, "canInterpolateInputs")?;
 
         let units = match root.child("UnitDefinitions") {
             Some(d) => parse_units(file, d)?,
@@ -385,6 +389,7 @@ impl ModelDescription {
             can_get_set_state,
             can_serialize_state,
             can_handle_variable_step,
+            can_interpolate_inputs,
             variables,
             units,
             default_experiment,
