@@ -192,3 +192,34 @@ fn ssv_file_and_linear_transformation_are_applied() {
     // and mass1 got k and x0 from the .ssv file
     assert_eq!(obs.v[0][col(&names, "mass1.x")][0], 1.0);
 }
+
+#[test]
+fn connector_units_are_converted() {
+    let d = scene_dir(FmiVersion::V2, false, |_| {});
+    let p = d.path().join("SystemStructure.ssd");
+    let ssd = std::fs::read_to_string(&p).unwrap();
+    let ssd = ssd
+        .replacen(
+            "<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version=\"1.0\" name=\"m2\">",
+            "<ssd:Connectors><ssd:Connector name=\"x_in\" kind=\"input\"><ssc:Real unit=\"mm\"/></ssd:Connector><ssd:Connector name=\"Fc\" kind=\"output\"><ssc:Real unit=\"N\"/></ssd:Connector></ssd:Connectors>\n<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version=\"1.0\" name=\"m2\">",
+            1,
+        )
+        .replace(
+            "<ssd:DefaultExperiment",
+            "<ssd:Units><ssc:Unit name=\"mm\"><ssc:BaseUnit m=\"1\" factor=\"0.001\"/></ssc:Unit><ssc:Unit name=\"m\"><ssc:BaseUnit m=\"1\"/></ssc:Unit></ssd:Units>\n  <ssd:DefaultExperiment",
+        );
+    std::fs::write(&p, ssd).unwrap();
+    let mut s = Scene::load(d.path()).unwrap();
+    let plan = s.check().unwrap();
+    let c = plan
+        .connections
+        .iter()
+        .find(|c| c.from_name == "x")
+        .unwrap();
+    assert!(
+        (c.factor - 1000.0).abs() < 1e-9 && c.offset == 0.0,
+        "factor {} offset {}",
+        c.factor,
+        c.offset
+    );
+}
