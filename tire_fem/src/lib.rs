@@ -29,4 +29,4 @@ pub mod tire;
 pub use error::{Result, TireError};
 pub use grid::{ContactField, ContactGrid};
 pub use params::Params;
-pub use tire::{Counters, DriveMode, Inputs, Outputs, State, Tip, Tire};
+pub use tire::{ContactPointInfo, Counters, DriveMode, Inputs, Outputs, State, Tip, Tire};

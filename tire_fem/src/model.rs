@@ -543,6 +543,107 @@ impl Model {
     }
 }
 
+impl Model {
+    /// Laterally uniform in-plane Fourier mode n projected on the mesh:
+    /// w = cos nφ (radial), v = sin nφ (tangential) on every row. Returns the 2×2
+    /// stiffness and mass Galerkin matrices (rim held fixed). By the rotational and
+    /// reflection symmetry of the ring these two vectors span an invariant subspace,
+    /// so the 2×2 eigenvalues are exact eigenvalues of the full mesh.
+    pub fn fourier_matrices(&self, n: usize) -> ([[f64; 2]; 2], [[f64; 2]; 2]) {
+        let mut basis = [vec![0.0; self.ndof], vec![0.0; self.ndof]];
+        for i in 0..self.nc {
+            let phi = i as f64 * self.dphi;
+            let er = e_r(phi);
+            let et = e_t(phi);
+            let (s, c) = (n as f64 * phi).sin_cos();
+            for j in 0..self.nw {
+                let a = i * self.nw + j;
+                for comp in [0usize, 2] {
+                    basis[0][3 * a + comp] = c * er[comp];
+                    basis[1][3 * a + comp] = if n == 0 { et[comp] } else { s * et[comp] };
+                }
+            }
+        }
+        let mut y = vec![0.0; self.ndof];
+        let mut k = [[0.0; 2]; 2];
+        let mut m = [[0.0; 2]; 2];
+        for q in 0..2 {
+            self.k.mul_vec(&basis[q], &mut y);
+            for r in 0..2 {
+                k[r][q] = basis[r].iter().zip(&y).map(|(a, b)| a * b).sum();
+            }
+            for r in 0..2 {
+                m[r][q] = (0..self.ndof - 1)
+                    .map(|i| basis[r][i] * basis[q][i] * self.mass[i / 3])
+                    .sum();
+            }
+        }
+        (k, m)
+    }
+
+    /// Natural frequencies ω [rad/s] of the laterally uniform in-plane modes of order n
+    /// (flexural branch first), rim fixed, no rotation. For n = 0 the two entries are
+    /// the breathing and the rigid-rotation mode.
+    pub fn ring_frequencies(&self, n: usize) -> [f64; 2] {
+        let (k, m) = self.fourier_matrices(n);
+        if n == 0 {
+            return [(k[0][0] / m[0][0]).sqrt(), (k[1][1] / m[1][1]).sqrt()];
+        }
+        // generalised 2×2 eigenproblem det(K − λM) = 0
+        let a = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let b = -(k[0][0] * m[1][1] + k[1][1] * m[0][0] - k[0][1] * m[1][0] - k[1][0] * m[0][1]);
+        let c = k[0][0] * k[1][1] - k[0][1] * k[1][0];
+        let disc = (b * b - 4.0 * a * c).max(0.0).sqrt();
+        let l1 = (-b - disc) / (2.0 * a);
+        let l2 = (-b + disc) / (2.0 * a);
+        [l1.max(0.0).sqrt(), l2.max(0.0).sqrt()]
+    }
+
+    /// Standing-wave critical speed of the rolling belt [m/s] and the mode order n at
+    /// which it occurs. A deformation pattern fixed in space, w = W cos(nφ + nΩt),
+    /// v = V sin(nφ + nΩt), solves the rotating-frame equations of this model
+    /// (centrifugal softening −mΩ²u, Coriolis 2mΩ e_y × u̇, no centrifugal hoop
+    /// stiffening) when det(K_n − Ω² m [[1 + n², 2n], [2n, 1 + n²]]) = 0; the
+    /// critical speed is v = R_b·min_n Ω. For a thin ring this tends to the classical
+    /// v_cr² = (T₀ + 2√(EI k_r))/ρA.
+    pub fn critical_speed(&self) -> (f64, usize) {
+        self.critical_speed_upto(self.nc / 2 - 1)
+    }
+
+    /// [`Model::critical_speed`] restricted to mode orders 2 ≤ n ≤ `n_max`.
+    pub fn critical_speed_upto(&self, n_max: usize) -> (f64, usize) {
+        let mut best = (f64::INFINITY, 0);
+        for n in 2..=n_max.min(self.nc / 2 - 1) {
+            let (k, mm) = self.fourier_matrices(n);
+            let m = 0.5 * (mm[0][0] + mm[1][1]);
+            let nf = n as f64;
+            let b = [[1.0 + nf * nf, 2.0 * nf], [2.0 * nf, 1.0 + nf * nf]];
+            // det(K − λ m B) = 0, smallest positive λ = Ω²
+            let a2 = m * m * (b[0][0] * b[1][1] - b[0][1] * b[1][0]);
+            let a1 = -m
+                * (k[0][0] * b[1][1] + k[1][1] * b[0][0] - k[0][1] * b[1][0] - k[1][0] * b[0][1]);
+            let a0 = k[0][0] * k[1][1] - k[0][1] * k[1][0];
+            let disc = a1 * a1 - 4.0 * a2 * a0;
+            if disc < 0.0 {
+                continue;
+            }
+            let r = [
+                (-a1 - disc.sqrt()) / (2.0 * a2),
+                (-a1 + disc.sqrt()) / (2.0 * a2),
+            ];
+            for lam in r {
+                if lam > 0.0 {
+                    let v = self.rb * lam.sqrt();
+                    if v < best.0 {
+                        best = (v, n);
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
 /// Catmull–Rom weights for stations (i−1, i, i+1, i+2) at t ∈ [0, 1]; reproduces
 /// quadratics (so a flattened belt stays flat between nodes).
 pub fn catmull_rom(t: f64) -> [f64; 4] {

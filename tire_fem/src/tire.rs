@@ -211,6 +211,24 @@ struct ContactPoint {
     z: f64,
     e_new: f64,
     e_diss: f64,
+    sliding: bool,
+}
+
+/// A tread point in contact (for diagnostics and tests).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactPointInfo {
+    /// Tread point index.
+    pub index: usize,
+    /// Tread column (0 = leftmost, y < 0).
+    pub column: usize,
+    /// Tip position on the road (pavement frame) [m].
+    pub position: [f64; 3],
+    /// Force of the road on the tire [N].
+    pub force: [f64; 3],
+    /// Contact area of the point [m²].
+    pub area: f64,
+    /// `true` if the tip slides (|F_h| = μN).
+    pub sliding: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -427,6 +445,43 @@ impl Tire {
     /// Stage counters and timers.
     pub fn counters(&self) -> &Counters {
         &self.counters
+    }
+
+    /// Tread points in contact after the last step.
+    pub fn contact_points(&self) -> impl Iterator<Item = ContactPointInfo> + '_ {
+        let ncols = self.model.n_cols;
+        self.points.iter().map(move |p| ContactPointInfo {
+            index: p.k as usize,
+            column: p.k as usize % ncols,
+            position: [p.tip.x, p.tip.y, p.z],
+            force: p.f,
+            area: self.model.tread[p.k as usize].area,
+            sliding: p.sliding,
+        })
+    }
+
+    /// Σ m a of the belt nodes in the ground frame at the committed state [N], relative
+    /// to the hub (add M_belt·a_hub for an accelerating hub). This is the inertial
+    /// difference between the contact force and the hub force when rolling:
+    /// F_hub = −F_grid − Σ m a.
+    pub fn belt_inertial_force(&self) -> [f64; 3] {
+        let rim = self.model.rim_dof;
+        let st = &self.state;
+        let theta = st.u[rim];
+        let omega = st.v[rim];
+        let omega_dot = st.a[rim];
+        let mut ma = [0.0; 3];
+        for (a, x) in self.model.xref.iter().enumerate() {
+            let m = self.model.mass[a];
+            let u = &st.u[3 * a..3 * a + 3];
+            let ud = &st.v[3 * a..3 * a + 3];
+            let ua = &st.a[3 * a..3 * a + 3];
+            let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
+            ma[0] += m * (ua[0] + 2.0 * omega * ud[2] - omega * omega * r[0] + omega_dot * r[2]);
+            ma[1] += m * ua[1];
+            ma[2] += m * (ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0]);
+        }
+        rot(theta, ma)
     }
 
     /// Restores a saved state (rollback) and recomputes the outputs from it.
@@ -1478,6 +1533,7 @@ fn eval_contact(
                     z: zt,
                     e_new,
                     e_diss: (e_trial - e_new).max(0.0),
+                    sliding: fh > fmax,
                 });
                 // generalised forces: node a gets W_a Qᵀ F; rim row Σ W_a (e_y × r_a)·QᵀF
                 let fr = [c * fk[0] - s * fk[2], fk[1], s * fk[0] + c * fk[2]];
