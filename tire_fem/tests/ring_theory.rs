@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Belt vs ring-on-elastic-foundation theory, implemented here independently of the
 //! model code from the continuum energy of a Love ring (radius R, per whole width b):
 //! U = ½∮[(EA/R)(v′ + w)² + (EI/R³)(v′ − w″)² + p b (w′² − w²) + k_r R w² + k_t R v²] dφ,
