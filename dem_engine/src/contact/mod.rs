@@ -1,0 +1,100 @@
+//! Contact laws, composed from small traits as in LAMMPS `pair granular`:
+//! a [`NormalLaw`] (elastic normal force), a [`DampingLaw`] (normal/tangential dashpot
+//! coefficient), a [`TangentialLaw`] (tangential spring + Coulomb cap). [`Granular`] composes
+//! the three into a [`ContactModel`]. [`Burgers`] is a complete viscoelastic
+//! [`ContactModel`] of its own; bonds ([`crate::bond`]) act in parallel with any model.
+//!
+//! Sign conventions used everywhere: `n` is the unit vector from particle i to particle j
+//! (for a wall: from the particle *into* the wall), overlap `δ = R_i + R_j − |x_j − x_i| > 0`
+//! in contact, `v_n = (v_rel · n)` with `v_rel` the velocity of j's contact point relative
+//! to i's (negative when approaching, so `δ̇ = −v_n`), `v_t` its tangential part. A
+//! [`PairForce`] holds the normal force magnitude `f_n` (compression positive) and the
+//! tangential force `f_t` acting on i. The force on i is `−f_n n + f_t`, on j the opposite.
+
+mod burgers;
+mod granular;
+
+pub use burgers::{Burgers, BurgersElement, BurgersState};
+pub use granular::{
+    Frictionless, Granular, Hertz, HertzMindlin, Hooke, LinearSpringDashpot, Mindlin, NoDamping,
+    Restitution, TangentialSpring,
+};
+
+use nalgebra::Vector3;
+use serde::{Serialize, de::DeserializeOwned};
+
+/// Geometry and kinematics of one contact, computed by the engine.
+#[derive(Debug, Clone, Copy)]
+pub struct PairGeom {
+    /// unit normal from i to j (for walls: from the sphere into the wall)
+    pub normal: Vector3<f64>,
+    /// overlap δ (m), positive in contact
+    pub overlap: f64,
+    /// effective radius R* = R_i R_j / (R_i + R_j) (m); R_i for a wall
+    pub r_eff: f64,
+    /// effective mass m* = m_i m_j / (m_i + m_j) (kg); m_i for a wall or a fixed partner
+    pub m_eff: f64,
+    /// contact length L = R_i + R_j (m); 2 R_i for a wall (used by Burgers' E·L conversion)
+    pub length: f64,
+    /// normal relative velocity v_rel·n (m/s), negative when approaching
+    pub vn: f64,
+    /// tangential relative velocity at the contact point (m/s)
+    pub vt: Vector3<f64>,
+}
+
+/// Force of one contact: normal magnitude (compression positive) and tangential force on i.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairForce {
+    /// normal force (N), positive = repulsive
+    pub fn_: f64,
+    /// tangential force on particle i (N)
+    pub ft: Vector3<f64>,
+}
+
+/// Per-contact history that the engine preserves across neighbour-list rebuilds and
+/// particle reorderings and resets when the contact opens.
+pub trait History:
+    Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + Serialize + DeserializeOwned + 'static
+{
+    /// Rotate vector-valued state onto the current tangent plane (called before use).
+    fn project(&mut self, n: &Vector3<f64>);
+}
+
+impl History for Vector3<f64> {
+    #[inline]
+    fn project(&mut self, n: &Vector3<f64>) {
+        // remove the normal component and keep the magnitude (LIGGGHTS/LAMMPS convention)
+        let m2 = self.norm_squared();
+        if m2 == 0.0 {
+            return;
+        }
+        *self -= *n * n.dot(self);
+        let p2 = self.norm_squared();
+        if p2 > 0.0 {
+            *self *= (m2 / p2).sqrt();
+        }
+    }
+}
+
+/// A complete contact law used by the engine for sphere–sphere and sphere–wall contacts.
+pub trait ContactModel: Send + Sync + std::fmt::Debug + Clone {
+    /// Contact history type (tangential spring, internal viscoelastic state, ...).
+    type History: History;
+
+    /// Force of a closed contact (overlap > 0). `h` is the history (already projected on
+    /// the tangent plane by the engine); `dt` the time step (s).
+    fn force(&self, g: &PairGeom, h: &mut Self::History, dt: f64) -> PairForce;
+
+    /// Stored elastic energy of the contact (J); used by energy diagnostics.
+    fn elastic_energy(&self, g: &PairGeom, h: &Self::History) -> f64;
+
+    /// Critical time step (s) of a particle of radius `r` (m) and mass `m` (kg) in contact
+    /// with an identical particle: the Rayleigh time for Hertzian laws, `sqrt(m / k)` for
+    /// laws with a constant stiffness k.
+    fn critical_dt(&self, r: f64, m: f64) -> f64;
+
+    /// Largest time step accepted, as a multiple of [`ContactModel::critical_dt`].
+    fn dt_limit_factor(&self) -> f64 {
+        1.0
+    }
+}

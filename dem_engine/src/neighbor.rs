@@ -1,0 +1,438 @@
+//! Cell lists with a Verlet skin, half neighbour lists (CSR) and history transfer.
+//!
+//! A pair (i, j) is stored once, in the row of the particle with the *smaller permanent id*,
+//! so the orientation of a pair (and of its vector history) never changes across rebuilds
+//! and reorderings. The list holds every pair closer than `R_i + R_j + skin`; it is rebuilt
+//! when the largest particle displacement since the last build plus the largest wall
+//! displacement exceeds `skin / 2`. At every rebuild the particles are sorted by cell index
+//! (Morton order of the cells) so that neighbours are close in memory.
+
+use crate::contact::History;
+use crate::particles::{NO_BODY, Particles};
+use crate::wall::Wall;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Periodic box description (only the periodic axes use `lo`/`hi`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct Domain {
+    /// lower corner (m)
+    pub lo: Vector3<f64>,
+    /// upper corner (m)
+    pub hi: Vector3<f64>,
+    /// periodic flag per axis
+    pub periodic: [bool; 3],
+}
+
+impl Domain {
+    /// Minimum-image correction of a separation vector.
+    #[inline]
+    pub fn min_image(&self, d: &mut Vector3<f64>) {
+        for k in 0..3 {
+            if self.periodic[k] {
+                let l = self.hi[k] - self.lo[k];
+                d[k] -= l * (d[k] / l).round();
+            }
+        }
+    }
+    /// True if any axis is periodic.
+    #[inline]
+    pub fn any_periodic(&self) -> bool {
+        self.periodic.iter().any(|&p| p)
+    }
+    /// Wrap a position into the box along periodic axes.
+    #[inline]
+    pub fn wrap(&self, x: &mut Vector3<f64>) {
+        for k in 0..3 {
+            if self.periodic[k] {
+                let l = self.hi[k] - self.lo[k];
+                let s = ((x[k] - self.lo[k]) / l).floor();
+                x[k] -= s * l;
+            }
+        }
+    }
+}
+
+/// One sphere–wall pair of the wall neighbour list.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct WallPair<H> {
+    /// local particle index
+    pub p: u32,
+    /// wall index
+    pub w: u32,
+    /// contact history
+    pub h: H,
+}
+
+/// A slice of the work given to one thread: rows `[row0, row1)` and wall pairs `[w0, w1)`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+pub struct Chunk {
+    /// first row
+    pub row0: usize,
+    /// one past the last row
+    pub row1: usize,
+    /// first wall pair
+    pub w0: usize,
+    /// one past the last wall pair
+    pub w1: usize,
+}
+
+/// Half neighbour list with per-pair history (part of the saved state).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(bound(
+    serialize = "H: Serialize",
+    deserialize = "H: serde::de::DeserializeOwned"
+))]
+pub struct NeighborList<H> {
+    /// CSR row starts (len n+1)
+    pub row_start: Vec<u32>,
+    /// partner local indices
+    pub partner: Vec<u32>,
+    /// per-pair contact history
+    pub hist: Vec<H>,
+    /// sphere–wall pairs with history, sorted by particle
+    pub walls: Vec<WallPair<H>>,
+    /// positions at the last build
+    pub x_ref: Vec<Vector3<f64>>,
+    /// wall points at the last build
+    pub wall_ref: Vec<Vector3<f64>>,
+    /// skin used (m)
+    pub skin: f64,
+    /// true once built for the current particle set
+    pub valid: bool,
+    /// thread chunks
+    pub chunks: Vec<Chunk>,
+}
+
+impl<H> Default for NeighborList<H> {
+    fn default() -> Self {
+        Self {
+            row_start: vec![0],
+            partner: Vec::new(),
+            hist: Vec::new(),
+            walls: Vec::new(),
+            x_ref: Vec::new(),
+            wall_ref: Vec::new(),
+            skin: 0.0,
+            valid: false,
+            chunks: Vec::new(),
+        }
+    }
+}
+
+/// Reusable buffers of the builder.
+#[derive(Debug, Default)]
+pub struct BuildScratch<H> {
+    cell: Vec<u32>,
+    rank: Vec<u32>,
+    count: Vec<u32>,
+    start: Vec<u32>,
+    order: Vec<u32>,
+    cell_members: Vec<u32>,
+    old_row_start: Vec<u32>,
+    old_partner: Vec<u32>,
+    old_hist: Vec<H>,
+    old_walls: Vec<WallPair<H>>,
+    old_gid: Vec<u32>,
+    old_local_of: Vec<u32>,
+    tmp_v: Vec<Vector3<f64>>,
+    tmp_s: Vec<f64>,
+    tmp_u: Vec<u32>,
+}
+
+/// Rebuild the neighbour lists; reorders `p` along the cells if `reorder`.
+#[allow(clippy::too_many_arguments)]
+pub fn rebuild<H: History>(
+    p: &mut Particles,
+    walls: &[Wall],
+    nl: &mut NeighborList<H>,
+    sc: &mut BuildScratch<H>,
+    skin: f64,
+    domain: Option<&Domain>,
+    reorder: bool,
+    threads: usize,
+) -> Result<(), crate::DemError> {
+    let n = p.len();
+    // keep the old list for the history transfer
+    let had_old = nl.valid;
+    std::mem::swap(&mut sc.old_row_start, &mut nl.row_start);
+    std::mem::swap(&mut sc.old_partner, &mut nl.partner);
+    std::mem::swap(&mut sc.old_hist, &mut nl.hist);
+    std::mem::swap(&mut sc.old_walls, &mut nl.walls);
+    sc.old_gid.clear();
+    sc.old_gid.extend_from_slice(&p.gid);
+    sc.old_local_of.clear();
+    sc.old_local_of.extend_from_slice(&p.local_of);
+
+    if let Some(d) = domain {
+        for x in p.pos.iter_mut() {
+            d.wrap(x);
+        }
+    }
+    // grid
+    let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
+    let cs = (2.0 * rmax + skin).max(1e-12);
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for x in &p.pos {
+        lo = lo.inf(x);
+        hi = hi.sup(x);
+    }
+    if n == 0 {
+        lo = Vector3::zeros();
+        hi = Vector3::zeros();
+    }
+    let mut dims = [1usize; 3];
+    let mut width = [cs; 3];
+    let per = domain.map(|d| d.periodic).unwrap_or([false; 3]);
+    for k in 0..3 {
+        if per[k] {
+            let d = domain.expect("periodic implies domain");
+            lo[k] = d.lo[k];
+            let l = d.hi[k] - d.lo[k];
+            let c = (l / cs).floor() as usize;
+            if c < 3 {
+                return Err(crate::DemError::PeriodicTooSmall {
+                    axis: k,
+                    length: l,
+                    cells: c,
+                    cell: cs,
+                });
+            }
+            dims[k] = c;
+            width[k] = l / c as f64;
+        } else {
+            dims[k] = (((hi[k] - lo[k]) / cs).floor() as usize + 1).max(1);
+        }
+    }
+    // cap the number of cells for sparse systems
+    while dims[0] * dims[1] * dims[2] > 8 * n.max(1) + 64 {
+        for k in 0..3 {
+            if !per[k] && dims[k] > 1 {
+                width[k] *= 2.0;
+                dims[k] = (((hi[k] - lo[k]) / width[k]).floor() as usize + 1).max(1);
+            }
+        }
+        if (0..3).all(|k| per[k] || dims[k] == 1) {
+            break;
+        }
+    }
+    let ncell = dims[0] * dims[1] * dims[2];
+    // Morton (Z-order) rank of every cell: neighbouring cells are close in memory
+    sc.rank.clear();
+    sc.rank.extend(0..ncell as u32);
+    {
+        let key = |c: u32| -> u64 {
+            let c = c as usize;
+            let (x, y, z) = (
+                c % dims[0],
+                (c / dims[0]) % dims[1],
+                c / (dims[0] * dims[1]),
+            );
+            morton(x as u64, y as u64, z as u64)
+        };
+        sc.tmp_u.clear();
+        sc.tmp_u.extend(0..ncell as u32);
+        sc.tmp_u.sort_unstable_by_key(|&c| key(c));
+        for (r, &c) in sc.tmp_u.iter().enumerate() {
+            sc.rank[c as usize] = r as u32;
+        }
+    }
+    let cell_of = |x: &Vector3<f64>| -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let f = ((x[k] - lo[k]) / width[k]).floor();
+            c[k] = if f < 0.0 {
+                0
+            } else {
+                (f as usize).min(dims[k] - 1)
+            };
+        }
+        c
+    };
+    sc.cell.clear();
+    sc.cell.extend(p.pos.iter().map(|x| {
+        let c = cell_of(x);
+        sc.rank[c[0] + dims[0] * (c[1] + dims[1] * c[2])]
+    }));
+    // counting sort
+    sc.count.clear();
+    sc.count.resize(ncell + 1, 0);
+    for &c in &sc.cell {
+        sc.count[c as usize + 1] += 1;
+    }
+    for c in 0..ncell {
+        sc.count[c + 1] += sc.count[c];
+    }
+    sc.start.clear();
+    sc.start.extend_from_slice(&sc.count);
+    sc.order.clear();
+    sc.order.resize(n, 0);
+    for i in 0..n {
+        let c = sc.cell[i] as usize;
+        sc.order[sc.count[c] as usize] = i as u32;
+        sc.count[c] += 1;
+    }
+    if reorder {
+        p.permute(&sc.order, &mut sc.tmp_v, &mut sc.tmp_s, &mut sc.tmp_u);
+        sc.cell_members.clear();
+        sc.cell_members.extend(0..n as u32);
+    } else {
+        sc.cell_members.clear();
+        sc.cell_members.extend_from_slice(&sc.order);
+    }
+    // build rows
+    nl.row_start.clear();
+    nl.row_start.push(0);
+    nl.partner.clear();
+    let any_per = per.iter().any(|&b| b);
+    for i in 0..n {
+        let cc3 = cell_of(&p.pos[i]);
+        let c = cc3[0] + dims[0] * (cc3[1] + dims[1] * cc3[2]);
+        let cz = c / (dims[0] * dims[1]);
+        let cy = (c / dims[0]) % dims[1];
+        let cx = c % dims[0];
+        let xi = p.pos[i];
+        let ri = p.radius[i];
+        let gi = p.gid[i];
+        let bi = p.body[i];
+        for dz in -1i64..=1 {
+            let Some(z) = nb(cz, dz, dims[2], per[2]) else {
+                continue;
+            };
+            for dy in -1i64..=1 {
+                let Some(y) = nb(cy, dy, dims[1], per[1]) else {
+                    continue;
+                };
+                for dx in -1i64..=1 {
+                    let Some(x) = nb(cx, dx, dims[0], per[0]) else {
+                        continue;
+                    };
+                    let cc = sc.rank[x + dims[0] * (y + dims[1] * z)] as usize;
+                    for &j in &sc.cell_members[sc.start[cc] as usize..sc.start[cc + 1] as usize] {
+                        let j = j as usize;
+                        if p.gid[j] <= gi || (bi != NO_BODY && p.body[j] == bi) {
+                            continue;
+                        }
+                        let mut d = p.pos[j] - xi;
+                        if any_per {
+                            domain.expect("periodic").min_image(&mut d);
+                        }
+                        let cut = ri + p.radius[j] + skin;
+                        if d.norm_squared() < cut * cut {
+                            nl.partner.push(j as u32);
+                        }
+                    }
+                }
+            }
+        }
+        nl.row_start.push(nl.partner.len() as u32);
+    }
+    // history transfer
+    nl.hist.clear();
+    nl.hist.resize(nl.partner.len(), H::default());
+    if had_old && !sc.old_hist.is_empty() {
+        for i in 0..n {
+            let oi = sc.old_local_of[p.gid[i] as usize] as usize;
+            let (o0, o1) = (
+                sc.old_row_start[oi] as usize,
+                sc.old_row_start[oi + 1] as usize,
+            );
+            if o0 == o1 {
+                continue;
+            }
+            for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+                let gj = p.gid[nl.partner[k] as usize];
+                for ok in o0..o1 {
+                    if sc.old_gid[sc.old_partner[ok] as usize] == gj {
+                        nl.hist[k] = sc.old_hist[ok];
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    // wall pairs
+    nl.walls.clear();
+    for i in 0..n {
+        for (w, wall) in walls.iter().enumerate() {
+            if wall.distance(&p.pos[i]) < p.radius[i] + skin {
+                let mut h = H::default();
+                if had_old {
+                    let oi = sc.old_local_of[p.gid[i] as usize];
+                    if let Ok(pos) = sc
+                        .old_walls
+                        .binary_search_by(|wp| (wp.p, wp.w).cmp(&(oi, w as u32)))
+                    {
+                        h = sc.old_walls[pos].h;
+                    }
+                }
+                nl.walls.push(WallPair {
+                    p: i as u32,
+                    w: w as u32,
+                    h,
+                });
+            }
+        }
+    }
+    nl.x_ref.clear();
+    nl.x_ref.extend_from_slice(&p.pos);
+    nl.wall_ref.clear();
+    nl.wall_ref.extend(walls.iter().map(|w| w.point));
+    nl.skin = skin;
+    nl.valid = true;
+    make_chunks(nl, threads);
+    Ok(())
+}
+
+/// Interleave the low 21 bits of x, y, z (Morton / Z-order key).
+fn morton(x: u64, y: u64, z: u64) -> u64 {
+    fn spread(mut v: u64) -> u64 {
+        v &= 0x1f_ffff;
+        v = (v | (v << 32)) & 0x1f00000000ffff;
+        v = (v | (v << 16)) & 0x1f0000ff0000ff;
+        v = (v | (v << 8)) & 0x100f00f00f00f00f;
+        v = (v | (v << 4)) & 0x10c30c30c30c30c3;
+        v = (v | (v << 2)) & 0x1249249249249249;
+        v
+    }
+    spread(x) | (spread(y) << 1) | (spread(z) << 2)
+}
+
+#[inline]
+fn nb(c: usize, d: i64, dim: usize, periodic: bool) -> Option<usize> {
+    let v = c as i64 + d;
+    if periodic {
+        Some(v.rem_euclid(dim as i64) as usize)
+    } else if v < 0 || v >= dim as i64 {
+        None
+    } else {
+        Some(v as usize)
+    }
+}
+
+/// Split rows (balanced by pair count + row count) and wall pairs among `threads` chunks.
+pub fn make_chunks<H>(nl: &mut NeighborList<H>, threads: usize) {
+    let t = threads.max(1);
+    let n = nl.row_start.len() - 1;
+    let total = nl.partner.len() + 2 * n;
+    nl.chunks.clear();
+    let mut row = 0usize;
+    for c in 0..t {
+        let target = total * (c + 1) / t;
+        let row0 = row;
+        while row < n && (nl.row_start[row + 1] as usize + 2 * (row + 1)) <= target {
+            row += 1;
+        }
+        if c == t - 1 {
+            row = n;
+        }
+        let nw = nl.walls.len();
+        nl.chunks.push(Chunk {
+            row0,
+            row1: row,
+            w0: nw * c / t,
+            w1: nw * (c + 1) / t,
+        });
+    }
+}

@@ -1,0 +1,1272 @@
+//! The simulation: state, parameters, the velocity-Verlet stepper and its stages.
+
+use crate::DemError;
+use crate::bond::{Bond, BondBreak, BondParams, BreakMode, force_bond};
+use crate::clump::Clump;
+use crate::contact::{ContactModel, History, PairForce, PairGeom};
+use crate::neighbor::{self, BuildScratch, Chunk, Domain, NeighborList, WallPair};
+use crate::particles::{NO_BODY, Particles};
+use crate::wall::Wall;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+type V3 = Vector3<f64>;
+
+/// Engine parameters. Every field documents its unit and default.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Params {
+    /// gravitational acceleration (m/s²); default (0, 0, −9.81)
+    pub gravity: V3,
+    /// time step (s); default `None` = `dt_safety × critical dt`. A value above the stable
+    /// limit is refused with [`DemError::UnstableTimeStep`].
+    pub dt: Option<f64>,
+    /// fraction of the critical time step used when `dt` is `None` (-); default 0.15
+    pub dt_safety: f64,
+    /// Verlet skin (m); default `None` = 0.1 × largest diameter
+    pub skin: Option<f64>,
+    /// worker threads (-); default 1. Results are bitwise deterministic for a fixed value.
+    pub threads: usize,
+    /// mass-proportional viscous damping c (1/s): `F_d = −c m v`, `T_d = −c I ω`; default 0
+    pub viscous_damping: f64,
+    /// PFC local damping α (-): `F_d,k = −α |F_k| sign(v_k)`; default 0 (0.7 is PFC's
+    /// quasi-static value)
+    pub local_damping: f64,
+    /// blow-up guard: a particle faster than this stops the step with an error (m/s);
+    /// default 1e3
+    pub max_speed: f64,
+    /// reorder particles along the cell list at every rebuild (-); default true
+    pub reorder: bool,
+    /// periodic box; default `None` (no periodic axis)
+    pub domain: Option<Domain>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            gravity: V3::new(0.0, 0.0, -9.81),
+            dt: None,
+            dt_safety: 0.15,
+            skin: None,
+            threads: 1,
+            viscous_damping: 0.0,
+            local_damping: 0.0,
+            max_speed: 1e3,
+            reorder: true,
+            domain: None,
+        }
+    }
+}
+
+/// Everything that evolves in time; clone it to save, assign it back to restore
+/// ([`Simulation::save_state`], [`Simulation::restore_state`]); serialisable with serde.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(bound(
+    serialize = "H: Serialize",
+    deserialize = "H: serde::de::DeserializeOwned"
+))]
+pub struct State<H> {
+    /// simulation time (s)
+    pub time: f64,
+    /// number of steps taken
+    pub steps: u64,
+    /// spheres (SoA)
+    pub particles: Particles,
+    /// rigid clumps
+    pub clumps: Vec<Clump>,
+    /// planar walls
+    pub walls: Vec<Wall>,
+    /// intact bonds
+    pub bonds: Vec<Bond>,
+    /// bond types referenced by `Bond::kind`
+    pub bond_types: Vec<BondParams>,
+    /// broken bonds, in order of breakage
+    pub broken_bonds: Vec<BondBreak>,
+    /// neighbour list with contact history
+    pub neighbors: NeighborList<H>,
+    /// true when `particles.force` holds the forces of the current configuration
+    pub forces_valid: bool,
+}
+
+/// Stage timers and counters of a run.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Counters {
+    /// binning, reordering, list build, history transfer
+    pub neighbor_search: Duration,
+    /// displacement check that decides a rebuild (the overlap test itself is fused into
+    /// the force kernel)
+    pub contact_detection: Duration,
+    /// contact, wall and bond forces, reduction
+    pub forces: Duration,
+    /// velocity-Verlet updates of spheres and clumps, blow-up check
+    pub integration: Duration,
+    /// steps taken
+    pub steps: u64,
+    /// neighbour-list rebuilds
+    pub rebuilds: u64,
+    /// closed sphere–sphere contacts at the last force evaluation
+    pub contacts: usize,
+    /// pairs in the neighbour list
+    pub pairs: usize,
+}
+
+impl std::fmt::Display for Counters {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let tot = self.neighbor_search + self.contact_detection + self.forces + self.integration;
+        let pct = |d: Duration| 100.0 * d.as_secs_f64() / tot.as_secs_f64().max(1e-300);
+        writeln!(f, "stage               time (s)      share")?;
+        for (name, d) in [
+            ("neighbour search", self.neighbor_search),
+            ("contact detection", self.contact_detection),
+            ("contact forces", self.forces),
+            ("integration", self.integration),
+        ] {
+            writeln!(f, "{name:<18} {:>10.4} {:>9.1} %", d.as_secs_f64(), pct(d))?;
+        }
+        write!(
+            f,
+            "steps {}  rebuilds {}  pairs {}  contacts {}",
+            self.steps, self.rebuilds, self.pairs, self.contacts
+        )
+    }
+}
+
+/// Energy balance of the current state (J).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Energy {
+    /// translational kinetic energy of free spheres and clumps
+    pub translational: f64,
+    /// rotational kinetic energy
+    pub rotational: f64,
+    /// gravitational potential energy `−Σ m g·x`
+    pub potential: f64,
+    /// energy stored in contacts (sphere–sphere and sphere–wall)
+    pub elastic: f64,
+}
+impl Energy {
+    /// Sum of all parts.
+    pub fn total(&self) -> f64 {
+        self.translational + self.rotational + self.potential + self.elastic
+    }
+}
+
+/// Force of one closed contact, for output.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactForce {
+    /// permanent id of sphere i
+    pub i: u32,
+    /// permanent id of sphere j, or `None` for a wall contact
+    pub j: Option<u32>,
+    /// wall index for a wall contact
+    pub wall: Option<u32>,
+    /// contact point (m)
+    pub point: V3,
+    /// unit normal from i to j (into the wall)
+    pub normal: V3,
+    /// overlap (m)
+    pub overlap: f64,
+    /// force on i (N)
+    pub force: V3,
+}
+
+#[derive(Debug, Default, Clone)]
+struct ForceBuf {
+    f: Vec<V3>,
+    t: Vec<V3>,
+    wall: Vec<V3>,
+    contacts: usize,
+    list: Vec<(u32, u32)>,
+}
+
+/// The DEM simulation: a contact model, parameters, the state and reusable scratch.
+#[derive(Debug)]
+pub struct Simulation<M: ContactModel> {
+    /// contact law for sphere–sphere and sphere–wall contacts
+    pub model: M,
+    params: Params,
+    /// the evolving state (public for reading; use the methods to modify it)
+    pub state: State<M::History>,
+    dt: f64,
+    dt_crit: f64,
+    scratch: BuildScratch<M::History>,
+    bufs: Vec<ForceBuf>,
+    pool: Option<rayon::ThreadPool>,
+    /// stage timers
+    pub counters: Counters,
+}
+
+impl<M: ContactModel> Simulation<M> {
+    /// Create a simulation of `particles` with contact law `model`.
+    pub fn new(model: M, params: Params, particles: Particles) -> Result<Self, DemError> {
+        for i in 0..particles.len() {
+            if particles.radius[i].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+                || !particles.pos[i].iter().all(|v| v.is_finite())
+            {
+                return Err(DemError::InvalidParticle {
+                    particle: particles.gid[i],
+                    what: format!(
+                        "radius {} m, position {:?}",
+                        particles.radius[i], particles.pos[i]
+                    ),
+                });
+            }
+        }
+        if params.threads == 0 {
+            return Err(DemError::InvalidParameter {
+                name: "threads",
+                value: 0.0,
+                expected: ">= 1",
+            });
+        }
+        let pool = if params.threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(params.threads)
+                    .build()
+                    .map_err(|_| DemError::InvalidParameter {
+                        name: "threads",
+                        value: params.threads as f64,
+                        expected: "a thread count the OS can start",
+                    })?,
+            )
+        } else {
+            None
+        };
+        let mut s = Self {
+            model,
+            params,
+            state: State {
+                time: 0.0,
+                steps: 0,
+                particles,
+                clumps: Vec::new(),
+                walls: Vec::new(),
+                bonds: Vec::new(),
+                bond_types: Vec::new(),
+                broken_bonds: Vec::new(),
+                neighbors: NeighborList::default(),
+                forces_valid: false,
+            },
+            dt: 0.0,
+            dt_crit: f64::INFINITY,
+            scratch: BuildScratch::default(),
+            bufs: Vec::new(),
+            pool,
+            counters: Counters::default(),
+        };
+        s.update_dt()?;
+        Ok(s)
+    }
+
+    /// Parameters in use.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Time step in use (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Critical time step of the current particle set (s) (see
+    /// [`ContactModel::critical_dt`]; bonds included).
+    pub fn critical_dt(&self) -> f64 {
+        self.dt_crit
+    }
+
+    /// Set a new time step (s); refused above the stable limit.
+    pub fn set_dt(&mut self, dt: Option<f64>) -> Result<(), DemError> {
+        self.params.dt = dt;
+        self.update_dt()
+    }
+
+    /// Recompute the critical time step and the step in use.
+    pub fn update_dt(&mut self) -> Result<(), DemError> {
+        let p = &self.state.particles;
+        let mut crit = f64::INFINITY;
+        let mut who = 0u32;
+        for i in 0..p.len() {
+            let free = p.inv_mass[i] > 0.0 || p.body[i] != NO_BODY;
+            if !free {
+                continue;
+            }
+            let c = self.model.critical_dt(p.radius[i], p.mass[i]);
+            if c < crit {
+                crit = c;
+                who = p.gid[i];
+            }
+        }
+        for b in &self.state.bonds {
+            let bp = &self.state.bond_types[b.kind as usize];
+            let (i, j) = (p.idx(b.i), p.idx(b.j));
+            let (a, _, _) = bp.section(p.radius[i], p.radius[j]);
+            let k = (bp.kn * a).max(3.5 * bp.ks * a);
+            for &q in &[i, j] {
+                if p.inv_mass[q] > 0.0 || p.body[q] != NO_BODY {
+                    let c = (p.mass[q] / k).sqrt();
+                    if c < crit {
+                        crit = c;
+                        who = p.gid[q];
+                    }
+                }
+            }
+        }
+        self.dt_crit = crit;
+        let limit = crit * self.model.dt_limit_factor();
+        self.dt = match self.params.dt {
+            Some(dt) => {
+                if dt.is_nan() || dt <= 0.0 || !dt.is_finite() {
+                    return Err(DemError::InvalidParameter {
+                        name: "dt",
+                        value: dt,
+                        expected: "a positive finite time step (s)",
+                    });
+                }
+                if dt > limit {
+                    return Err(DemError::UnstableTimeStep {
+                        dt,
+                        limit,
+                        critical: crit,
+                        particle: who,
+                    });
+                }
+                dt
+            }
+            None => {
+                if !crit.is_finite() {
+                    return Err(DemError::InvalidParameter {
+                        name: "dt",
+                        value: f64::INFINITY,
+                        expected: "an explicit dt when no particle is free",
+                    });
+                }
+                self.params.dt_safety * crit
+            }
+        };
+        Ok(())
+    }
+
+    /// Add a wall; returns its index.
+    pub fn add_wall(&mut self, w: Wall) -> usize {
+        self.state.walls.push(w);
+        self.invalidate();
+        self.state.walls.len() - 1
+    }
+
+    /// Add a bond type; returns its index for [`Simulation::add_bond`].
+    pub fn add_bond_type(&mut self, p: BondParams) -> u32 {
+        self.state.bond_types.push(p);
+        (self.state.bond_types.len() - 1) as u32
+    }
+
+    /// Bond spheres with permanent ids `i` and `j` with bond type `kind`.
+    pub fn add_bond(&mut self, i: u32, j: u32, kind: u32) -> Result<(), DemError> {
+        if kind as usize >= self.state.bond_types.len() {
+            return Err(DemError::InvalidParameter {
+                name: "bond kind",
+                value: kind as f64,
+                expected: "an index from add_bond_type",
+            });
+        }
+        self.state.bonds.push(Bond::new(i, j, kind));
+        self.update_dt()
+    }
+
+    /// Bond every pair of spheres closer than `R_i + R_j + gap` with bond type `kind`
+    /// (returns the number of bonds made).
+    pub fn bond_touching(&mut self, gap: f64, kind: u32) -> Result<usize, DemError> {
+        self.ensure_list()?;
+        let p = &self.state.particles;
+        let nl = &self.state.neighbors;
+        let mut made = Vec::new();
+        for i in 0..p.len() {
+            for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+                let j = nl.partner[k] as usize;
+                let mut d = p.pos[j] - p.pos[i];
+                if let Some(dm) = &self.params.domain {
+                    dm.min_image(&mut d);
+                }
+                if d.norm() < p.radius[i] + p.radius[j] + gap {
+                    made.push(Bond::new(p.gid[i], p.gid[j], kind));
+                }
+            }
+        }
+        made.sort_by_key(|b| (b.i, b.j));
+        let n = made.len();
+        self.state.bonds.extend(made);
+        self.update_dt()?;
+        Ok(n)
+    }
+
+    /// Add a rigid clump made of spheres at world centres `centers` with radii `radii` and
+    /// density `rho` (kg/m³); mass properties from [`crate::clump::mass_properties`] with
+    /// `resolution`. Returns the clump index; member ids follow the existing particles.
+    pub fn add_clump(
+        &mut self,
+        centers: &[V3],
+        radii: &[f64],
+        rho: f64,
+        resolution: usize,
+    ) -> Result<usize, DemError> {
+        let mut c = crate::clump::clump_from_spheres(centers, radii, rho, resolution);
+        let ci = self.state.clumps.len() as u32;
+        for (x, r) in centers.iter().zip(radii) {
+            let id = self.state.particles.add_sphere_mass(*x, *r, c.mass);
+            let i = self.state.particles.idx(id);
+            self.state.particles.inv_mass[i] = 0.0;
+            self.state.particles.inv_inertia[i] = 0.0;
+            self.state.particles.body[i] = ci;
+            c.members.push(id);
+        }
+        self.state.clumps.push(c);
+        self.invalidate();
+        self.update_dt()?;
+        Ok(ci as usize)
+    }
+
+    /// Mark the neighbour list and forces stale (after editing particles or walls).
+    pub fn invalidate(&mut self) {
+        self.state.forces_valid = false;
+        self.state.neighbors.valid = false;
+    }
+
+    /// Copy of the state for rollback / checkpointing.
+    pub fn save_state(&self) -> State<M::History> {
+        self.state.clone()
+    }
+
+    /// Restore a state saved by [`Simulation::save_state`] (reuses allocations).
+    pub fn restore_state(&mut self, s: &State<M::History>) {
+        self.state.clone_from(s);
+        if self.state.neighbors.chunks.len() != self.params.threads {
+            neighbor::make_chunks(&mut self.state.neighbors, self.params.threads);
+        }
+    }
+
+    /// Serialise the state to JSON.
+    pub fn state_to_json(&self) -> Result<String, DemError> {
+        Ok(serde_json::to_string(&self.state)?)
+    }
+
+    /// Restore the state from JSON written by [`Simulation::state_to_json`].
+    pub fn state_from_json(&mut self, s: &str) -> Result<(), DemError> {
+        let st: State<M::History> = serde_json::from_str(s)?;
+        self.restore_state(&st);
+        Ok(())
+    }
+
+    fn skin(&self) -> f64 {
+        self.params.skin.unwrap_or_else(|| {
+            0.2 * self
+                .state
+                .particles
+                .radius
+                .iter()
+                .cloned()
+                .fold(0.0, f64::max)
+        })
+    }
+
+    fn ensure_list(&mut self) -> Result<(), DemError> {
+        if !self.state.neighbors.valid {
+            self.rebuild_neighbors()?;
+        }
+        Ok(())
+    }
+
+    /// Stage: rebuild the neighbour list now (normally automatic).
+    pub fn rebuild_neighbors(&mut self) -> Result<(), DemError> {
+        let t0 = Instant::now();
+        let skin = self.skin();
+        neighbor::rebuild(
+            &mut self.state.particles,
+            &self.state.walls,
+            &mut self.state.neighbors,
+            &mut self.scratch,
+            skin,
+            self.params.domain.as_ref(),
+            self.params.reorder,
+            self.params.threads,
+        )?;
+        self.counters.rebuilds += 1;
+        self.counters.pairs = self.state.neighbors.partner.len();
+        self.counters.neighbor_search += t0.elapsed();
+        Ok(())
+    }
+
+    fn needs_rebuild(&self) -> bool {
+        let nl = &self.state.neighbors;
+        if !nl.valid
+            || nl.wall_ref.len() != self.state.walls.len()
+            || nl.x_ref.len() != self.state.particles.len()
+        {
+            return true;
+        }
+        let half = 0.5 * nl.skin;
+        let mut wmax = 0.0f64;
+        for (w, r) in self.state.walls.iter().zip(&nl.wall_ref) {
+            wmax = wmax.max((w.point - r).norm());
+        }
+        let lim = half - wmax;
+        if lim <= 0.0 {
+            return true;
+        }
+        let lim2 = lim * lim;
+        let pos = &self.state.particles.pos;
+        let f = |(x, r): (&V3, &V3)| (x - r).norm_squared() > lim2;
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                pos.par_iter()
+                    .zip(nl.x_ref.par_iter())
+                    .with_min_len(4096)
+                    .any(f)
+            }),
+            None => pos.iter().zip(nl.x_ref.iter()).any(f),
+        }
+    }
+
+    /// Advance by `interval` (s), sub-stepping with `n = ceil(interval/dt)` equal steps of
+    /// `interval/n ≤ dt`, so the state lands exactly on the requested time.
+    pub fn advance(&mut self, interval: f64) -> Result<(), DemError> {
+        if interval.is_nan() || interval < 0.0 || !interval.is_finite() {
+            return Err(DemError::InvalidParameter {
+                name: "interval",
+                value: interval,
+                expected: ">= 0 s",
+            });
+        }
+        if interval == 0.0 {
+            return Ok(());
+        }
+        let n = (interval / self.dt * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let h = interval / n as f64;
+        let t_end = self.state.time + interval;
+        for _ in 0..n {
+            self.step_dt(h)?;
+        }
+        self.state.time = t_end;
+        Ok(())
+    }
+
+    /// One step of the time step in use.
+    pub fn step(&mut self) -> Result<(), DemError> {
+        self.step_dt(self.dt)
+    }
+
+    /// Run `n` steps.
+    pub fn run(&mut self, n: u64) -> Result<(), DemError> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    fn step_dt(&mut self, dt: f64) -> Result<(), DemError> {
+        if !self.state.forces_valid {
+            self.ensure_list()?;
+            self.compute_forces(dt);
+        }
+        let t0 = Instant::now();
+        self.kick(0.5 * dt, true, dt);
+        self.clumps_kick(0.5 * dt, Some(dt));
+        for w in self.state.walls.iter_mut() {
+            w.point += w.velocity * dt;
+        }
+        let t1 = Instant::now();
+        self.counters.integration += t1 - t0;
+        let rb = self.needs_rebuild();
+        self.counters.contact_detection += t1.elapsed();
+        if rb {
+            self.rebuild_neighbors()?;
+        }
+        self.compute_forces(dt);
+        let t2 = Instant::now();
+        self.kick(0.5 * dt, false, dt);
+        self.clumps_kick(0.5 * dt, None);
+        let r = self.check_blowup();
+        self.counters.integration += t2.elapsed();
+        r?;
+        self.state.time += dt;
+        self.state.steps += 1;
+        self.counters.steps += 1;
+        Ok(())
+    }
+
+    /// Half kick of free spheres (and drift if `drift`), with damping.
+    fn kick(&mut self, h: f64, drift: bool, dt: f64) {
+        let p = &mut self.state.particles;
+        let cv = self.params.viscous_damping;
+        let al = self.params.local_damping;
+        #[allow(clippy::type_complexity)]
+        let work = |(((((v, w), x), f), t), (im, ii)): (
+            ((((&mut V3, &mut V3), &mut V3), &V3), &V3),
+            (&f64, &f64),
+        )| {
+            let (im, ii) = (*im, *ii);
+            if im > 0.0 {
+                let mut fe = *f;
+                if cv > 0.0 {
+                    fe -= *v * (cv / im);
+                }
+                if al > 0.0 {
+                    for k in 0..3 {
+                        fe[k] -= al * f[k].abs() * v[k].signum() * (v[k] != 0.0) as i32 as f64;
+                    }
+                }
+                *v += fe * (im * h);
+            }
+            if ii > 0.0 {
+                let mut te = *t;
+                if cv > 0.0 {
+                    te -= *w * (cv / ii);
+                }
+                if al > 0.0 {
+                    for k in 0..3 {
+                        te[k] -= al * t[k].abs() * w[k].signum() * (w[k] != 0.0) as i32 as f64;
+                    }
+                }
+                *w += te * (ii * h);
+            }
+            if drift {
+                *x += *v * dt;
+            }
+        };
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                p.vel
+                    .par_iter_mut()
+                    .zip(p.omega.par_iter_mut())
+                    .zip(p.pos.par_iter_mut())
+                    .zip(p.force.par_iter())
+                    .zip(p.torque.par_iter())
+                    .zip(p.inv_mass.par_iter().zip(p.inv_inertia.par_iter()))
+                    .with_min_len(2048)
+                    .for_each(work)
+            }),
+            None => p
+                .vel
+                .iter_mut()
+                .zip(p.omega.iter_mut())
+                .zip(p.pos.iter_mut())
+                .zip(p.force.iter())
+                .zip(p.torque.iter())
+                .zip(p.inv_mass.iter().zip(p.inv_inertia.iter()))
+                .for_each(work),
+        }
+    }
+
+    /// Half kick of clumps; with `drift = Some(dt)` also drift and rotate, then update the
+    /// member spheres.
+    fn clumps_kick(&mut self, h: f64, drift: Option<f64>) {
+        if self.state.clumps.is_empty() {
+            return;
+        }
+        let cv = self.params.viscous_damping;
+        let p = &mut self.state.particles;
+        for c in self.state.clumps.iter_mut() {
+            if !c.fixed {
+                let mut f = c.force;
+                let mut t = c.torque;
+                if cv > 0.0 {
+                    f -= c.vel * (cv * c.mass);
+                    t -= c.ang_mom * cv;
+                }
+                c.vel += f * (h / c.mass);
+                c.ang_mom += t * h;
+            }
+            if let Some(dt) = drift {
+                c.pos += c.vel * dt;
+                c.rotate_free(dt);
+            }
+            let w = c.omega();
+            for (m, &g) in c.members.iter().enumerate() {
+                let i = p.idx(g);
+                let r = c.q.transform_vector(&c.offsets[m]);
+                p.pos[i] = c.pos + r;
+                p.vel[i] = c.vel + w.cross(&r);
+                p.omega[i] = w;
+            }
+        }
+    }
+
+    fn check_blowup(&self) -> Result<(), DemError> {
+        let p = &self.state.particles;
+        let vmax2 = self.params.max_speed * self.params.max_speed;
+        let bad = |(v, w): (&V3, &V3)| {
+            v.norm_squared().is_nan()
+                || v.norm_squared() > vmax2
+                || !w.iter().all(|a| a.is_finite())
+        };
+        let any = match &self.pool {
+            Some(pool) => pool.install(|| {
+                p.vel
+                    .par_iter()
+                    .zip(p.omega.par_iter())
+                    .with_min_len(4096)
+                    .any(bad)
+            }),
+            None => p.vel.iter().zip(p.omega.iter()).any(bad),
+        };
+        if !any {
+            return Ok(());
+        }
+        // serial scan to name the particle with the smallest id
+        let mut worst: Option<(u32, &'static str, f64)> = None;
+        for i in 0..p.len() {
+            let (what, val) = if !p.vel[i].iter().all(|a| a.is_finite()) {
+                ("velocity", p.vel[i].norm())
+            } else if !p.omega[i].iter().all(|a| a.is_finite()) {
+                ("angular velocity", p.omega[i].norm())
+            } else if !p.pos[i].iter().all(|a| a.is_finite()) {
+                ("position", p.pos[i].norm())
+            } else if p.vel[i].norm_squared() > vmax2 {
+                ("speed", p.vel[i].norm())
+            } else {
+                continue;
+            };
+            if worst.is_none_or(|w| p.gid[i] < w.0) {
+                worst = Some((p.gid[i], what, val));
+            }
+        }
+        let (particle, what, value) = worst.unwrap_or((0, "velocity", f64::NAN));
+        Err(DemError::BlowUp {
+            time: self.state.time,
+            step: self.state.steps,
+            particle,
+            what,
+            value,
+        })
+    }
+
+    /// Stage: evaluate all forces and torques of the current configuration into
+    /// `state.particles.force/torque`, clump totals and wall reactions. `dt` is the step the
+    /// incremental laws (tangential spring, Burgers, bonds) advance by.
+    pub fn compute_forces(&mut self, dt: f64) {
+        let t0 = Instant::now();
+        let threads = self.params.threads;
+        let n = self.state.particles.len();
+        let nw = self.state.walls.len();
+        if self.state.neighbors.chunks.len() != threads {
+            neighbor::make_chunks(&mut self.state.neighbors, threads);
+        }
+        self.bufs.resize_with(threads, ForceBuf::default);
+        for b in self.bufs.iter_mut() {
+            b.f.resize(n, V3::zeros());
+            b.t.resize(n, V3::zeros());
+            b.wall.resize(nw, V3::zeros());
+        }
+        {
+            let st = &mut self.state;
+            let nl = &mut st.neighbors;
+            let ctx = Ctx {
+                model: &self.model,
+                dt,
+                p: &st.particles,
+                row_start: &nl.row_start,
+                partner: &nl.partner,
+                walls: &st.walls,
+                domain: self.params.domain.as_ref().filter(|d| d.any_periodic()),
+            };
+            let chunks = &nl.chunks;
+            match &self.pool {
+                Some(pool) => pool.install(|| {
+                    run_chunks(&ctx, chunks, &mut nl.hist, &mut nl.walls, &mut self.bufs)
+                }),
+                None => run_chunks(&ctx, chunks, &mut nl.hist, &mut nl.walls, &mut self.bufs),
+            }
+        }
+        // reduction in fixed buffer order
+        let g = self.params.gravity;
+        let bufs = &self.bufs;
+        let p = &mut self.state.particles;
+        #[allow(clippy::type_complexity)]
+        let red = |(i, ((((f, t), ef), et), (m, b))): (
+            usize,
+            ((((&mut V3, &mut V3), &V3), &V3), (&f64, &u32)),
+        )| {
+            let mut fs = *ef;
+            let mut ts = *et;
+            if *b == NO_BODY {
+                fs += g * *m;
+            }
+            for bf in bufs {
+                fs += bf.f[i];
+                ts += bf.t[i];
+            }
+            *f = fs;
+            *t = ts;
+        };
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                p.force
+                    .par_iter_mut()
+                    .zip(p.torque.par_iter_mut())
+                    .zip(p.ext_force.par_iter())
+                    .zip(p.ext_torque.par_iter())
+                    .zip(p.mass.par_iter().zip(p.body.par_iter()))
+                    .enumerate()
+                    .with_min_len(4096)
+                    .for_each(red)
+            }),
+            None => p
+                .force
+                .iter_mut()
+                .zip(p.torque.iter_mut())
+                .zip(p.ext_force.iter())
+                .zip(p.ext_torque.iter())
+                .zip(p.mass.iter().zip(p.body.iter()))
+                .enumerate()
+                .for_each(red),
+        }
+        self.counters.contacts = self.bufs.iter().map(|b| b.contacts).sum();
+        for (w, wall) in self.state.walls.iter_mut().enumerate() {
+            wall.force = self
+                .bufs
+                .iter()
+                .map(|b| b.wall[w])
+                .fold(V3::zeros(), |a, b| a + b);
+        }
+        self.bond_forces(dt);
+        self.clump_forces();
+        self.state.forces_valid = true;
+        self.counters.forces += t0.elapsed();
+    }
+
+    fn bond_forces(&mut self, dt: f64) {
+        if self.state.bonds.is_empty() {
+            return;
+        }
+        let st = &mut self.state;
+        let p = &mut st.particles;
+        let dom = self.params.domain.as_ref().filter(|d| d.any_periodic());
+        let mut keep = 0usize;
+        for k in 0..st.bonds.len() {
+            let mut b = st.bonds[k];
+            let bp = st.bond_types[b.kind as usize];
+            let (i, j) = (p.idx(b.i), p.idx(b.j));
+            let mut d = p.pos[j] - p.pos[i];
+            if let Some(dm) = dom {
+                dm.min_image(&mut d);
+            }
+            let dist = d.norm();
+            let nrm = d / dist;
+            let ov = p.radius[i] + p.radius[j] - dist;
+            let li = p.radius[i] - 0.5 * ov;
+            let lj = p.radius[j] - 0.5 * ov;
+            let vrel = p.vel[j] - p.vel[i] - (p.omega[i] * li + p.omega[j] * lj).cross(&nrm);
+            let vn = vrel.dot(&nrm);
+            let vt = vrel - nrm * vn;
+            let dw = p.omega[j] - p.omega[i];
+            let r = force_bond(
+                &bp,
+                &mut b,
+                &nrm,
+                p.radius[i],
+                p.radius[j],
+                vn,
+                &vt,
+                &dw,
+                dt,
+            );
+            let mode = if r.sigma >= bp.sigma_c {
+                Some(BreakMode::Tension)
+            } else if r.tau >= bp.tau_c {
+                Some(BreakMode::Shear)
+            } else {
+                None
+            };
+            if let Some(mode) = mode {
+                st.broken_bonds.push(BondBreak {
+                    i: b.i,
+                    j: b.j,
+                    time: st.time,
+                    mode,
+                    sigma: r.sigma,
+                    tau: r.tau,
+                    fn_: b.fn_,
+                    fs: b.fs.norm(),
+                    mt: b.mt.abs(),
+                    mb: b.mb.norm(),
+                });
+                continue;
+            }
+            let tq = nrm.cross(&r.fs);
+            p.force[i] += r.force;
+            p.force[j] -= r.force;
+            p.torque[i] += tq * li + r.moment;
+            p.torque[j] += tq * lj - r.moment;
+            st.bonds[keep] = b;
+            keep += 1;
+        }
+        st.bonds.truncate(keep);
+    }
+
+    fn clump_forces(&mut self) {
+        let g = self.params.gravity;
+        let p = &self.state.particles;
+        for c in self.state.clumps.iter_mut() {
+            let mut f = g * c.mass;
+            let mut t = V3::zeros();
+            for &m in &c.members {
+                let i = p.idx(m);
+                f += p.force[i];
+                t += (p.pos[i] - c.pos).cross(&p.force[i]) + p.torque[i];
+            }
+            c.force = f;
+            c.torque = t;
+        }
+    }
+
+    /// Energy of the current state (J). Contact energy from [`ContactModel::elastic_energy`].
+    pub fn energy(&self) -> Energy {
+        let p = &self.state.particles;
+        let g = self.params.gravity;
+        let mut e = Energy::default();
+        for i in 0..p.len() {
+            if p.body[i] != NO_BODY || p.inv_mass[i] == 0.0 {
+                continue;
+            }
+            e.translational += 0.5 * p.mass[i] * p.vel[i].norm_squared();
+            if p.inv_inertia[i] > 0.0 {
+                e.rotational += 0.5 * p.omega[i].norm_squared() / p.inv_inertia[i];
+            }
+            e.potential -= p.mass[i] * g.dot(&p.pos[i]);
+        }
+        for c in &self.state.clumps {
+            if c.fixed {
+                continue;
+            }
+            let ke = c.kinetic_energy();
+            let kt = 0.5 * c.mass * c.vel.norm_squared();
+            e.translational += kt;
+            e.rotational += ke - kt;
+            e.potential -= c.mass * g.dot(&c.pos);
+        }
+        for cf in self.visit_contacts() {
+            e.elastic += cf.1;
+        }
+        e
+    }
+
+    /// All closed contacts with their current forces (sphere–sphere and sphere–wall).
+    pub fn contact_forces(&self) -> Vec<ContactForce> {
+        self.visit_contacts().into_iter().map(|c| c.0).collect()
+    }
+
+    fn visit_contacts(&self) -> Vec<(ContactForce, f64)> {
+        let mut out = Vec::new();
+        let st = &self.state;
+        let p = &st.particles;
+        let nl = &st.neighbors;
+        if !nl.valid {
+            return out;
+        }
+        let dom = self.params.domain.as_ref().filter(|d| d.any_periodic());
+        for i in 0..p.len() {
+            for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+                let j = nl.partner[k] as usize;
+                let mut h = nl.hist[k];
+                if let Some((g, li, _)) = pair_geom(p, i, j, dom, &mut h) {
+                    let pf = self.model.force(&g, &mut h, 0.0);
+                    let en = self.model.elastic_energy(&g, &h);
+                    let f = -g.normal * pf.fn_ + pf.ft;
+                    out.push((
+                        ContactForce {
+                            i: p.gid[i],
+                            j: Some(p.gid[j]),
+                            wall: None,
+                            point: p.pos[i] + g.normal * li,
+                            normal: g.normal,
+                            overlap: g.overlap,
+                            force: f,
+                        },
+                        en,
+                    ));
+                }
+            }
+        }
+        for wp in &nl.walls {
+            let i = wp.p as usize;
+            let mut h = wp.h;
+            if let Some((g, li)) = wall_geom(p, i, &st.walls[wp.w as usize], &mut h) {
+                let pf = self.model.force(&g, &mut h, 0.0);
+                let en = self.model.elastic_energy(&g, &h);
+                out.push((
+                    ContactForce {
+                        i: p.gid[i],
+                        j: None,
+                        wall: Some(wp.w),
+                        point: p.pos[i] + g.normal * li,
+                        normal: g.normal,
+                        overlap: g.overlap,
+                        force: -g.normal * pf.fn_ + pf.ft,
+                    },
+                    en,
+                ));
+            }
+        }
+        out
+    }
+}
+
+struct Ctx<'a, M: ContactModel> {
+    model: &'a M,
+    dt: f64,
+    p: &'a Particles,
+    row_start: &'a [u32],
+    partner: &'a [u32],
+    walls: &'a [Wall],
+    domain: Option<&'a Domain>,
+}
+
+fn run_chunks<M: ContactModel>(
+    ctx: &Ctx<'_, M>,
+    chunks: &[Chunk],
+    hist: &mut [M::History],
+    whist: &mut [WallPair<M::History>],
+    bufs: &mut [ForceBuf],
+) {
+    if chunks.len() == 1 {
+        process_chunk(ctx, &chunks[0], hist, whist, &mut bufs[0]);
+        return;
+    }
+    let mid = chunks.len() / 2;
+    let split_p = (ctx.row_start[chunks[mid].row0] - ctx.row_start[chunks[0].row0]) as usize;
+    let split_w = chunks[mid].w0 - chunks[0].w0;
+    let (ha, hb) = hist.split_at_mut(split_p);
+    let (wa, wb) = whist.split_at_mut(split_w);
+    let (ba, bb) = bufs.split_at_mut(mid);
+    let (ca, cb) = chunks.split_at(mid);
+    rayon::join(
+        || run_chunks(ctx, ca, ha, wa, ba),
+        || run_chunks(ctx, cb, hb, wb, bb),
+    );
+}
+
+/// Geometry of pair (i, j); `None` when not overlapping (history is then reset).
+#[inline(always)]
+fn pair_geom<H: History>(
+    p: &Particles,
+    i: usize,
+    j: usize,
+    dom: Option<&Domain>,
+    h: &mut H,
+) -> Option<(PairGeom, f64, f64)> {
+    let pi = PairSide {
+        x: p.pos[i],
+        v: p.vel[i],
+        w: p.omega[i],
+        r: p.radius[i],
+        m: p.mass[i],
+    };
+    pair_geom_side(&pi, p, j, dom, h)
+}
+
+/// Quantities of sphere i hoisted out of the row loop.
+#[derive(Clone, Copy)]
+struct PairSide {
+    x: V3,
+    v: V3,
+    w: V3,
+    r: f64,
+    m: f64,
+}
+
+#[inline(always)]
+fn pair_geom_side<H: History>(
+    si: &PairSide,
+    p: &Particles,
+    j: usize,
+    dom: Option<&Domain>,
+    h: &mut H,
+) -> Option<(PairGeom, f64, f64)> {
+    let mut d = p.pos[j] - si.x;
+    if let Some(dm) = dom {
+        dm.min_image(&mut d);
+    }
+    let rj = p.radius[j];
+    let rs = si.r + rj;
+    let d2 = d.norm_squared();
+    if d2 >= rs * rs {
+        if *h != H::default() {
+            *h = H::default();
+        }
+        return None;
+    }
+    let dist = d2.sqrt();
+    let inv = 1.0 / dist;
+    let n = d * inv;
+    let ov = rs - dist;
+    let li = si.r - 0.5 * ov;
+    let lj = rj - 0.5 * ov;
+    let vrel = p.vel[j] - si.v - (si.w * li + p.omega[j] * lj).cross(&n);
+    let vn = vrel.dot(&n);
+    let vt = vrel - n * vn;
+    let mj = p.mass[j];
+    h.project(&n);
+    Some((
+        PairGeom {
+            normal: n,
+            overlap: ov,
+            r_eff: si.r * rj / rs,
+            m_eff: si.m * mj / (si.m + mj),
+            length: rs,
+            vn,
+            vt,
+        },
+        li,
+        lj,
+    ))
+}
+
+/// Geometry of sphere i against a wall; `None` when not overlapping.
+#[inline(always)]
+fn wall_geom<H: History>(p: &Particles, i: usize, w: &Wall, h: &mut H) -> Option<(PairGeom, f64)> {
+    let ri = p.radius[i];
+    let dist = w.distance(&p.pos[i]);
+    if dist >= ri {
+        if *h != H::default() {
+            *h = H::default();
+        }
+        return None;
+    }
+    let n = -w.normal;
+    let ov = ri - dist;
+    let li = ri - ov;
+    let vrel = w.velocity - p.vel[i] - (p.omega[i] * li).cross(&n);
+    let vn = vrel.dot(&n);
+    let vt = vrel - n * vn;
+    h.project(&n);
+    Some((
+        PairGeom {
+            normal: n,
+            overlap: ov,
+            r_eff: ri,
+            m_eff: p.mass[i],
+            length: 2.0 * ri,
+            vn,
+            vt,
+        },
+        li,
+    ))
+}
+
+/// Sphere–sphere kernel: force on i and torques on i and j of pair (i, j).
+#[inline(always)]
+fn force_sphere_sphere<M: ContactModel>(
+    m: &M,
+    si: &PairSide,
+    p: &Particles,
+    j: usize,
+    dom: Option<&Domain>,
+    h: &mut M::History,
+    dt: f64,
+) -> Option<(V3, V3, V3)> {
+    let (g, li, lj) = pair_geom_side(si, p, j, dom, h)?;
+    let PairForce { fn_, ft } = m.force(&g, h, dt);
+    let f = ft - g.normal * fn_;
+    let tq = g.normal.cross(&ft);
+    Some((f, tq * li, tq * lj))
+}
+
+/// Sphere–plane kernel: force and torque on sphere i from wall `w`.
+#[inline(always)]
+fn contact_sphere_plane<M: ContactModel>(
+    m: &M,
+    p: &Particles,
+    i: usize,
+    w: &Wall,
+    h: &mut M::History,
+    dt: f64,
+) -> Option<(V3, V3)> {
+    let (g, li) = wall_geom(p, i, w, h)?;
+    let PairForce { fn_, ft } = m.force(&g, h, dt);
+    let f = ft - g.normal * fn_;
+    Some((f, g.normal.cross(&ft) * li))
+}
+
+fn process_chunk<M: ContactModel>(
+    ctx: &Ctx<'_, M>,
+    c: &Chunk,
+    hist: &mut [M::History],
+    whist: &mut [WallPair<M::History>],
+    buf: &mut ForceBuf,
+) {
+    buf.f.iter_mut().for_each(|v| *v = V3::zeros());
+    buf.t.iter_mut().for_each(|v| *v = V3::zeros());
+    buf.wall.iter_mut().for_each(|v| *v = V3::zeros());
+    let base = ctx.row_start[c.row0] as usize;
+    let npairs = ctx.row_start[c.row1] as usize - base;
+    let p = ctx.p;
+    // pass 1: overlap test, branch-free compaction of the closed contacts (the outcome is
+    // unpredictable, so a branch here would be mispredicted a third of the time)
+    if buf.list.len() < npairs {
+        buf.list.resize(npairs, (0, 0));
+    }
+    let mut m = 0usize;
+    {
+        let list = &mut buf.list[..npairs];
+        for i in c.row0..c.row1 {
+            let (k0, k1) = (ctx.row_start[i] as usize, ctx.row_start[i + 1] as usize);
+            let xi = p.pos[i];
+            let ri = p.radius[i];
+            for k in k0..k1 {
+                let j = ctx.partner[k] as usize;
+                let mut d = p.pos[j] - xi;
+                if let Some(dm) = ctx.domain {
+                    dm.min_image(&mut d);
+                }
+                let rs = ri + p.radius[j];
+                let closed = d.norm_squared() < rs * rs;
+                list[m] = (i as u32, (k - base) as u32);
+                m += closed as usize;
+                if !closed {
+                    let h = &mut hist[k - base];
+                    if *h != M::History::default() {
+                        *h = M::History::default();
+                    }
+                }
+            }
+        }
+    }
+    // pass 2: contact forces of the closed contacts
+    let (f, t) = (&mut buf.f, &mut buf.t);
+    for &(i, kl) in &buf.list[..m] {
+        let i = i as usize;
+        let kl = kl as usize;
+        let j = ctx.partner[kl + base] as usize;
+        let si = PairSide {
+            x: p.pos[i],
+            v: p.vel[i],
+            w: p.omega[i],
+            r: p.radius[i],
+            m: p.mass[i],
+        };
+        if let Some((fc, tci, tcj)) =
+            force_sphere_sphere(ctx.model, &si, p, j, ctx.domain, &mut hist[kl], ctx.dt)
+        {
+            f[i] += fc;
+            t[i] += tci;
+            f[j] -= fc;
+            t[j] += tcj;
+        }
+    }
+    let contacts = m;
+    for wp in whist.iter_mut() {
+        let i = wp.p as usize;
+        if let Some((fc, tc)) = contact_sphere_plane(
+            ctx.model,
+            ctx.p,
+            i,
+            &ctx.walls[wp.w as usize],
+            &mut wp.h,
+            ctx.dt,
+        ) {
+            f[i] += fc;
+            t[i] += tc;
+            buf.wall[wp.w as usize] -= fc;
+        }
+    }
+    buf.contacts = contacts;
+}
