@@ -847,7 +847,26 @@ impl Master {
         Ok((outcome, pred))
     }
 
+    /// Sets every input from the accepted outputs and re-reads the outputs, so that
+    /// direct-feedthrough outputs in the history are consistent with the inputs the
+    /// next step starts from (used with adaptive steps, whose error estimate needs it).
+    fn refresh_outputs(&mut self) -> Result<()> {
+        for k in 0..self.coupling.len() {
+            let s = self.coupling[k];
+            self.build_poly_const(s);
+        }
+        for u in 0..self.sys.units.len() {
+            if !self.inputs_of[u].is_empty() {
+                self.set_inputs_at(u, 0.0, 0, Some(0.0))?;
+            }
+        }
+        self.read_all()
+    }
+
     fn accept(&mut self, t_new: f64, h: f64, obs: &mut dyn Observer) -> Result<()> {
+        if self.set.adaptive {
+            self.refresh_outputs()?;
+        }
         for s in 0..self.sys.signals.len() {
             let v = std::mem::take(&mut self.vals[s]);
             let bad = v.iter().any(|x| !x.is_finite());

@@ -161,3 +161,45 @@ fn iteration_converges_and_methods_agree() {
         "iterated {e_impl} vs explicit {e_explicit}"
     );
 }
+
+#[test]
+fn adaptive_step_control_tracks_tolerance_and_handles_discard() {
+    let mut last: Option<(f64, u64)> = None;
+    for tol in [1e-4, 1e-6] {
+        let mut set = settings(1e-3, 1, Algorithm::Jacobi);
+        set.adaptive = true;
+        set.err_abs = tol;
+        set.err_rel = tol;
+        set.h_max = 0.05;
+        let (e, st) = max_error(set);
+        eprintln!(
+            "adaptive tol {tol:e}: max error {e:.3e}, {} steps, {} rejected, h in [{:.2e}, {:.2e}]",
+            st.steps, st.rejected, st.h_min_used, st.h_max_used
+        );
+        assert!(st.h_max_used > st.h_min_used, "the step must vary");
+        if let Some((e_prev, n_prev)) = last {
+            assert!(
+                e < e_prev / 5.0,
+                "tighter tolerance must reduce the error: {e} vs {e_prev}"
+            );
+            assert!(st.steps > n_prev);
+        }
+        last = Some((e, st.steps));
+    }
+    // a unit that discards steps larger than 2 ms: the controller backs off and finishes
+    let mut sys = system();
+    let mut m2 = OscillatorMass::new("mass2", 1.0, 4.0 * PI * PI, 16.0 * PI * PI, 0.0, 0.0);
+    m2.discard_h = 2e-3;
+    sys.units[1] = Box::new(m2);
+    let mut set = settings(1e-2, 1, Algorithm::Jacobi);
+    set.adaptive = true;
+    set.err_abs = 1e-3;
+    set.err_rel = 1e-3;
+    let mut m = Master::new(sys, set).unwrap();
+    let mut obs = VecObserver::default();
+    let st = m.run(&mut obs).unwrap();
+    assert!(
+        st.discarded > 0 && st.h_max_used <= 2e-3 && (st.t_end - 1.0).abs() < 1e-12,
+        "{st:?}"
+    );
+}
