@@ -196,7 +196,8 @@ fn fmu_discard_is_retried_with_smaller_steps() {
 
 #[test]
 fn scene_errors_name_file_line_element() {
-    let cases: Vec<(Box<dyn Fn(String) -> String>, &str)> = vec![
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(Edit, &str)> = vec![
         (
             Box::new(|s: String| s.replace("startElement=\"mass2\"", "startElement=\"massX\"")),
             "unknown component 'massX'",
