@@ -137,6 +137,13 @@ pub struct TreadPoint {
     pub area: f64,
     /// Element index (station of the segment start).
     pub station: u32,
+    /// Weights of ∂/∂s along the belt for `nodes` [1/m] (Catmull–Rom derivative):
+    /// the belt-surface rotation is ψ = Σ dweights_q (e_r(φ)·u_q).
+    pub dweights: [f64; 8],
+    /// Tread thickness along the tread axis h [m].
+    pub depth: f64,
+    /// In-plane tangent e_t(φ) in the rim frame.
+    pub tangent: [f64; 3],
 }
 
 /// Mesh, operators and tread geometry.
@@ -500,6 +507,13 @@ impl Model {
                     let tau = (yc - self.y[j0]) / dy;
                     let mut nodes = [0u32; 8];
                     let mut weights = [0.0; 8];
+                    let mut dweights = [0.0; 8];
+                    let dcr = catmull_rom_derivative(t);
+                    let ds = self.rb * self.dphi;
+                    for (q, &dq) in dcr.iter().enumerate() {
+                        dweights[2 * q] = dq / ds * (1.0 - tau);
+                        dweights[2 * q + 1] = dq / ds * tau;
+                    }
                     for (q, &wq) in cr.iter().enumerate() {
                         let st = i - 1 + q as isize;
                         nodes[2 * q] = self.node(st, j0) as u32;
@@ -535,6 +549,9 @@ impl Model {
                         normal,
                         area,
                         station: i as u32,
+                        dweights,
+                        depth: h,
+                        tangent: e_t(phi),
                     });
                 }
             }
@@ -642,6 +659,17 @@ impl Model {
         }
         best
     }
+}
+
+/// d/dt of [`catmull_rom`].
+pub fn catmull_rom_derivative(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    [
+        0.5 * (-3.0 * t2 + 4.0 * t - 1.0),
+        0.5 * (9.0 * t2 - 10.0 * t),
+        0.5 * (-9.0 * t2 + 8.0 * t + 1.0),
+        0.5 * (3.0 * t2 - 2.0 * t),
+    ]
 }
 
 /// Catmull–Rom weights for stations (i−1, i, i+1, i+2) at t ∈ [0, 1]; reproduces

@@ -70,7 +70,7 @@ pub struct Params {
     pub damp_lateral: f64,
     // ---- tread (brush elements on ribs) ---------------------------------------------
     /// Normal (compression) stiffness of the tread per unit contact area [N/m³]
-    /// (≈ E_tread/h_t). Default 3e8, range (0, 1e12].
+    /// (≈ E_tread/h_t). Default 2.5e8, range (0, 1e12].
     pub tread_normal_stiffness: f64,
     /// Shear stiffness of the tread per unit area c_p [N/m³] (≈ G_tread/h_t).
     /// Default 1.2e8, range (0, 1e12].
@@ -86,7 +86,7 @@ pub struct Params {
     /// Default 0.6, range (0, 100].
     pub rim_inertia: f64,
     /// Free-rolling radius r_w used to convert slip k into ω (seed 000 eq. 1)
-    /// [m]. 0 = automatic: R0 − tread_depth/2 ... measured, see README. Default 0.
+    /// [m]. 0 = automatic: R_b + 0.4·h_t (see `effective_rolling_radius`). Default 0.
     pub rolling_radius: f64,
     // ---- mesh ----------------------------------------------------------------------
     /// Belt nodes around the circumference N_c. Default 100, range [24, 1000].
@@ -147,7 +147,7 @@ impl Default for Params {
             damp_radial: 500.0,
             damp_tangential: 416.0,
             damp_lateral: 200.0,
-            tread_normal_stiffness: 3e8,
+            tread_normal_stiffness: 2.5e8,
             tread_shear_stiffness: 1.2e8,
             ribs: 5,
             groove_width: 0.010,
@@ -210,13 +210,13 @@ impl Params {
     }
 
     /// Free-rolling radius used for the slip definition [m]: the parameter, or if 0
-    /// the automatic value R_b + 0.8·h_t (close to the measured free-rolling radius of
-    /// the default tire, see README).
+    /// the automatic value R_b + 0.4·h_t (the measured free-rolling radius of the
+    /// default tire at 5 kN, 0.3055 m, see README).
     pub fn effective_rolling_radius(&self) -> f64 {
         if self.rolling_radius > 0.0 {
             self.rolling_radius
         } else {
-            self.belt_radius() + 0.8 * self.tread_depth
+            self.belt_radius() + 0.4 * self.tread_depth
         }
     }
 

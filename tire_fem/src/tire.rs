@@ -1429,10 +1429,20 @@ fn eval_contact(
                     ub[1] += wq * u[nd + 1];
                     ub[2] += wq * u[nd + 2];
                 }
+                // the tread axis follows the belt-surface rotation ψ = n·∂u/∂s:
+                // tip offset h n → h (n − ψ t)
+                let mut psi = 0.0;
+                let et = tp.tangent;
+                for q in 0..8 {
+                    let nd = 3 * tp.nodes[q] as usize;
+                    // e_r(φ) = (t_z·(−1)·(−1)…): e_r = (−sin φ, 0, −cos φ) = (−t_z, 0, t_x)
+                    psi += tp.dweights[q] * (-et[2] * u[nd] + et[0] * u[nd + 2]);
+                }
+                let hp = tp.depth * psi;
                 let t0 = [
-                    tp.tip_ref[0] + ub[0],
+                    tp.tip_ref[0] + ub[0] - hp * et[0],
                     tp.tip_ref[1] + ub[1],
-                    tp.tip_ref[2] + ub[2],
+                    tp.tip_ref[2] + ub[2] - hp * et[2],
                 ];
                 let p0 = [
                     hub.x_w + c * t0[0] + s * t0[2],
@@ -1537,14 +1547,17 @@ fn eval_contact(
                 });
                 // generalised forces: node a gets W_a Qᵀ F; rim row Σ W_a (e_y × r_a)·QᵀF
                 let fr = [c * fk[0] - s * fk[2], fk[1], s * fk[0] + c * fk[2]];
+                // virtual work of the rotation term: −h (F·t) δψ
+                let ft = -tp.depth * (fr[0] * et[0] + fr[2] * et[2]);
                 let mut qtheta = 0.0;
                 for q in 0..8 {
                     let a = tp.nodes[q] as usize;
                     let nd = 3 * a;
                     let wq = tp.weights[q];
-                    f[nd] += wq * fr[0];
+                    let dq = tp.dweights[q] * ft;
+                    f[nd] += wq * fr[0] - dq * et[2];
                     f[nd + 1] += wq * fr[1];
-                    f[nd + 2] += wq * fr[2];
+                    f[nd + 2] += wq * fr[2] + dq * et[0];
                     let xr = model.xref[a];
                     let r = [xr[0] + u[nd], xr[2] + u[nd + 2]];
                     qtheta += wq * (r[1] * fr[0] - r[0] * fr[2]);
