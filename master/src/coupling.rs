@@ -85,6 +85,12 @@ pub struct Settings {
     pub gs_order: Option<Vec<usize>>,
     /// Record every `record_every`-th accepted step (1 = all).
     pub record_every: usize,
+    /// At every accepted point, set the inputs from the new outputs and re-read the
+    /// outputs, so direct-feedthrough outputs are consistent with the inputs the next
+    /// step starts from (no artificial one-step delay through algebraic units). Off =
+    /// the classic Jacobi of libcosim (outputs read right after the step). Always on
+    /// with adaptive steps.
+    pub refresh_outputs: bool,
 }
 
 impl Default for Settings {
@@ -110,6 +116,7 @@ impl Default for Settings {
             consistent_start: true,
             gs_order: None,
             record_every: 1,
+            refresh_outputs: true,
         }
     }
 }
@@ -822,17 +829,18 @@ impl Master {
     /// the explicit prediction (for the error estimate).
     fn attempt(&mut self, t: f64, h: f64, need_save: bool) -> Result<(StepOutcome, Vec<f64>)> {
         let p = self.set.extrapolation;
-        if need_save {
+        let first = self.steps_done == 0;
+        let consistent_start = first && p >= 2 && self.set.consistent_start && self.state_all;
+        if need_save || consistent_start {
             self.save_all(0)?;
         }
         let mut pred = Vec::new();
         self.predict(h, p, &mut pred);
-        let first = self.steps_done == 0;
         let outcome = if self.set.iteration != IterMethod::None {
             let (o, k) = self.iterated_step(t, h, p, self.set.iteration)?;
             self.stats.iterations += k as u64;
             o
-        } else if first && p >= 2 && self.set.consistent_start && self.state_all {
+        } else if consistent_start {
             // consistent start: the first step iterated with linear interpolation
             let set_abs = self.set.iter_abs;
             self.set.iter_abs = self.set.iter_abs.min(1e-13);
@@ -864,7 +872,7 @@ impl Master {
     }
 
     fn accept(&mut self, t_new: f64, h: f64, obs: &mut dyn Observer) -> Result<()> {
-        if self.set.adaptive {
+        if self.set.adaptive || self.set.refresh_outputs {
             self.refresh_outputs()?;
         }
         for s in 0..self.sys.signals.len() {

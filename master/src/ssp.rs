@@ -68,6 +68,8 @@ pub struct SceneSettings {
     pub record: Option<Record>,
     /// `recordEvery`.
     pub record_every: Option<usize>,
+    /// `refreshOutputs`.
+    pub refresh_outputs: Option<bool>,
 }
 
 /// One parameter assignment.
@@ -293,6 +295,7 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
             .map(|s| s.split(',').map(|x| x.trim().to_string()).collect()),
         record,
         record_every: usize_attr(file, el, "recordEvery")?,
+        refresh_outputs: bool_attr(file, el, "refreshOutputs")?,
     })
 }
 
@@ -1131,6 +1134,7 @@ impl Scene {
             consistent_start: s.consistent_start.unwrap_or(d.consistent_start),
             gs_order,
             record_every: s.record_every.unwrap_or(d.record_every),
+            refresh_outputs: s.refresh_outputs.unwrap_or(d.refresh_outputs),
         })
     }
 }
