@@ -221,7 +221,9 @@ fn unstable(h: f64, p: usize) -> bool {
         None => true,
         Some(obs) => {
             let n = obs.t.len();
-            obs.v[n * 3 / 4..].iter().any(|v| !(v[0][0].abs() < Z1_0))
+            obs.v[n * 3 / 4..]
+                .iter()
+                .any(|v| v[0][0].is_nan() || v[0][0].abs() >= Z1_0)
         }
     }
 }
@@ -273,6 +275,7 @@ fn split_quarter_car_error_table_and_jacobi_stability_limits() {
             row[2]
         );
     }
+    #[allow(clippy::needless_range_loop)]
     for p in 0..3 {
         let o = (table[2][p] / table[3][p]).log2();
         eprintln!("observed order, extrapolation {p}: {o:.2}");
@@ -289,16 +292,16 @@ fn split_quarter_car_error_table_and_jacobi_stability_limits() {
     let theory = [31.0, 25.0, 22.0];
     eprintln!("Jacobi stability limit (ms): measured vs the brief's theoretical figure");
     let mut lim = [0.0; 3];
-    for p in 0..3 {
-        lim[p] = stability_limit(p) * 1e3;
+    for (p, l) in lim.iter_mut().enumerate() {
+        *l = stability_limit(p) * 1e3;
         eprintln!(
             "  extrapolation {p}: measured {:.2} ms, theoretical ~{:.0} ms",
-            lim[p], theory[p]
+            *l, theory[p]
         );
     }
     // stable just below, unstable just above, and the limit shrinks with the order
-    for p in 0..3 {
-        assert!(!unstable(0.95 * lim[p] * 1e-3, p) && unstable(1.05 * lim[p] * 1e-3, p));
+    for (p, l) in lim.iter().enumerate() {
+        assert!(!unstable(0.95 * l * 1e-3, p) && unstable(1.05 * l * 1e-3, p));
     }
     assert!(lim[0] > lim[1] && lim[1] > lim[2], "{lim:?}");
 }
