@@ -159,6 +159,7 @@ impl Clump {
             pi = r.inverse_transform_vector(&pi);
             q *= r;
         }
+        q.renormalize_fast();
         self.q = q;
         self.ang_mom = q.transform_vector(&pi);
     }

@@ -1,0 +1,280 @@
+//! Engine behaviour: rollback/serialisation, determinism, blow-up and time-step guards,
+//! history across rebuilds and reorderings, periodic boundaries, interval sub-stepping.
+
+mod common;
+use common::*;
+use dem_engine::contact::HertzMindlin;
+use dem_engine::neighbor::Domain;
+use dem_engine::{DemError, Params, Particles, Simulation, Vector3, Wall};
+use rand::{RngExt, SeedableRng};
+
+const R: f64 = 1e-3;
+
+fn packing(threads: usize) -> Simulation<HertzMindlin> {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(42);
+    let mut p = Particles::default();
+    let a = 2.1 * R;
+    for k in 0..6 {
+        for j in 0..8 {
+            for i in 0..8 {
+                let x = Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * a
+                    + Vector3::new(
+                        rng.random_range(-0.04..0.04),
+                        rng.random_range(-0.04..0.04),
+                        0.0,
+                    ) * R;
+                p.add_sphere(x, R * rng.random_range(0.85..1.0), 2500.0);
+            }
+        }
+    }
+    let prm = Params {
+        threads,
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(HertzMindlin::material(1e7, 0.3, 0.5, 0.5), prm, p).unwrap();
+    for w in Wall::box_walls(Vector3::zeros(), Vector3::new(8.0 * a, 8.0 * a, 1.0)) {
+        sim.add_wall(w);
+    }
+    sim
+}
+
+fn positions(sim: &Simulation<HertzMindlin>) -> Vec<Vector3<f64>> {
+    let p = &sim.state.particles;
+    (0..p.len() as u32).map(|g| p.position(g)).collect()
+}
+
+#[test]
+fn save_restore_and_json_round_trip_are_bitwise_exact() {
+    let mut sim = packing(1);
+    sim.run(3000).unwrap();
+    let snap = sim.save_state();
+    let json = sim.state_to_json().unwrap();
+    sim.run(500).unwrap();
+    let a = positions(&sim);
+    assert!(
+        sim.counters.contacts > 100,
+        "the packing must be in contact"
+    );
+    sim.restore_state(&snap);
+    sim.run(500).unwrap();
+    assert!(
+        a == positions(&sim),
+        "rollback must reproduce the run bitwise"
+    );
+    sim.state_from_json(&json).unwrap();
+    sim.run(500).unwrap();
+    assert!(
+        a == positions(&sim),
+        "JSON round trip must reproduce the run bitwise"
+    );
+}
+
+#[test]
+fn two_threads_are_deterministic_and_agree_with_one() {
+    let mut s1 = packing(1);
+    let mut s2a = packing(2);
+    let mut s2b = packing(2);
+    for s in [&mut s1, &mut s2a, &mut s2b] {
+        s.run(3000).unwrap();
+    }
+    assert!(s1.counters.contacts > 100);
+    let (p1, p2a, p2b) = (positions(&s1), positions(&s2a), positions(&s2b));
+    assert!(
+        p2a == p2b,
+        "fixed thread count must be bitwise reproducible"
+    );
+    let dmax = p1
+        .iter()
+        .zip(&p2a)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    println!("1 vs 2 threads after 3000 steps: max |Δx| = {dmax:.2e} m");
+    assert!(
+        dmax < 1e-9 * R * 1e3,
+        "1 and 2 threads differ only by summation order"
+    );
+}
+
+#[test]
+fn history_survives_rebuilds_and_reordering() {
+    let mut a = packing(1);
+    let mut b = packing(1);
+    a.run(3000).unwrap();
+    b.run(3000).unwrap();
+    let tang = |s: &Simulation<HertzMindlin>| {
+        s.state
+            .neighbors
+            .hist
+            .iter()
+            .filter(|h| h.norm() > 0.0)
+            .count()
+    };
+    assert!(tang(&a) > 50, "tangential springs must be loaded");
+    for _ in 0..50 {
+        a.run(10).unwrap();
+        b.run(10).unwrap();
+        b.rebuild_neighbors().unwrap(); // extra rebuilds + reorders with history transfer
+    }
+    let dmax = positions(&a)
+        .iter()
+        .zip(&positions(&b))
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
+    println!("forced rebuilds: max |Δx| = {dmax:.2e} m");
+    assert!(
+        dmax < 1e-12,
+        "lost history would show up as ~1e-6 m differences"
+    );
+    // control: wiping the history on purpose does change the run (so the check has teeth)
+    let mut c = packing(1);
+    c.run(3000).unwrap();
+    for h in c.state.neighbors.hist.iter_mut() {
+        *h = Vector3::zeros();
+    }
+    c.run(500).unwrap();
+    let dc = positions(&a)
+        .iter()
+        .zip(&positions(&c))
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
+    println!("wiped history: max |Δx| = {dc:.2e} m");
+    assert!(dc > 1e3 * dmax.max(1e-15));
+}
+
+#[test]
+fn blow_up_names_particle_and_time() {
+    let mut sim = packing(1);
+    sim.run(10).unwrap();
+    let i = sim.state.particles.idx(17);
+    sim.state.particles.vel[i] = Vector3::new(f64::NAN, 0.0, 0.0);
+    match sim.step() {
+        Err(DemError::BlowUp { particle, time, .. }) => {
+            assert_eq!(particle, 17);
+            assert!(time > 0.0);
+            println!("{}", sim.step().unwrap_err());
+        }
+        other => panic!("expected blow-up, got {other:?}"),
+    }
+    let mut sim = packing(1);
+    let i = sim.state.particles.idx(3);
+    sim.state.particles.vel[i] = Vector3::new(5e3, 0.0, 0.0);
+    let e = sim.step().unwrap_err();
+    assert!(
+        matches!(
+            e,
+            DemError::BlowUp {
+                particle: 3,
+                what: "speed",
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn unstable_dt_is_refused_and_default_dt_is_safe() {
+    let sim = packing(1);
+    let crit = sim.critical_dt();
+    assert!(rel(sim.dt(), 0.15 * crit) < 1e-12);
+    let p = sim.state.particles.clone();
+    let prm = Params {
+        dt: Some(crit),
+        ..Params::default()
+    };
+    let e = Simulation::new(HertzMindlin::material(1e7, 0.3, 0.5, 0.5), prm, p).unwrap_err();
+    println!("{e}");
+    assert!(matches!(e, DemError::UnstableTimeStep { .. }));
+}
+
+#[test]
+fn advance_lands_exactly_on_the_interval() {
+    let mut sim = packing(1);
+    let dt = sim.dt();
+    sim.advance(7.3 * dt).unwrap();
+    assert_eq!(sim.state.steps, 8);
+    assert!((sim.state.time - 7.3 * dt).abs() < 1e-18);
+    sim.advance(1e-3).unwrap();
+    assert!((sim.state.time - (7.3 * dt + 1e-3)).abs() < 1e-15);
+}
+
+#[test]
+fn periodic_collision_through_the_boundary_conserves_momentum() {
+    let l = 10.0 * R;
+    let mut p = Particles::default();
+    let a = p.add_sphere(Vector3::new(0.5 * R, 5.0 * R, 5.0 * R), R, 2500.0);
+    let b = p.add_sphere(Vector3::new(l - 2.0 * R, 5.0 * R, 5.0 * R), R, 2500.0);
+    p.set_velocity(a, Vector3::new(-0.5, 0.0, 0.0), Vector3::zeros());
+    p.set_velocity(b, Vector3::new(0.3, 0.0, 0.0), Vector3::zeros());
+    let dom = Domain {
+        lo: Vector3::zeros(),
+        hi: Vector3::repeat(l),
+        periodic: [true, true, true],
+    };
+    let prm = Params {
+        gravity: Vector3::zeros(),
+        domain: Some(dom),
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(HertzMindlin::material(1e7, 0.3, 1.0, 0.0), prm, p).unwrap();
+    let mut touched = false;
+    for _ in 0..200_000 {
+        sim.step().unwrap();
+        touched |= sim.counters.contacts > 0;
+        if touched && sim.counters.contacts == 0 {
+            break;
+        }
+    }
+    assert!(
+        touched,
+        "the spheres must meet through the periodic boundary"
+    );
+    let (va, vb) = (
+        sim.state.particles.velocity(a),
+        sim.state.particles.velocity(b),
+    );
+    println!("after: va {:.6} vb {:.6}", va.x, vb.x);
+    // equal masses, elastic: velocities exchange
+    assert!((va.x - 0.3).abs() < 1e-3 && (vb.x + 0.5).abs() < 1e-3);
+    assert!((va.x + vb.x + 0.2).abs() < 1e-12, "momentum");
+    // positions are wrapped into the box at rebuilds
+    sim.rebuild_neighbors().unwrap();
+    for x in &sim.state.particles.pos {
+        assert!((0.0..l).contains(&x.x));
+    }
+}
+
+#[test]
+fn bed_settles_under_gravity_with_local_damping_and_walls_feel_its_weight() {
+    let mut sim = packing(1);
+    let mut prm = sim.params().clone();
+    prm.local_damping = 0.7;
+    let mut s = Simulation::new(sim.model.clone(), prm, sim.state.particles.clone()).unwrap();
+    for w in sim.state.walls.drain(..) {
+        s.add_wall(w);
+    }
+    s.advance(0.4).unwrap();
+    let weight: f64 = s.state.particles.mass.iter().sum::<f64>() * 9.81;
+    let fz: f64 = s.state.walls.iter().map(|w| w.force.z).sum(); // floor + friction on the sides
+    let e = s.energy();
+    let fnet: f64 = s.state.particles.force.iter().map(|f| f.z).sum();
+    let vmax = s
+        .state
+        .particles
+        .vel
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max);
+    println!(
+        "net particle force {fnet:.3e} N, max speed {vmax:.3e} m/s, contacts {}",
+        s.counters.contacts
+    );
+    println!(
+        "vertical wall reaction {fz:.5e} N, weight {weight:.5e} N, kinetic {:.2e} J",
+        e.translational
+    );
+    assert!(
+        rel(-fz, weight) < 0.02,
+        "the floor carries the weight once settled"
+    );
+}
