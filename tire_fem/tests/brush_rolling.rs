@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Rolling on a rigid road: locked wheel, free rolling, small-slip stiffness and the
 //! adhesion zone vs the brush model. The brush closed forms are written here from the
 //! theory (rigid carcass, bristle deflection d(s) = κ s/(1 + κ) at distance s behind
