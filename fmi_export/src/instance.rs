@@ -128,6 +128,8 @@ pub struct Snapshot<M: FmuModel> {
     values: Values,
     model: Option<M>,
     dirty: bool,
+    /// Lazy outputs are up to date with the state.
+    lazy_fresh: bool,
 }
 
 impl<M: FmuModel> std::fmt::Debug for Snapshot<M> {
@@ -208,6 +210,7 @@ impl<M: FmuModel> Instance<M> {
                 values: Values::new(vars::<M>()),
                 model: None,
                 dirty: true,
+                lazy_fresh: false,
             },
             pre_step_floats: Vec::new(),
         })
@@ -360,6 +363,7 @@ impl<M: FmuModel> Instance<M> {
             .map_err(model_failure)?;
         self.state.model = Some(model);
         self.state.dirty = false;
+        self.state.lazy_fresh = false;
         self.check_outputs_finite("initialization")
     }
 
@@ -418,6 +422,7 @@ impl<M: FmuModel> Instance<M> {
         let Some(model) = self.state.model.as_mut() else {
             return Err(Failure::Error("model not initialized".into()));
         };
+        self.state.lazy_fresh = false;
         match model.do_step(&mut self.state.values, now, step, &log) {
             Ok(()) => {
                 self.state.time = now + step;
@@ -508,6 +513,7 @@ impl<M: FmuModel> Instance<M> {
             values: Values::new(vars::<M>()),
             model: None,
             dirty: true,
+            lazy_fresh: false,
         };
         Ok(())
     }
@@ -631,12 +637,36 @@ impl<M: FmuModel> Instance<M> {
         Ok(())
     }
 
-    /// Outputs are computed lazily in Initialization Mode (after a set, before exit).
-    fn before_get(&mut self) -> CallResult {
+    /// Outputs are computed lazily in Initialization Mode (after a set, before exit),
+    /// and lazy outputs on their first read after a step.
+    fn before_get(&mut self, vrs: &[u32]) -> CallResult {
         if self.state.phase == Phase::Initialization && self.state.dirty {
             self.ensure_model()?;
         }
+        if !self.state.lazy_fresh
+            && self.reads_lazy(vrs)
+            && let Some(model) = self.state.model.as_mut()
+        {
+            model
+                .refresh_lazy(&mut self.state.values)
+                .map_err(model_failure)?;
+            self.state.lazy_fresh = true;
+        }
         Ok(())
+    }
+
+    fn reads_lazy(&self, vrs: &[u32]) -> bool {
+        let table = vars::<M>();
+        if !table.iter().any(|v| v.lazy) {
+            return false;
+        }
+        vrs.iter().any(|&vr| {
+            let base = match self.version {
+                Version::Fmi3 => vr,
+                Version::Fmi2 => fmi2_split_vr(vr).0,
+            };
+            self.state.values.row(base).is_some_and(|r| table[r].lazy)
+        })
     }
 
     /// Walks `vrs`, checking each, and calls `visit(store range, value index range)`.
@@ -672,7 +702,7 @@ impl<M: FmuModel> Instance<M> {
 
     /// Get `Float64` values.
     pub fn get_f64(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        self.before_get()?;
+        self.before_get(vrs)?;
         let floats = self.state.values.floats();
         self.walk(vrs, &[VarType::Float64], out.len(), |_, r, i| {
             out[i..i + r.len()].copy_from_slice(&floats[r]);
@@ -717,7 +747,7 @@ impl<M: FmuModel> Instance<M> {
         out: &mut [T],
         conv: impl Fn(i64) -> T,
     ) -> CallResult {
-        self.before_get()?;
+        self.before_get(vrs)?;
         let ints = self.state.values.ints();
         self.walk(vrs, types, out.len(), |_, r, i| {
             for (o, &x) in out[i..i + r.len()].iter_mut().zip(&ints[r]) {
@@ -760,7 +790,7 @@ impl<M: FmuModel> Instance<M> {
         out: &mut [T],
         conv: impl Fn(bool) -> T,
     ) -> CallResult {
-        self.before_get()?;
+        self.before_get(vrs)?;
         let bools = self.state.values.bools();
         self.walk(vrs, &[VarType::Boolean], out.len(), |_, r, i| {
             for (o, &x) in out[i..i + r.len()].iter_mut().zip(&bools[r]) {

@@ -89,4 +89,11 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
         step: f64,
         log: &dyn Log,
     ) -> Result<(), ModelError>;
+
+    /// Computes the outputs marked `lazy` in the table. Called before a get that
+    /// reads one of them, at most once per step, so costly outputs (statistics,
+    /// previews) cost nothing in scenes that never read them.
+    fn refresh_lazy(&mut self, _values: &mut Values) -> Result<(), ModelError> {
+        Ok(())
+    }
 }

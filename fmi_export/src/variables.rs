@@ -148,6 +148,8 @@ pub struct Variable {
     pub description: &'static str,
     /// Array size.
     pub dim: Dim,
+    /// Computed only when read (see [`crate::FmuModel::refresh_lazy`]).
+    pub lazy: bool,
 }
 
 impl Variable {
@@ -172,6 +174,7 @@ impl Variable {
             max: None,
             description,
             dim: Dim::Scalar,
+            lazy: false,
         }
     }
 
@@ -340,6 +343,12 @@ impl Variable {
     /// Makes the variable an array sized by a structural parameter.
     pub const fn array_sized_by(mut self, structural_vr: u32) -> Self {
         self.dim = Dim::Param(structural_vr);
+        self
+    }
+
+    /// Marks an output as computed only when an importer reads it.
+    pub const fn lazy(mut self) -> Self {
+        self.lazy = true;
         self
     }
 

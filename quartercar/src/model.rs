@@ -200,12 +200,33 @@ impl QuarterCar {
         self.x0 + self.speed * t
     }
 
+    /// Advances the state over one piece of duration `tau` with input u0 + u1 s.
+    ///
+    /// The exact discretization is taken for τq, τ rounded to a grid of 2⁻⁴⁰ s, so the
+    /// cache hits for pieces that differ only by time round-off; the remainder
+    /// δ = τ − τq (|δ| ≤ 0.5 ps) is integrated by a second-order Taylor step whose
+    /// error, (‖A‖ δ)³, is far below round-off. The result depends only on the piece,
+    /// never on what the cache holds, so a rollback replays bit-identically.
+    fn advance_piece(&mut self, tau: f64, u0: &Input, u1: &Input) {
+        const QUANTUM: f64 = 1.0 / (1u64 << 40) as f64;
+        let tau_q = (tau / QUANTUM).round() * QUANTUM;
+        let mut x = self.x;
+        if tau_q > 0.0 {
+            x = self.discretization(tau_q).apply(&x, u0, u1);
+        }
+        let delta = tau - tau_q;
+        if delta != 0.0 {
+            let u = u0 + u1 * tau_q;
+            let xdot = self.a * x + self.b * u;
+            let xddot = self.a * xdot + self.b * u1;
+            x += xdot * delta + xddot * (0.5 * delta * delta);
+        }
+        self.x = x;
+    }
+
+    /// Exact discretization for a piece of duration `tau` (cached by exact duration).
     fn discretization(&mut self, tau: f64) -> Discretization {
-        if let Some(d) = self
-            .cache
-            .iter()
-            .find(|d| (d.tau - tau).abs() <= 1e-13 * tau)
-        {
+        if let Some(d) = self.cache.iter().find(|d| d.tau == tau) {
             return *d;
         }
         let d = Discretization::new(&self.a, &self.b, tau);
@@ -216,11 +237,15 @@ impl QuarterCar {
         d
     }
 
-    /// Road input over a piece starting at time t: (u0, u1).
-    fn road_input(&mut self, t: f64) -> (Input, Input) {
-        let (q, slope) = self.road.eval(self.position(t));
+    /// Road input over the piece [t0, t1] on which the road is linear: (u0, u1).
+    /// The segment is found at the piece's midpoint, so a start time that rounds to
+    /// just before a breakpoint still picks the right slope.
+    fn road_input(&mut self, t0: f64, t1: f64) -> (Input, Input) {
+        let mid = 0.5 * (t0 + t1);
+        let (q_mid, slope) = self.road.eval(self.position(mid));
         let q_dot = slope * self.speed;
-        (Input::new(q, q_dot), Input::new(q_dot, 0.0))
+        let q0 = q_mid - q_dot * (mid - t0);
+        (Input::new(q0, q_dot), Input::new(q_dot, 0.0))
     }
 
     /// Advances the state exactly from the current time by `h` [s].
@@ -228,14 +253,12 @@ impl QuarterCar {
         let t_end = self.time + h;
         match self.mode {
             TireMode::External => {
-                let d = self.discretization(h);
                 let u0 = Input::new(self.input0 - self.params.static_load(), 0.0);
-                self.x = d.apply(&self.x, &u0, &Input::zeros());
+                self.advance_piece(h, &u0, &Input::zeros());
             }
             TireMode::RoadInput => {
-                let d = self.discretization(h);
                 let u0 = Input::new(self.input0, self.input1);
-                self.x = d.apply(&self.x, &u0, &Input::zeros());
+                self.advance_piece(h, &u0, &Input::zeros());
             }
             TireMode::Internal => {
                 let mut t = self.time;
@@ -259,9 +282,8 @@ impl QuarterCar {
                     } else {
                         t_end
                     };
-                    let (u0, u1) = self.road_input(t);
-                    let d = self.discretization(t_next - t);
-                    self.x = d.apply(&self.x, &u0, &u1);
+                    let (u0, u1) = self.road_input(t, t_next);
+                    self.advance_piece(t_next - t, &u0, &u1);
                     t = t_next;
                 }
             }
@@ -272,13 +294,13 @@ impl QuarterCar {
     /// Outputs at the current time (accelerations from the equations of motion).
     pub fn outputs(&mut self) -> Outputs {
         let x = self.position(self.time);
+        // With an external tire the road still is the one the tire rolls on.
         let (q, q_dot) = match self.mode {
-            TireMode::Internal => {
+            TireMode::Internal | TireMode::External => {
                 let (q, slope) = self.road.eval(x);
                 (q, slope * self.speed)
             }
             TireMode::RoadInput => (self.input0, self.input1),
-            TireMode::External => (0.0, 0.0),
         };
         let [z1, v1, z2, v2] = self.state();
         let Params {
@@ -322,6 +344,11 @@ impl QuarterCar {
             .solve(&nalgebra::Vector2::new(-m1 * g, -m2 * g))
             .unwrap_or_else(nalgebra::Vector2::zeros);
         (-u[0], -(u[1] - u[0]))
+    }
+
+    /// Road height [m] at position x (the built-in road, whatever the tire mode).
+    pub fn road_height(&mut self, x: f64) -> f64 {
+        self.road.eval(x).0
     }
 
     /// True if every state component is finite.

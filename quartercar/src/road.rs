@@ -271,7 +271,9 @@ impl Road {
             RoadSpec::Flat => (0.0, 0.0),
             RoadSpec::Iso8608 { dx, .. } => {
                 let dx = *dx;
-                let j = (x / dx).floor() as i64;
+                // Right-continuous slope; a position within rounding of a grid point
+                // counts as on it, so the answer does not depend on round-off.
+                let j = (x / dx + 1e-9).floor() as i64;
                 let (qa, qb) = (self.sample(j), self.sample(j + 1));
                 let slope = (qb - qa) / dx;
                 (qa + slope * (x - j as f64 * dx), slope)

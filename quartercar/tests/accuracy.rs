@@ -151,13 +151,13 @@ fn iso_road_psd_has_class_level_and_slope() {
     let spec = RoadSpec::iso(1, 42); // class B
     let mut car = QuarterCar::new(Params::default(), TireMode::Internal, 1.0, 0.0, spec).unwrap();
     // Sample the road through the model's own outputs (q under the wheel) at dx.
-    let n = 1 << 19;
+    let n = 1 << 20;
     let mut q = Vec::with_capacity(n);
     for _ in 0..n {
         q.push(car.outputs().q);
         car.step(dx);
     }
-    let (f, psd) = welch_psd(&q, dx, 1 << 13);
+    let (f, psd) = welch_psd(&q, dx, 1 << 14);
     let gd0 = iso8608_gd0(1);
     let (mut sx, mut sy, mut sxx, mut sxy, mut m) = (0.0, 0.0, 0.0, 0.0, 0.0);
     // Octave bands from 0.02 to 2.56 cycles/m: level within ±15 %.
