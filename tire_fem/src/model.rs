@@ -187,6 +187,12 @@ pub struct Model {
     pub n_sub: usize,
     /// Total belt mass [kg].
     pub belt_mass: f64,
+    /// Damping 3×3 block per node, stored as (xx, xz, zz, yy) in the rim frame.
+    pub cblock: Vec<[f64; 4]>,
+    /// Mass-matrix column of the rim DOF (belt part) m (e_y × X).
+    pub m_rim: Vec<f64>,
+    /// M_θθ = I_rim + Σ m |e_y × X|² [kg·m²].
+    pub m_thth: f64,
 }
 
 impl Model {
@@ -261,6 +267,9 @@ impl Model {
             n_cols: 0,
             n_sub: p.tread_sub,
             belt_mass,
+            cblock: Vec::new(),
+            m_rim: Vec::new(),
+            m_thth: 0.0,
         };
         // pattern (once)
         let mut pb = PatternBuilder {
@@ -276,11 +285,58 @@ impl Model {
         model.assemble_stiffness(p, &mut k);
         model.assemble_mass(p, &mut m);
         model.assemble_damping(&mut c);
+        model.m_rim = (0..ndof)
+            .map(|i| {
+                if i + 1 == ndof {
+                    0.0
+                } else {
+                    m.get(i, ndof - 1)
+                }
+            })
+            .collect();
+        model.m_thth = m.get(ndof - 1, ndof - 1);
+        model.cblock = (0..n_nodes)
+            .map(|a| {
+                let b = 3 * a;
+                [
+                    c.get(b, b),
+                    c.get(b, b + 2),
+                    c.get(b + 2, b + 2),
+                    c.get(b + 1, b + 1),
+                ]
+            })
+            .collect();
         model.k = k;
         model.m = m;
         model.c = c;
         model.build_tread(p);
         model
+    }
+
+    /// y = M x using the lumped structure (O(N), no envelope sweep).
+    pub fn mass_mul(&self, x: &[f64], y: &mut [f64]) {
+        let rim = self.rim_dof;
+        let xr = x[rim];
+        let mut yr = self.m_thth * xr;
+        for (a, &m) in self.mass.iter().enumerate() {
+            for c in 0..3 {
+                let i = 3 * a + c;
+                y[i] = m * x[i] + self.m_rim[i] * xr;
+                yr += self.m_rim[i] * x[i];
+            }
+        }
+        y[rim] = yr;
+    }
+
+    /// y = C x using the per-node damping blocks (O(N)).
+    pub fn damping_mul(&self, x: &[f64], y: &mut [f64]) {
+        for (a, b) in self.cblock.iter().enumerate() {
+            let i = 3 * a;
+            y[i] = b[0] * x[i] + b[1] * x[i + 2];
+            y[i + 1] = b[3] * x[i + 1];
+            y[i + 2] = b[1] * x[i] + b[2] * x[i + 2];
+        }
+        y[self.rim_dof] = 0.0;
     }
 
     fn assemble_stiffness<S: Sink>(&self, p: &Params, s: &mut S) {
@@ -725,6 +781,31 @@ mod tests {
             let r = y.iter().map(|v| v.abs()).fold(0.0, f64::max);
             assert!(r < 1e-9 * kmax * 1e-3, "{name}: residual force {r}");
         }
+    }
+
+    #[test]
+    fn structured_products_equal_envelope_products() {
+        let model = Model::new(&Params::default());
+        let x: Vec<f64> = (0..model.ndof)
+            .map(|i| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5)
+            .collect();
+        let (mut y1, mut y2) = (vec![0.0; model.ndof], vec![0.0; model.ndof]);
+        model.m.mul_vec(&x, &mut y1);
+        model.mass_mul(&x, &mut y2);
+        let e = y1
+            .iter()
+            .zip(&y2)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(e < 1e-12, "mass {e}");
+        model.c.mul_vec(&x, &mut y1);
+        model.damping_mul(&x, &mut y2);
+        let e = y1
+            .iter()
+            .zip(&y2)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(e < 1e-9, "damping {e}");
     }
 
     #[test]

@@ -116,7 +116,7 @@ pub struct Params {
     /// energy-conserving average-acceleration rule). Default 0.05, range [0, 0.5].
     pub newmark_dissipation: f64,
     /// Convergence tolerance of the contact fixed-point iteration on the displacement
-    /// update (max norm) [m]. Default 1e-9, range (0, 1e-3].
+    /// update (max norm) [m]. Default 1e-8, range (0, 1e-3].
     pub tolerance: f64,
     /// Maximum fixed-point iterations per sub-step. Default 40, range [2, 1000].
     pub max_iterations: usize,
@@ -165,7 +165,7 @@ impl Default for Params {
             grid_dy: 0.005,
             max_substep: 1e-4,
             newmark_dissipation: 0.05,
-            tolerance: 1e-9,
+            tolerance: 1e-8,
             max_iterations: 40,
         }
     }

@@ -934,11 +934,11 @@ impl Tire {
         if prescribed {
             self.tmp[rim] = 0.0;
         }
-        self.model.m.mul_vec(&self.tmp, &mut self.rhs0);
+        self.model.mass_mul(&self.tmp, &mut self.rhs0);
         for i in 0..n {
             self.tmp[i] = a1 * st.u[i] + a4 * st.v[i] + a5 * st.a[i];
         }
-        self.model.c.mul_vec(&self.tmp, &mut self.rhs);
+        self.model.damping_mul(&self.tmp, &mut self.rhs);
         for i in 0..n {
             self.rhs0[i] += self.rhs[i];
         }
@@ -1046,7 +1046,10 @@ impl Tire {
                     what: "non-finite displacement update".into(),
                 });
             }
-            if dmax < tol {
+            // converged, or the contraction ρ = d_k/d_{k−1} predicts the remaining
+            // error ρ d_k/(1 − ρ) below tolerance
+            let rho = dmax / dlast;
+            if dmax < tol || (it >= 1 && rho < 0.5 && rho * dmax / (1.0 - rho) < tol) {
                 converged = true;
                 break;
             }
@@ -1150,7 +1153,7 @@ impl Tire {
 
     fn damper_power(&mut self) -> f64 {
         let st = &self.state;
-        self.model.c.mul_vec(&st.v, &mut self.tmp);
+        self.model.damping_mul(&st.v, &mut self.tmp);
         st.v.iter().zip(&self.tmp).map(|(a, b)| a * b).sum()
     }
 
