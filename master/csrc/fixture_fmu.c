@@ -203,3 +203,19 @@ int fmi2FreeFMUstate(void *p, void **st) { return free_state(p, st); }
 int fmi2SerializedFMUstateSize(void *p, void *st, size_t *n) { return ser_size(p, st, n); }
 int fmi2SerializeFMUstate(void *p, void *st, unsigned char *b, size_t n) { return ser(p, st, b, n); }
 int fmi2DeSerializeFMUstate(void *p, const unsigned char *b, size_t n, void **st) { return deser(p, b, n, st); }
+
+/* remaining FMI 2.0 common + co-simulation functions (the standard requires all of them) */
+const char *fmi2GetTypesPlatform(void) { return "default"; }
+const char *fmi2GetVersion(void) { return "2.0"; }
+int fmi2SetDebugLogging(void *p, int on, size_t n, const char *const *c) { (void)p; (void)on; (void)n; (void)c; return 0; }
+int fmi2Reset(void *p) { Inst *in = p; double t = in->s.t; init_state(&in->s); in->s.t = t; return 0; }
+int fmi2GetString(void *p, const unsigned *vr, size_t n, const char **v) { (void)p; (void)vr; (void)n; (void)v; return 3; }
+int fmi2GetDirectionalDerivative(void *p, const unsigned *a, size_t na, const unsigned *b, size_t nb, const double *dv, double *out) {
+    (void)p; (void)a; (void)na; (void)b; (void)nb; (void)dv; (void)out; return 3; }
+int fmi2GetRealOutputDerivatives(void *p, const unsigned *vr, size_t n, const int *ord, double *v) { (void)p; (void)vr; (void)n; (void)ord; (void)v; return 3; }
+int fmi2CancelStep(void *p) { (void)p; return 3; }
+int fmi2GetStatus(void *p, int k, int *v) { (void)p; (void)k; (void)v; return 2; }
+int fmi2GetRealStatus(void *p, int k, double *v) { Inst *in = p; if (k == 2) { *v = in->s.t; return 0; } return 2; }
+int fmi2GetIntegerStatus(void *p, int k, int *v) { (void)p; (void)k; (void)v; return 2; }
+int fmi2GetBooleanStatus(void *p, int k, int *v) { (void)p; (void)k; (void)v; return 2; }
+int fmi2GetStringStatus(void *p, int k, const char **v) { (void)p; (void)k; (void)v; return 2; }

@@ -198,6 +198,28 @@ pub struct SceneOpts {
     pub transform: Option<(f64, f64)>,
     /// Stop time.
     pub stop: f64,
+    /// Declare every connector in the SSD (as SSP requires and libcosim insists on).
+    pub declare_connectors: bool,
+}
+
+fn connectors(field: bool) -> String {
+    let mut s = String::from("<ssd:Connectors>\n");
+    for (n, k, u) in [
+        ("F_in", "input", "N"),
+        ("x_in", "input", "m"),
+        ("x", "output", "m"),
+        ("v", "output", "m/s"),
+        ("Fc", "output", "N"),
+    ] {
+        s.push_str(&format!("          <ssd:Connector name=\"{n}\" kind=\"{k}\"><ssc:Real unit=\"{u}\"/></ssd:Connector>\n"));
+    }
+    if field {
+        for (n, k) in [("f_in", "input"), ("field", "output")] {
+            s.push_str(&format!("          <ssd:Connector name=\"{n}\" kind=\"{k}\"><ssc:Real unit=\"N\"><ssc:Dimension size=\"3\"/></ssc:Real></ssd:Connector>\n"));
+        }
+    }
+    s.push_str("        </ssd:Connectors>");
+    s
 }
 
 /// A two-mass oscillator scene (m1 = m2 = 1, k1 = k3 = 4π², k12 = 16π², u1(0) = 1).
@@ -217,6 +239,11 @@ pub fn oscillator_ssd(o: &SceneOpts) -> String {
     } else {
         "<ssd:Connection startElement=\"mass2\" startConnector=\"Fc\" endElement=\"mass1\" endConnector=\"F_in\"/>"
     };
+    let conns = if o.declare_connectors {
+        connectors(o.field)
+    } else {
+        String::new()
+    };
     let lt = match o.transform {
         Some((f, off)) => {
             format!("<ssc:LinearTransformation factor=\"{f:e}\" offset=\"{off:e}\"/>")
@@ -232,9 +259,11 @@ pub fn oscillator_ssd(o: &SceneOpts) -> String {
   <ssd:System name="root">
     <ssd:Elements>
       <ssd:Component name="mass1" type="application/x-fmu-sharedlibrary" source="{f1}">
+        {conns}
         {m1_params}
       </ssd:Component>
       <ssd:Component name="mass2" type="application/x-fmu-sharedlibrary" source="{f2}">
+        {conns}
         <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="m2"><ssv:Parameters>
           <ssv:Parameter name="k"><ssv:Real value="{k1:e}"/></ssv:Parameter>
           <ssv:Parameter name="kc"><ssv:Real value="{k12:e}"/></ssv:Parameter>

@@ -233,6 +233,7 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         "gsOrder",
         "record",
         "recordEvery",
+        "refreshOutputs",
     ];
     for (k, _) in &el.attrs {
         if !known.contains(&k.as_str()) {

@@ -23,6 +23,7 @@ fn opts(fmu: &str) -> SceneOpts {
         mass1_ssv: Some("mass1.ssv".into()),
         transform: None,
         stop: 1.0,
+        declare_connectors: false,
     }
 }
 
@@ -208,9 +209,10 @@ fn scene_errors_name_file_line_element() {
         ),
         (
             Box::new(|s: String| {
-                s.replace(
-                    "source=\"mass.fmu\">\n        <ssd:ParameterBindings><ssd:ParameterBinding source",
-                    "source=\"mass.fmu\">\n        <ssd:Connectors><ssd:Connector name=\"x\" kind=\"output\"><ssc:Integer/></ssd:Connector></ssd:Connectors>\n        <ssd:ParameterBindings><ssd:ParameterBinding source",
+                s.replacen(
+                    "source=\"mass.fmu\">",
+                    "source=\"mass.fmu\">\n        <ssd:Connectors><ssd:Connector name=\"x\" kind=\"output\"><ssc:Integer/></ssd:Connector></ssd:Connectors>",
+                    1,
                 )
             }),
             "type mismatch",

@@ -23,6 +23,7 @@ fn scene_dir(version: FmiVersion, interpolate: bool, opts: impl FnOnce(&mut Scen
         mass1_ssv: None,
         transform: None,
         stop: 1.0,
+        declare_connectors: false,
     };
     opts(&mut o);
     std::fs::write(
