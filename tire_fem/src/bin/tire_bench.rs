@@ -9,14 +9,31 @@ use std::time::Instant;
 use tire_fem::{Inputs, Params, Tire};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let steps: usize = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(1000);
+    let steps: usize = std::env::args()
+        .nth(1)
+        .map(|s| s.parse())
+        .transpose()?
+        .unwrap_or(1000);
     let dt = 1e-4;
     let speed = 30.0;
     let meshes = [(100usize, 7usize), (80, 5), (50, 5)];
-    println!("tire_fem benchmark: free rolling {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up");
+    println!(
+        "tire_fem benchmark: free rolling {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up"
+    );
     println!(
         "{:>9} {:>6} {:>8} {:>11} {:>12} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "mesh", "DOFs", "nnz(L)", "us/step", "ns/step/node", "RT factor", "it/sub", "contact%", "solve%", "frame%", "map%", "other%"
+        "mesh",
+        "DOFs",
+        "nnz(L)",
+        "us/step",
+        "ns/step/node",
+        "RT factor",
+        "it/sub",
+        "contact%",
+        "solve%",
+        "frame%",
+        "map%",
+        "other%"
     );
     for (nc, nw) in meshes {
         let p = Params {
