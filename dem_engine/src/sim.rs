@@ -495,6 +495,23 @@ impl<M: ContactModel> Simulation<M> {
         Ok(())
     }
 
+    /// Rebuild test with the particle displacement already known (squared, m²).
+    fn needs_rebuild_given(&self, d2: f64) -> bool {
+        let nl = &self.state.neighbors;
+        if !nl.valid
+            || !d2.is_finite()
+            || nl.wall_ref.len() != self.state.walls.len()
+            || nl.x_ref.len() != self.state.particles.len()
+        {
+            return true;
+        }
+        let mut wmax = 0.0f64;
+        for (w, r) in self.state.walls.iter().zip(&nl.wall_ref) {
+            wmax = wmax.max((w.point - r).norm());
+        }
+        d2.sqrt() + wmax > 0.5 * nl.skin
+    }
+
     fn needs_rebuild(&self) -> bool {
         let nl = &self.state.neighbors;
         if !nl.valid
@@ -542,67 +559,93 @@ impl<M: ContactModel> Simulation<M> {
         let n = (interval / self.dt * (1.0 - 1e-12)).ceil().max(1.0) as u64;
         let h = interval / n as f64;
         let t_end = self.state.time + interval;
-        for _ in 0..n {
-            self.step_dt(h)?;
-        }
+        self.steps(n, h)?;
         self.state.time = t_end;
         Ok(())
     }
 
     /// One step of the time step in use.
     pub fn step(&mut self) -> Result<(), DemError> {
-        self.step_dt(self.dt)
+        self.steps(1, self.dt)
     }
 
-    /// Run `n` steps.
+    /// Run `n` steps of the time step in use.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
-        for _ in 0..n {
-            self.step()?;
-        }
-        Ok(())
+        self.steps(n, self.dt)
     }
 
-    fn step_dt(&mut self, dt: f64) -> Result<(), DemError> {
+    /// `n` velocity-Verlet steps of size `dt`. Inside the call the closing half kick of a
+    /// step and the opening half kick of the next are fused into one full kick (one pass
+    /// over the particles instead of two; the forces see the same mid-step velocities as
+    /// in the unfused scheme, LIGGGHTS' `nve/sphere` included). Velocities are synchronised
+    /// again when the call returns, so the state is always read at whole steps.
+    ///
+    /// On error (blow-up, periodic box too small) the state is left as it was at the
+    /// failing step: restore a saved state (rollback) to continue.
+    fn steps(&mut self, n: u64, dt: f64) -> Result<(), DemError> {
+        if n == 0 {
+            return Ok(());
+        }
         if !self.state.forces_valid {
             self.ensure_list()?;
             self.compute_forces(dt);
         }
-        let t0 = Instant::now();
-        self.kick(0.5 * dt, true, dt);
-        self.clumps_kick(0.5 * dt, Some(dt));
-        for w in self.state.walls.iter_mut() {
-            w.point += w.velocity * dt;
+        for s in 0..n {
+            let h = if s == 0 { 0.5 * dt } else { dt };
+            let t0 = Instant::now();
+            let (bad, d2) = self.kick(h, true, dt);
+            self.clumps_kick(h, Some(dt));
+            for w in self.state.walls.iter_mut() {
+                w.point += w.velocity * dt;
+            }
+            let t1 = Instant::now();
+            self.counters.integration += t1 - t0;
+            if bad {
+                self.check_blowup()?;
+            }
+            let rb = if self.state.clumps.is_empty() {
+                self.needs_rebuild_given(d2)
+            } else {
+                self.needs_rebuild()
+            };
+            self.counters.contact_detection += t1.elapsed();
+            if rb {
+                self.rebuild_neighbors()?;
+            }
+            self.compute_forces(dt);
+            self.state.time += dt;
+            self.state.steps += 1;
+            self.counters.steps += 1;
         }
-        let t1 = Instant::now();
-        self.counters.integration += t1 - t0;
-        let rb = self.needs_rebuild();
-        self.counters.contact_detection += t1.elapsed();
-        if rb {
-            self.rebuild_neighbors()?;
-        }
-        self.compute_forces(dt);
         let t2 = Instant::now();
-        self.kick(0.5 * dt, false, dt);
+        let (bad, _) = self.kick(0.5 * dt, false, dt);
         self.clumps_kick(0.5 * dt, None);
-        let r = self.check_blowup();
+        let r = if bad || !self.state.clumps.is_empty() {
+            self.check_blowup()
+        } else {
+            Ok(())
+        };
         self.counters.integration += t2.elapsed();
-        r?;
-        self.state.time += dt;
-        self.state.steps += 1;
-        self.counters.steps += 1;
-        Ok(())
+        r
     }
 
-    /// Half kick of free spheres (and drift if `drift`), with damping.
-    fn kick(&mut self, h: f64, drift: bool, dt: f64) {
+    /// Half kick of free spheres (and drift if `drift`), with damping. Returns whether a
+    /// particle is non-finite or faster than `max_speed` (checked after the kick), and the
+    /// largest squared displacement since the last neighbour-list build (after the drift).
+    fn kick(&mut self, h: f64, drift: bool, dt: f64) -> (bool, f64) {
         let p = &mut self.state.particles;
+        let x_ref = &self.state.neighbors.x_ref;
         let cv = self.params.viscous_damping;
         let al = self.params.local_damping;
+        let vmax2 = self.params.max_speed * self.params.max_speed;
+        let check_disp = drift && x_ref.len() == p.pos.len();
         #[allow(clippy::type_complexity)]
         let work = |(((((v, w), x), f), t), (im, ii)): (
             ((((&mut V3, &mut V3), &mut V3), &V3), &V3),
             (&f64, &f64),
-        )| {
+        ),
+                    xr: Option<&V3>|
+         -> (bool, f64) {
             let (im, ii) = (*im, *ii);
             if im > 0.0 {
                 let mut fe = *f;
@@ -628,32 +671,56 @@ impl<M: ContactModel> Simulation<M> {
                 }
                 *w += te * (ii * h);
             }
+            let mut d2 = 0.0;
             if drift {
                 *x += *v * dt;
+                if let Some(r) = xr {
+                    d2 = (*x - r).norm_squared();
+                }
             }
+            let v2 = v.norm_squared();
+            let bad = v2.is_nan() || v2 > vmax2 || !w.iter().all(|a| a.is_finite());
+            (bad, d2)
         };
-        match &self.pool {
+        let comb = |a: (bool, f64), b: (bool, f64)| (a.0 | b.0, a.1.max(b.1));
+        let (bad, d2) = match &self.pool {
             Some(pool) => pool.install(|| {
-                p.vel
+                let it = p
+                    .vel
                     .par_iter_mut()
                     .zip(p.omega.par_iter_mut())
                     .zip(p.pos.par_iter_mut())
                     .zip(p.force.par_iter())
                     .zip(p.torque.par_iter())
                     .zip(p.inv_mass.par_iter().zip(p.inv_inertia.par_iter()))
-                    .with_min_len(2048)
-                    .for_each(work)
+                    .with_min_len(2048);
+                if check_disp {
+                    it.zip(x_ref.par_iter())
+                        .map(|(a, r)| work(a, Some(r)))
+                        .reduce(|| (false, 0.0), comb)
+                } else {
+                    it.map(|a| work(a, None)).reduce(|| (false, 0.0), comb)
+                }
             }),
-            None => p
-                .vel
-                .iter_mut()
-                .zip(p.omega.iter_mut())
-                .zip(p.pos.iter_mut())
-                .zip(p.force.iter())
-                .zip(p.torque.iter())
-                .zip(p.inv_mass.iter().zip(p.inv_inertia.iter()))
-                .for_each(work),
-        }
+            None => {
+                let it = p
+                    .vel
+                    .iter_mut()
+                    .zip(p.omega.iter_mut())
+                    .zip(p.pos.iter_mut())
+                    .zip(p.force.iter())
+                    .zip(p.torque.iter())
+                    .zip(p.inv_mass.iter().zip(p.inv_inertia.iter()));
+                if check_disp {
+                    it.zip(x_ref.iter())
+                        .map(|(a, r)| work(a, Some(r)))
+                        .fold((false, 0.0), comb)
+                } else {
+                    it.map(|a| work(a, None)).fold((false, 0.0), comb)
+                }
+            }
+        };
+        (bad, if check_disp { d2 } else { f64::INFINITY })
     }
 
     /// Half kick of clumps; with `drift = Some(dt)` also drift and rotate, then update the
@@ -767,57 +834,63 @@ impl<M: ContactModel> Simulation<M> {
                 partner: &nl.partner,
                 walls: &st.walls,
                 domain: self.params.domain.as_ref().filter(|d| d.any_periodic()),
+                gravity: self.params.gravity,
             };
             let chunks = &nl.chunks;
             match &self.pool {
                 Some(pool) => pool.install(|| {
-                    run_chunks(&ctx, chunks, &mut nl.hist, &mut nl.walls, &mut self.bufs)
+                    run_chunks(
+                        &ctx,
+                        true,
+                        chunks,
+                        &mut nl.hist,
+                        &mut nl.walls,
+                        &mut self.bufs,
+                    )
                 }),
-                None => run_chunks(&ctx, chunks, &mut nl.hist, &mut nl.walls, &mut self.bufs),
+                None => run_chunks(
+                    &ctx,
+                    true,
+                    chunks,
+                    &mut nl.hist,
+                    &mut nl.walls,
+                    &mut self.bufs,
+                ),
             }
         }
-        // reduction in fixed buffer order
-        let g = self.params.gravity;
-        let bufs = &self.bufs;
+        // reduction in fixed buffer order (buffer 0 already holds external forces and gravity)
         let p = &mut self.state.particles;
-        #[allow(clippy::type_complexity)]
-        let red = |(i, ((((f, t), ef), et), (m, b))): (
-            usize,
-            ((((&mut V3, &mut V3), &V3), &V3), (&f64, &u32)),
-        )| {
-            let mut fs = *ef;
-            let mut ts = *et;
-            if *b == NO_BODY {
-                fs += g * *m;
-            }
-            for bf in bufs {
-                fs += bf.f[i];
-                ts += bf.t[i];
-            }
-            *f = fs;
-            *t = ts;
-        };
-        match &self.pool {
-            Some(pool) => pool.install(|| {
-                p.force
-                    .par_iter_mut()
-                    .zip(p.torque.par_iter_mut())
-                    .zip(p.ext_force.par_iter())
-                    .zip(p.ext_torque.par_iter())
-                    .zip(p.mass.par_iter().zip(p.body.par_iter()))
+        if self.bufs.len() == 1 {
+            std::mem::swap(&mut p.force, &mut self.bufs[0].f);
+            std::mem::swap(&mut p.torque, &mut self.bufs[0].t);
+        } else {
+            let bufs = &self.bufs;
+            let red = |(i, (f, t)): (usize, (&mut V3, &mut V3))| {
+                let mut fs = bufs[0].f[i];
+                let mut ts = bufs[0].t[i];
+                for bf in &bufs[1..] {
+                    fs += bf.f[i];
+                    ts += bf.t[i];
+                }
+                *f = fs;
+                *t = ts;
+            };
+            match &self.pool {
+                Some(pool) => pool.install(|| {
+                    p.force
+                        .par_iter_mut()
+                        .zip(p.torque.par_iter_mut())
+                        .enumerate()
+                        .with_min_len(4096)
+                        .for_each(red)
+                }),
+                None => p
+                    .force
+                    .iter_mut()
+                    .zip(p.torque.iter_mut())
                     .enumerate()
-                    .with_min_len(4096)
-                    .for_each(red)
-            }),
-            None => p
-                .force
-                .iter_mut()
-                .zip(p.torque.iter_mut())
-                .zip(p.ext_force.iter())
-                .zip(p.ext_torque.iter())
-                .zip(p.mass.iter().zip(p.body.iter()))
-                .enumerate()
-                .for_each(red),
+                    .for_each(red),
+            }
         }
         self.counters.contacts = self.bufs.iter().map(|b| b.contacts).sum();
         for (w, wall) in self.state.walls.iter_mut().enumerate() {
@@ -1018,17 +1091,19 @@ struct Ctx<'a, M: ContactModel> {
     partner: &'a [u32],
     walls: &'a [Wall],
     domain: Option<&'a Domain>,
+    gravity: V3,
 }
 
 fn run_chunks<M: ContactModel>(
     ctx: &Ctx<'_, M>,
+    first: bool,
     chunks: &[Chunk],
     hist: &mut [M::History],
     whist: &mut [WallPair<M::History>],
     bufs: &mut [ForceBuf],
 ) {
     if chunks.len() == 1 {
-        process_chunk(ctx, &chunks[0], hist, whist, &mut bufs[0]);
+        process_chunk(ctx, first, &chunks[0], hist, whist, &mut bufs[0]);
         return;
     }
     let mid = chunks.len() / 2;
@@ -1039,8 +1114,8 @@ fn run_chunks<M: ContactModel>(
     let (ba, bb) = bufs.split_at_mut(mid);
     let (ca, cb) = chunks.split_at(mid);
     rayon::join(
-        || run_chunks(ctx, ca, ha, wa, ba),
-        || run_chunks(ctx, cb, hb, wb, bb),
+        || run_chunks(ctx, first, ca, ha, wa, ba),
+        || run_chunks(ctx, false, cb, hb, wb, bb),
     );
 }
 
@@ -1188,71 +1263,103 @@ fn contact_sphere_plane<M: ContactModel>(
 
 fn process_chunk<M: ContactModel>(
     ctx: &Ctx<'_, M>,
+    first: bool,
     c: &Chunk,
     hist: &mut [M::History],
     whist: &mut [WallPair<M::History>],
     buf: &mut ForceBuf,
 ) {
-    buf.f.iter_mut().for_each(|v| *v = V3::zeros());
-    buf.t.iter_mut().for_each(|v| *v = V3::zeros());
+    let p = ctx.p;
+    if first {
+        // the first chunk's buffer starts from the external forces and gravity
+        let g = ctx.gravity;
+        for (((bf, bt), (ef, et)), (m, b)) in buf
+            .f
+            .iter_mut()
+            .zip(buf.t.iter_mut())
+            .zip(p.ext_force.iter().zip(p.ext_torque.iter()))
+            .zip(p.mass.iter().zip(p.body.iter()))
+        {
+            *bf = if *b == NO_BODY { *ef + g * *m } else { *ef };
+            *bt = *et;
+        }
+    } else {
+        buf.f.iter_mut().for_each(|v| *v = V3::zeros());
+        buf.t.iter_mut().for_each(|v| *v = V3::zeros());
+    }
     buf.wall.iter_mut().for_each(|v| *v = V3::zeros());
     let base = ctx.row_start[c.row0] as usize;
     let npairs = ctx.row_start[c.row1] as usize - base;
-    let p = ctx.p;
-    // pass 1: overlap test, branch-free compaction of the closed contacts (the outcome is
-    // unpredictable, so a branch here would be mispredicted a third of the time)
-    if buf.list.len() < npairs {
-        buf.list.resize(npairs, (0, 0));
+    // Two passes per block of rows (the block's particles stay in L1/L2 between them):
+    // pass 1 tests the overlaps and compacts the closed contacts branch-free (the outcome is
+    // unpredictable, so a branch would be mispredicted about a third of the time); pass 2
+    // evaluates the contact law on the closed contacts only.
+    const BLOCK: usize = 32;
+    if buf.list.len() < npairs.min(4096) {
+        buf.list.resize(npairs.min(4096), (0, 0));
     }
-    let mut m = 0usize;
-    {
-        let list = &mut buf.list[..npairs];
-        for i in c.row0..c.row1 {
-            let (k0, k1) = (ctx.row_start[i] as usize, ctx.row_start[i + 1] as usize);
-            let xi = p.pos[i];
-            let ri = p.radius[i];
-            for k in k0..k1 {
-                let j = ctx.partner[k] as usize;
-                let mut d = p.pos[j] - xi;
-                if let Some(dm) = ctx.domain {
-                    dm.min_image(&mut d);
-                }
-                let rs = ri + p.radius[j];
-                let closed = d.norm_squared() < rs * rs;
-                list[m] = (i as u32, (k - base) as u32);
-                m += closed as usize;
-                if !closed {
-                    let h = &mut hist[k - base];
-                    if *h != M::History::default() {
-                        *h = M::History::default();
+    let mut contacts = 0usize;
+    let (f, t) = (&mut buf.f, &mut buf.t);
+    let mut r0 = c.row0;
+    while r0 < c.row1 {
+        let mut r1 = (r0 + BLOCK).min(c.row1);
+        // keep the block's pairs within the list capacity
+        while r1 > r0 + 1 && (ctx.row_start[r1] - ctx.row_start[r0]) as usize > buf.list.len() {
+            r1 -= 1;
+        }
+        let blk = (ctx.row_start[r1] - ctx.row_start[r0]) as usize;
+        if blk > buf.list.len() {
+            buf.list.resize(blk, (0, 0));
+        }
+        let mut m = 0usize;
+        {
+            let list = &mut buf.list[..];
+            for i in r0..r1 {
+                let (k0, k1) = (ctx.row_start[i] as usize, ctx.row_start[i + 1] as usize);
+                let xi = p.pos[i];
+                let ri = p.radius[i];
+                for k in k0..k1 {
+                    let j = ctx.partner[k] as usize;
+                    let mut d = p.pos[j] - xi;
+                    if let Some(dm) = ctx.domain {
+                        dm.min_image(&mut d);
+                    }
+                    let rs = ri + p.radius[j];
+                    let closed = d.norm_squared() < rs * rs;
+                    list[m] = (i as u32, (k - base) as u32);
+                    m += closed as usize;
+                    if !closed {
+                        let h = &mut hist[k - base];
+                        if *h != M::History::default() {
+                            *h = M::History::default();
+                        }
                     }
                 }
             }
         }
-    }
-    // pass 2: contact forces of the closed contacts
-    let (f, t) = (&mut buf.f, &mut buf.t);
-    for &(i, kl) in &buf.list[..m] {
-        let i = i as usize;
-        let kl = kl as usize;
-        let j = ctx.partner[kl + base] as usize;
-        let si = PairSide {
-            x: p.pos[i],
-            v: p.vel[i],
-            w: p.omega[i],
-            r: p.radius[i],
-            m: p.mass[i],
-        };
-        if let Some((fc, tci, tcj)) =
-            force_sphere_sphere(ctx.model, &si, p, j, ctx.domain, &mut hist[kl], ctx.dt)
-        {
-            f[i] += fc;
-            t[i] += tci;
-            f[j] -= fc;
-            t[j] += tcj;
+        for &(i, kl) in &buf.list[..m] {
+            let i = i as usize;
+            let kl = kl as usize;
+            let j = ctx.partner[kl + base] as usize;
+            let si = PairSide {
+                x: p.pos[i],
+                v: p.vel[i],
+                w: p.omega[i],
+                r: p.radius[i],
+                m: p.mass[i],
+            };
+            if let Some((fc, tci, tcj)) =
+                force_sphere_sphere(ctx.model, &si, p, j, ctx.domain, &mut hist[kl], ctx.dt)
+            {
+                f[i] += fc;
+                t[i] += tci;
+                f[j] -= fc;
+                t[j] += tcj;
+            }
         }
+        contacts += m;
+        r0 = r1;
     }
-    let contacts = m;
     for wp in whist.iter_mut() {
         let i = wp.p as usize;
         if let Some((fc, tc)) = contact_sphere_plane(

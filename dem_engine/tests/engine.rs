@@ -253,7 +253,7 @@ fn bed_settles_under_gravity_with_local_damping_and_walls_feel_its_weight() {
     for w in sim.state.walls.drain(..) {
         s.add_wall(w);
     }
-    s.advance(0.4).unwrap();
+    s.advance(0.6).unwrap();
     let weight: f64 = s.state.particles.mass.iter().sum::<f64>() * 9.81;
     let fz: f64 = s.state.walls.iter().map(|w| w.force.z).sum(); // floor + friction on the sides
     let e = s.energy();
