@@ -172,6 +172,10 @@ pub struct State {
     pub last_damper_power: f64,
     /// Reference energy E₀ [J] (0 = tracking off).
     pub energy0: f64,
+    /// Hub acceleration (x, z) over the last sub-step [m/s²].
+    pub hub_accel: [f64; 2],
+    /// `true` once [`Tire::initialize`] has set up the static equilibrium.
+    pub initialized: bool,
 }
 
 /// Stage counters and timers (seconds) since construction.
@@ -361,6 +365,8 @@ impl Tire {
             last_power: 0.0,
             last_damper_power: 0.0,
             energy0: 0.0,
+            hub_accel: [0.0; 2],
+            initialized: false,
         };
         let m_rim: Vec<f64> = (0..n)
             .map(|i| {
@@ -460,8 +466,8 @@ impl Tire {
         })
     }
 
-    /// Σ m a of the belt nodes in the ground frame at the committed state [N], relative
-    /// to the hub (add M_belt·a_hub for an accelerating hub). This is the inertial
+    /// Σ m a of the belt nodes in the ground frame at the committed state [N],
+    /// including the hub acceleration of the last sub-step. This is the inertial
     /// difference between the contact force and the hub force when rolling:
     /// F_hub = −F_grid − Σ m a.
     pub fn belt_inertial_force(&self) -> [f64; 3] {
@@ -481,7 +487,13 @@ impl Tire {
             ma[1] += m * ua[1];
             ma[2] += m * (ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0]);
         }
-        rot(theta, ma)
+        let g = rot(theta, ma);
+        let mb = self.model.belt_mass;
+        [
+            g[0] + mb * st.hub_accel[0],
+            g[1],
+            g[2] + mb * st.hub_accel[1],
+        ]
     }
 
     /// Restores a saved state (rollback) and recomputes the outputs from it.
@@ -646,6 +658,8 @@ impl Tire {
         s.speed = inp.speed;
         s.road_height = inp.road_height;
         s.drive_mode = inp.drive_mode;
+        s.hub_accel = [0.0; 2];
+        s.initialized = false;
         let top = inp.road_height
             + if self.has_field {
                 self.uz.iter().cloned().fold(0.0, f64::max)
@@ -663,6 +677,7 @@ impl Tire {
         self.state.hub_z = inp.hub_z;
         self.static_solve(omega)?;
         self.compute_outputs()?;
+        self.state.initialized = true;
         Ok(&self.out)
     }
 
@@ -817,6 +832,10 @@ impl Tire {
             });
         }
         self.check_inputs(inp)?;
+        if !self.state.initialized {
+            // a thin wrapper may skip `initialize`: start from the static equilibrium
+            self.initialize(inp)?;
+        }
         self.backup.clone_from(&self.state);
         match self.advance_inner(interval, inp) {
             Ok(()) => {
@@ -1103,6 +1122,7 @@ impl Tire {
         st.speed = end.speed;
         st.road_height = end.q;
         st.drive_mode = end.mode;
+        st.hub_accel = [end.accel_x, end.hub_az];
         self.counters.substeps += 1;
         if self.state.energy0 > 0.0 {
             let p_in = self.input_power_with(end.torque, end.accel_x, end.hub_az);
