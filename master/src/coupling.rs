@@ -286,7 +286,10 @@ pub struct Master {
     /// Current values of every signal (last accepted point, or trial values).
     vals: Vec<Vec<f64>>,
     /// Polynomials per signal element for the current step.
-    poly: Vec<Vec<[f64; 3]>>,
+    /// Taylor coefficients c0, c1, c2 per signal element (struct of arrays).
+    poly: Vec<[Vec<f64>; 3]>,
+    /// Highest nonzero coefficient index of each signal's polynomial.
+    poly_deg: Vec<usize>,
     /// Per-unit list of connection indices into it.
     inputs_of: Vec<Vec<usize>>,
     /// Signals of each unit.
@@ -298,7 +301,6 @@ pub struct Master {
     gs_order: Vec<usize>,
     unit_time: Vec<Duration>,
     scratch: Vec<f64>,
-    scratch2: Vec<f64>,
     stats: Stats,
     stop_flag: Option<Arc<AtomicBool>>,
     state_all: bool,
@@ -411,7 +413,12 @@ impl Master {
                 .collect(),
         };
         let vals = sys.signals.iter().map(|s| vec![0.0; s.len]).collect();
-        let poly = sys.signals.iter().map(|s| vec![[0.0; 3]; s.len]).collect();
+        let poly = sys
+            .signals
+            .iter()
+            .map(|s| [vec![0.0; s.len], vec![0.0; s.len], vec![0.0; s.len]])
+            .collect();
+        let poly_deg = vec![0; sys.signals.len()];
         let hist = vec![History::default(); sys.signals.len()];
         let mut stats = Stats {
             h_min_used: f64::INFINITY,
@@ -429,13 +436,13 @@ impl Master {
             hist,
             vals,
             poly,
+            poly_deg,
             inputs_of,
             signals_of,
             coupling,
             iter_signals,
             gs_order,
             scratch: Vec::new(),
-            scratch2: Vec::new(),
             stats,
             stop_flag: None,
             state_all,
@@ -506,34 +513,54 @@ impl Master {
         for k in 0..self.inputs_of[u].len() {
             let ci = self.inputs_of[u][k];
             let c = &self.sys.connections[ci];
-            let (fa, of) = (c.factor, c.offset);
-            let p = &self.poly[c.signal];
-            self.scratch.clear();
-            if let Some(sv) = at {
-                self.scratch.extend(p.iter().map(|q| fa * eval(q, sv) + of));
-            } else if interp || order == 0 {
-                self.scratch.extend(p.iter().map(|q| fa * q[0] + of));
-            } else {
-                self.scratch
-                    .extend(p.iter().map(|q| fa * eval(q, 0.5 * h) + of));
-            }
+            let (fa, of, sig) = (c.factor, c.offset, c.signal);
+            let identity = fa == 1.0 && of == 0.0;
+            let deg = self.poly_deg[sig];
+            let p = std::mem::take(&mut self.poly[sig]);
             let refs = std::mem::take(&mut self.sys.connections[ci].refs);
-            let vals = std::mem::take(&mut self.scratch);
-            let mut r = self.timed(u, |unit| unit.set_real(&refs, &vals));
-            self.scratch = vals;
+            let sv = match at {
+                Some(sv) => Some(sv),
+                None if interp || order == 0 => None,
+                None => Some(0.5 * h),
+            };
+            let mut scratch = std::mem::take(&mut self.scratch);
+            let vals: &[f64] = match sv {
+                Some(sv) if deg > 0 => {
+                    scratch.clear();
+                    let (a, b) = (sv, 0.5 * sv * sv);
+                    scratch.extend(
+                        p[0].iter()
+                            .zip(&p[1])
+                            .zip(&p[2])
+                            .map(|((c0, c1), c2)| fa * (c0 + a * c1 + b * c2) + of),
+                    );
+                    &scratch
+                }
+                _ if identity => &p[0],
+                _ => {
+                    scratch.clear();
+                    scratch.extend(p[0].iter().map(|c0| fa * c0 + of));
+                    &scratch
+                }
+            };
+            let mut r = self.timed(u, |unit| unit.set_real(&refs, vals));
             if r.is_ok() && interp && order > 0 {
-                for o in 1..=2usize.min(order.max(1)) {
-                    let p = &self.poly[self.sys.connections[ci].signal];
-                    self.scratch2.clear();
-                    self.scratch2.extend(p.iter().map(|q| fa * q[o]));
-                    let d = std::mem::take(&mut self.scratch2);
-                    r = self.timed(u, |unit| unit.set_input_derivatives(&refs, o as i32, &d));
-                    self.scratch2 = d;
+                for (o, po) in p.iter().enumerate().take(order.min(2) + 1).skip(1) {
+                    let d: &[f64] = if identity {
+                        po
+                    } else {
+                        scratch.clear();
+                        scratch.extend(po.iter().map(|x| fa * x));
+                        &scratch
+                    };
+                    r = self.timed(u, |unit| unit.set_input_derivatives(&refs, o as i32, d));
                     if r.is_err() {
                         break;
                     }
                 }
             }
+            self.scratch = scratch;
+            self.poly[sig] = p;
             self.sys.connections[ci].refs = refs;
             r?;
         }
@@ -541,15 +568,17 @@ impl Master {
     }
 
     /// Builds `self.poly[s]` for coupling signal `s`: through history (and `end` at h).
+    /// The Taylor coefficients are linear in the node values, so the weights are
+    /// computed once per signal and applied element by element.
     fn build_poly(&mut self, s: usize, order: usize, end: Option<(f64, &[f64])>) {
         let hist = &self.hist[s];
         let t_n = hist.pts.first().map(|p| p.0).unwrap_or(0.0);
         let mut nodes = [0.0f64; 3];
-        let mut srcs: [Option<&[f64]>; 3] = [None; 3];
+        let mut srcs: [&[f64]; 3] = [&[], &[], &[]];
         let mut m = 0;
         if let Some((h, e)) = end {
             nodes[0] = h;
-            srcs[0] = Some(e);
+            srcs[0] = e;
             m = 1;
         }
         for (t, v) in &hist.pts {
@@ -557,17 +586,52 @@ impl Master {
                 break;
             }
             nodes[m] = t - t_n;
-            srcs[m] = Some(v.as_slice());
+            srcs[m] = v.as_slice();
             m += 1;
         }
         let m = m.min(order + 1);
-        let out = &mut self.poly[s];
-        let mut fv = [0.0; 3];
-        for (i, o) in out.iter_mut().enumerate() {
-            for j in 0..m {
-                fv[j] = srcs[j].map(|v| v[i]).unwrap_or(0.0);
+        if m == 0 {
+            return;
+        }
+        self.poly_deg[s] = m - 1;
+        let [c0, c1, c2] = &mut self.poly[s];
+        // w[j] = Taylor coefficients of the interpolant of the j-th unit vector
+        let mut w = [[0.0f64; 3]; 3];
+        for (j, wj) in w.iter_mut().enumerate().take(m) {
+            let mut e = [0.0; 3];
+            e[j] = 1.0;
+            *wj = taylor(&nodes[..m], &e[..m]);
+        }
+        match m {
+            1 => {
+                c0.copy_from_slice(srcs[0]);
+                c1.fill(0.0);
+                c2.fill(0.0);
             }
-            *o = taylor(&nodes[..m], &fv[..m]);
+            2 => {
+                let [a, b] = [w[0], w[1]];
+                for (((o0, o1), &f0), &f1) in
+                    c0.iter_mut().zip(c1.iter_mut()).zip(srcs[0]).zip(srcs[1])
+                {
+                    *o0 = a[0] * f0 + b[0] * f1;
+                    *o1 = a[1] * f0 + b[1] * f1;
+                }
+                c2.fill(0.0);
+            }
+            _ => {
+                let [a, b, c] = w;
+                for ((((o0, o1), o2), &f0), (&f1, &f2)) in c0
+                    .iter_mut()
+                    .zip(c1.iter_mut())
+                    .zip(c2.iter_mut())
+                    .zip(srcs[0])
+                    .zip(srcs[1].iter().zip(srcs[2]))
+                {
+                    *o0 = a[0] * f0 + b[0] * f1 + c[0] * f2;
+                    *o1 = a[1] * f0 + b[1] * f1 + c[1] * f2;
+                    *o2 = a[2] * f0 + b[2] * f1 + c[2] * f2;
+                }
+            }
         }
     }
 
@@ -651,7 +715,13 @@ impl Master {
         for k in 0..self.coupling.len() {
             let s = self.coupling[k];
             self.build_poly(s, order, None);
-            out.extend(self.poly[s].iter().map(|q| eval(q, h)));
+            let [c0, c1, c2] = &self.poly[s];
+            out.extend(
+                c0.iter()
+                    .zip(c1)
+                    .zip(c2)
+                    .map(|((a, b), c)| eval(&[*a, *b, *c], h)),
+            );
         }
     }
 
@@ -671,7 +741,13 @@ impl Master {
         for &s in &iter_signals {
             offsets[s] = g.len();
             self.build_poly(s, order, None);
-            g.extend(self.poly[s].iter().map(|q| eval(q, h)));
+            let [c0, c1, c2] = &self.poly[s];
+            g.extend(
+                c0.iter()
+                    .zip(c1)
+                    .zip(c2)
+                    .map(|((a, b), c)| eval(&[*a, *b, *c], h)),
+            );
         }
         let n = g.len();
         let mut y = Vec::with_capacity(n);
@@ -819,10 +895,11 @@ impl Master {
     }
 
     fn build_poly_const(&mut self, s: usize) {
-        let v = &self.vals[s];
-        for (o, &x) in self.poly[s].iter_mut().zip(v) {
-            *o = [x, 0.0, 0.0];
-        }
+        let [c0, c1, c2] = &mut self.poly[s];
+        c0.copy_from_slice(&self.vals[s]);
+        c1.fill(0.0);
+        c2.fill(0.0);
+        self.poly_deg[s] = 0;
     }
 
     /// One attempt at [t, t+h] including rollback bookkeeping; returns outcome and
