@@ -6,7 +6,7 @@ use std::fmt::Write;
 use crate::instance::LOG_CATEGORIES;
 use crate::model::ModelInfo;
 use crate::values::fmi2_element_vr;
-use crate::variables::{Causality, Dim, Start, Variable};
+use crate::variables::{Causality, Dim, Start, VarType, Variable};
 
 /// Escapes text for an XML attribute value.
 pub fn xml_escape(s: &str) -> String {
@@ -126,11 +126,16 @@ fn common_attrs(v: &Variable) -> String {
     if let Some(u) = v.unit {
         let _ = write!(s, " unit=\"{}\"", xml_escape(u));
     }
+    // Integer types need integer bounds in the XML schema.
+    let bound = |x: f64| match v.ty {
+        VarType::Float64 => fmt_f64(x),
+        _ => format!("{}", x.round() as i64),
+    };
     if let Some(m) = v.min {
-        let _ = write!(s, " min=\"{}\"", fmt_f64(m));
+        let _ = write!(s, " min=\"{}\"", bound(m));
     }
     if let Some(m) = v.max {
-        let _ = write!(s, " max=\"{}\"", fmt_f64(m));
+        let _ = write!(s, " max=\"{}\"", bound(m));
     }
     s
 }

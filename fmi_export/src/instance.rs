@@ -412,9 +412,7 @@ impl<M: FmuModel> Instance<M> {
                 "currentCommunicationPoint {time} does not match the FMU's time {now}"
             )));
         }
-        self.pre_step_floats.clear();
-        self.pre_step_floats
-            .extend_from_slice(self.state.values.floats());
+        self.save_step_outputs();
         let log = ModelLog {
             host: self.logger.as_ref(),
             on: self.logging_on,
@@ -450,11 +448,44 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    fn restore_pre_step_floats(&mut self) {
-        let floats = self.state.values.floats_mut();
-        if floats.len() == self.pre_step_floats.len() {
-            floats.copy_from_slice(&self.pre_step_floats);
+    /// Float ranges of the outputs a step computes (lazy ones excluded: they are
+    /// recomputed on demand anyway).
+    fn step_output_ranges(&self) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let values = &self.state.values;
+        vars::<M>().iter().enumerate().filter_map(move |(row, v)| {
+            let computed = v.ty == VarType::Float64
+                && !v.lazy
+                && matches!(v.causality, Causality::Output | Causality::Local);
+            computed.then(|| {
+                let s = values.slot(row);
+                s.offset..s.offset + s.len
+            })
+        })
+    }
+
+    fn save_step_outputs(&mut self) {
+        let mut saved = std::mem::take(&mut self.pre_step_floats);
+        saved.clear();
+        let floats = self.state.values.floats();
+        for r in self.step_output_ranges() {
+            saved.extend_from_slice(&floats[r]);
         }
+        self.pre_step_floats = saved;
+    }
+
+    fn restore_pre_step_floats(&mut self) {
+        let ranges: Vec<_> = self.step_output_ranges().collect();
+        let saved = std::mem::take(&mut self.pre_step_floats);
+        let floats = self.state.values.floats_mut();
+        let mut at = 0;
+        for r in ranges {
+            let n = r.len();
+            if at + n <= saved.len() {
+                floats[r].copy_from_slice(&saved[at..at + n]);
+            }
+            at += n;
+        }
+        self.pre_step_floats = saved;
     }
 
     /// Time the model's state is at (FMI 2 `fmi2LastSuccessfulTime`, FMI 3 `lastSuccessfulTime`).
@@ -466,6 +497,7 @@ impl<M: FmuModel> Instance<M> {
         let values = &self.state.values;
         for v in vars::<M>() {
             if v.ty != VarType::Float64
+                || v.lazy
                 || !matches!(
                     v.causality,
                     Causality::Output | Causality::CalculatedParameter
@@ -613,7 +645,13 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
+    #[inline]
     fn check_range(var: &Variable, x: f64, k: usize) -> CallResult {
+        let in_range =
+            x.is_finite() && !var.min.is_some_and(|m| x < m) && !var.max.is_some_and(|m| x > m);
+        if in_range {
+            return Ok(());
+        }
         let at = if var.is_array() {
             format!("[{}]", k + 1)
         } else {

@@ -194,6 +194,28 @@ impl Values {
         &mut self.floats[s.offset..s.offset + s.len]
     }
 
+    /// An input and an output `Float64` variable at once (for models that map one
+    /// field onto another without copying): (elements of `input`, mutable elements
+    /// of `output`). Panics if both are the same variable.
+    pub fn f64s_in_out(
+        &mut self,
+        input: impl Into<u32>,
+        output: impl Into<u32>,
+    ) -> (&[f64], &mut [f64]) {
+        let (a, b) = (self.slot_of(input.into()), self.slot_of(output.into()));
+        assert!(
+            a.offset != b.offset,
+            "f64s_in_out needs two different variables"
+        );
+        if a.offset < b.offset {
+            let (lo, hi) = self.floats.split_at_mut(b.offset);
+            (&lo[a.offset..a.offset + a.len], &mut hi[..b.len])
+        } else {
+            let (lo, hi) = self.floats.split_at_mut(a.offset);
+            (&hi[..a.len], &mut lo[b.offset..b.offset + b.len])
+        }
+    }
+
     /// Scalar integer value (`Int32` or `UInt64`).
     #[inline]
     pub fn int(&self, vr: impl Into<u32>) -> i64 {

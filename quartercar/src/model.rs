@@ -135,15 +135,21 @@ impl QuarterCar {
             // u = [Fz − M g, unused]
             TireMode::External => b[(1, 0)] = 1.0 / m1,
         }
+        let mut road = Road::new(road)?;
+        // Start in static equilibrium on the road under the wheel: z1 = z2 = q(x0).
+        let q0 = match mode {
+            TireMode::Internal => road.eval(x0).0,
+            _ => 0.0,
+        };
         Ok(QuarterCar {
             params,
             mode,
             speed,
             x0,
-            road: Road::new(road)?,
+            road,
             a,
             b,
-            x: State::zeros(),
+            x: State::new(q0, 0.0, q0, 0.0),
             time: 0.0,
             input0: match mode {
                 TireMode::External => params.static_load(),

@@ -232,33 +232,32 @@ impl Road {
         } else {
             vec![0.0; CHUNK]
         };
-        // Phasors of all harmonics advance together: the inner loop runs across
-        // independent harmonics, so it vectorizes.
-        let n = self.harmonics.len();
-        let (mut re, mut im) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        let (mut dre, mut dim, mut amp) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-        );
-        for &(a, k, p) in &self.harmonics {
-            let (s0, c0) = (k * x0 + p).sin_cos();
-            let (ds, dc) = (k * dx).sin_cos();
-            re.push(c0);
-            im.push(s0);
-            dre.push(dc);
-            dim.push(ds);
-            amp.push(a);
+        // Each harmonic y_j = a cos(k x_j + φ) obeys the Chebyshev recurrence
+        // y_{j+1} = 2 cos(k dx) y_j − y_{j−1}, started exactly at the chunk; all
+        // harmonics advance together in independent lanes so the loop vectorizes.
+        const LANES: usize = 8;
+        let n = self.harmonics.len().div_ceil(LANES) * LANES;
+        let (mut prev, mut cur, mut twice_cos) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for (h, &(a, k, p)) in self.harmonics.iter().enumerate() {
+            prev[h] = a * (k * (x0 - dx) + p).cos();
+            cur[h] = a * (k * x0 + p).cos();
+            twice_cos[h] = 2.0 * (k * dx).cos();
         }
         for v in values.iter_mut() {
-            let mut sum = 0.0;
-            for h in 0..n {
-                sum += amp[h] * re[h];
-                let r = re[h] * dre[h] - im[h] * dim[h];
-                im[h] = im[h] * dre[h] + re[h] * dim[h];
-                re[h] = r;
+            let mut lanes = [0.0f64; LANES];
+            for ((p, c), t) in prev
+                .chunks_exact_mut(LANES)
+                .zip(cur.chunks_exact_mut(LANES))
+                .zip(twice_cos.chunks_exact(LANES))
+            {
+                for l in 0..LANES {
+                    lanes[l] += c[l];
+                    let next = t[l] * c[l] - p[l];
+                    p[l] = c[l];
+                    c[l] = next;
+                }
             }
-            *v = sum;
+            *v = lanes.iter().sum();
         }
         let q = values[within];
         self.chunks.push((c, values));

@@ -43,6 +43,8 @@ enum Cmd {
     },
     /// Everything CI checks: fmt, clippy, tests, packaging, fmpy validation.
     Ci,
+    /// Benchmark the C-ABI round trip (set + doStep + get) of the built libraries.
+    BenchAbi,
 }
 
 fn root() -> PathBuf {
@@ -254,6 +256,19 @@ fn main() -> Result<()> {
                 .arg(root().join("dist/fmi3/fmu_quartercar.fmu"))
                 .arg("--out")
                 .arg(&out))?;
+        }
+        Cmd::BenchAbi => {
+            run(cargo().args([
+                "build",
+                "--release",
+                "-p",
+                "fmu_quartercar",
+                "-p",
+                "fmi_export",
+                "--examples",
+                "--lib",
+            ]))?;
+            run(cargo().args(["bench", "-p", "e2e_tests", "--bench", "c_abi_roundtrip"]))?;
         }
         Cmd::Ci => {
             run(cargo().args(["fmt", "--all", "--", "--check"]))?;
