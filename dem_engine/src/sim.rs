@@ -177,7 +177,23 @@ struct ForceBuf {
     wall: Vec<V3>,
     contacts: usize,
     list: Vec<(u32, u32)>,
+    geo: Vec<(PairGeom, f64, f64)>,
+    pf: Vec<PairForce>,
 }
+
+const GEO0: (PairGeom, f64, f64) = (
+    PairGeom {
+        normal: V3::new(1.0, 0.0, 0.0),
+        overlap: 0.0,
+        r_eff: 0.0,
+        m_eff: 0.0,
+        length: 0.0,
+        vn: 0.0,
+        vt: V3::new(0.0, 0.0, 0.0),
+    },
+    0.0,
+    0.0,
+);
 
 /// The DEM simulation: a contact model, parameters, the state and reusable scratch.
 #[derive(Debug)]
@@ -1135,7 +1151,7 @@ fn pair_geom<H: History>(
         r: p.radius[i],
         m: p.mass[i],
     };
-    pair_geom_side(&pi, p, j, dom, h)
+    contact_sphere_sphere(&pi, p, j, dom, h)
 }
 
 /// Quantities of sphere i hoisted out of the row loop.
@@ -1149,7 +1165,7 @@ struct PairSide {
 }
 
 #[inline(always)]
-fn pair_geom_side<H: History>(
+fn contact_sphere_sphere<H: History>(
     si: &PairSide,
     p: &Particles,
     j: usize,
@@ -1227,22 +1243,20 @@ fn wall_geom<H: History>(p: &Particles, i: usize, w: &Wall, h: &mut H) -> Option
     ))
 }
 
-/// Sphere–sphere kernel: force on i and torques on i and j of pair (i, j).
+/// Sphere–sphere kernel: the contact law on a closed contact's geometry (the geometry comes
+/// from [`contact_sphere_sphere`]).
 #[inline(always)]
 fn force_sphere_sphere<M: ContactModel>(
     m: &M,
-    si: &PairSide,
-    p: &Particles,
-    j: usize,
-    dom: Option<&Domain>,
+    g: &PairGeom,
     h: &mut M::History,
     dt: f64,
-) -> Option<(V3, V3, V3)> {
-    let (g, li, lj) = pair_geom_side(si, p, j, dom, h)?;
-    let PairForce { fn_, ft } = m.force(&g, h, dt);
-    let f = ft - g.normal * fn_;
-    let tq = g.normal.cross(&ft);
-    Some((f, tq * li, tq * lj))
+) -> PairForce {
+    if g.overlap > 0.0 {
+        m.force(g, h, dt)
+    } else {
+        PairForce::default()
+    }
 }
 
 /// Sphere–plane kernel: force and torque on sphere i from wall `w`.
@@ -1298,22 +1312,30 @@ fn process_chunk<M: ContactModel>(
     if buf.list.len() < npairs.min(4096) {
         buf.list.resize(npairs.min(4096), (0, 0));
     }
+    let ForceBuf {
+        f,
+        t,
+        wall,
+        list,
+        geo,
+        pf: pf_buf,
+        ..
+    } = buf;
     let mut contacts = 0usize;
-    let (f, t) = (&mut buf.f, &mut buf.t);
     let mut r0 = c.row0;
     while r0 < c.row1 {
         let mut r1 = (r0 + BLOCK).min(c.row1);
         // keep the block's pairs within the list capacity
-        while r1 > r0 + 1 && (ctx.row_start[r1] - ctx.row_start[r0]) as usize > buf.list.len() {
+        while r1 > r0 + 1 && (ctx.row_start[r1] - ctx.row_start[r0]) as usize > list.len() {
             r1 -= 1;
         }
         let blk = (ctx.row_start[r1] - ctx.row_start[r0]) as usize;
-        if blk > buf.list.len() {
-            buf.list.resize(blk, (0, 0));
+        if blk > list.len() {
+            list.resize(blk, (0, 0));
         }
         let mut m = 0usize;
         {
-            let list = &mut buf.list[..];
+            let list = &mut list[..];
             for i in r0..r1 {
                 let (k0, k1) = (ctx.row_start[i] as usize, ctx.row_start[i + 1] as usize);
                 let xi = p.pos[i];
@@ -1337,7 +1359,13 @@ fn process_chunk<M: ContactModel>(
                 }
             }
         }
-        for &(i, kl) in &buf.list[..m] {
+        // loop fission: geometry, contact law and scatter in three short loops, so that the
+        // out-of-order core overlaps many contacts (one long loop body is latency bound)
+        if geo.len() < m {
+            geo.resize(m, GEO0);
+            pf_buf.resize(m, PairForce::default());
+        }
+        for (g, &(i, kl)) in geo[..m].iter_mut().zip(&list[..m]) {
             let i = i as usize;
             let kl = kl as usize;
             let j = ctx.partner[kl + base] as usize;
@@ -1348,14 +1376,25 @@ fn process_chunk<M: ContactModel>(
                 r: p.radius[i],
                 m: p.mass[i],
             };
-            if let Some((fc, tci, tcj)) =
-                force_sphere_sphere(ctx.model, &si, p, j, ctx.domain, &mut hist[kl], ctx.dt)
-            {
-                f[i] += fc;
-                t[i] += tci;
-                f[j] -= fc;
-                t[j] += tcj;
-            }
+            let h = &mut hist[kl];
+            *g = match contact_sphere_sphere(&si, p, j, ctx.domain, h) {
+                Some(x) => x,
+                None => GEO0, // cannot happen (pass 1 tested the overlap); zero force
+            };
+        }
+        for ((pf, g), &(_, kl)) in pf_buf[..m].iter_mut().zip(&geo[..m]).zip(&list[..m]) {
+            *pf = force_sphere_sphere(ctx.model, &g.0, &mut hist[kl as usize], ctx.dt);
+        }
+        for ((pf, g), &(i, kl)) in pf_buf[..m].iter().zip(&geo[..m]).zip(&list[..m]) {
+            let i = i as usize;
+            let j = ctx.partner[kl as usize + base] as usize;
+            let (geo, li, lj) = g;
+            let fc = pf.ft - geo.normal * pf.fn_;
+            let tq = geo.normal.cross(&pf.ft);
+            f[i] += fc;
+            t[i] += tq * *li;
+            f[j] -= fc;
+            t[j] += tq * *lj;
         }
         contacts += m;
         r0 = r1;
@@ -1372,7 +1411,7 @@ fn process_chunk<M: ContactModel>(
         ) {
             f[i] += fc;
             t[i] += tc;
-            buf.wall[wp.w as usize] -= fc;
+            wall[wp.w as usize] -= fc;
         }
     }
     buf.contacts = contacts;

@@ -40,6 +40,7 @@ struct Args {
     lig_settle: u64,
     lig_steps: u64,
     mu: f64,
+    chunks: u64,
 }
 
 fn parse() -> Result<Args, String> {
@@ -53,6 +54,7 @@ fn parse() -> Result<Args, String> {
         lig_settle: 20000,
         lig_steps: 5000,
         mu: 0.8,
+        chunks: 10,
     };
     // default dump path: ../shared relative to the repository root (this crate's parent)
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -82,8 +84,9 @@ fn parse() -> Result<Args, String> {
             "--liggghts-np" => a.lig_np = num(i)? as usize,
             "--liggghts-settle" => a.lig_settle = num(i)?,
             "--liggghts-steps" => a.lig_steps = num(i)?,
+            "--chunks" => a.chunks = num(i)?.max(1),
             "--mu" => a.mu = v.get(i + 1).ok_or("--mu needs a value")?.parse().map_err(|e| format!("--mu: {e}"))?,
-            "-h" | "--help" => return Err("usage: dem_anchor_bench [--threads N] [--steps N] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-settle N] [--liggghts-steps N]".into()),
+            "-h" | "--help" => return Err("usage: dem_anchor_bench [--threads N] [--steps N] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-settle N] [--liggghts-steps N] [--chunks K] [--mu MU]".into()),
             o => return Err(format!("unknown argument {o}")),
         }
         i += 2;
@@ -91,11 +94,29 @@ fn parse() -> Result<Args, String> {
     Ok(a)
 }
 
-fn run_liggghts(a: &Args) -> Result<(f64, f64, usize), String> {
+/// LIGGGHTS timings: (loop time per particle-step over the whole timed phase, fastest
+/// chunk, median chunk, memory per particle, atoms). The timed phase of the spec script is
+/// run as `chunks` consecutive `run` commands (a temporary copy of the script differing
+/// only in that last line), so both codes are also compared on their least-disturbed chunk.
+fn run_liggghts(a: &Args) -> Result<(f64, f64, f64, f64, usize), String> {
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/bench/dem_anchor.liggghts");
+    let text =
+        std::fs::read_to_string(&script).map_err(|e| format!("{}: {e}", script.display()))?;
+    let per = (a.lig_steps / a.chunks).max(1);
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let last = lines
+        .iter()
+        .rposition(|l| l.trim_start().starts_with("run"))
+        .ok_or("no run command in the script")?;
+    lines[last] = (0..a.chunks)
+        .map(|_| format!("run {per}"))
+        .collect::<Vec<_>>()
+        .join("\n");
     let dir = std::env::temp_dir().join(format!("dem_anchor_lig_{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let tmp = dir.join("bench.liggghts");
+    std::fs::write(&tmp, lines.join("\n") + "\n").map_err(|e| e.to_string())?;
     let mut cmd = if a.lig_np > 1 {
         let mut c = Command::new("mpirun");
         c.args([
@@ -110,35 +131,49 @@ fn run_liggghts(a: &Args) -> Result<(f64, f64, usize), String> {
     };
     cmd.current_dir(&dir)
         .args(["-echo", "screen", "-in"])
-        .arg(&script)
+        .arg(&tmp)
         .args([
             "-var",
             "nsettle",
             &a.lig_settle.to_string(),
             "-var",
-            "nbench",
-            &a.lig_steps.to_string(),
-            "-var",
             "px",
             &a.lig_np.to_string(),
         ]);
     eprintln!(
-        "running LIGGGHTS ({} settle + {} timed steps, {} process(es)) ...",
-        a.lig_settle, a.lig_steps, a.lig_np
+        "running LIGGGHTS ({} settle + {} x {per} timed steps, {} process(es)) ...",
+        a.lig_settle, a.chunks, a.lig_np
     );
     let out = cmd
         .output()
         .map_err(|e| format!("cannot start liggghts: {e}"))?;
     let text = String::from_utf8_lossy(&out.stdout);
-    let loop_line = text
+    // "Loop time of T on P procs for S steps with N atoms"
+    let loops: Vec<(f64, f64, usize)> = text
         .lines()
-        .rfind(|l| l.starts_with("Loop time of"))
-        .ok_or("no 'Loop time' line in LIGGGHTS output")?;
-    // Loop time of T on P procs for S steps with N atoms
-    let w: Vec<&str> = loop_line.split_whitespace().collect();
-    let t: f64 = w[3].parse().map_err(|_| "bad loop time")?;
-    let steps: f64 = w[8].parse().map_err(|_| "bad steps")?;
-    let atoms: usize = w[11].parse().map_err(|_| "bad atoms")?;
+        .filter(|l| l.starts_with("Loop time of"))
+        .filter_map(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            Some((
+                w.get(3)?.parse().ok()?,
+                w.get(8)?.parse().ok()?,
+                w.get(11)?.parse().ok()?,
+            ))
+        })
+        .collect();
+    if loops.len() < 2 {
+        return Err(format!(
+            "LIGGGHTS printed {} 'Loop time' lines; stderr: {}",
+            loops.len(),
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    let timed = &loops[1..];
+    let atoms = timed[0].2;
+    let mut per_ps: Vec<f64> = timed.iter().map(|(t, s, n)| t / (s * *n as f64)).collect();
+    let total = timed.iter().map(|x| x.0).sum::<f64>()
+        / (timed.iter().map(|x| x.1).sum::<f64>() * atoms as f64);
+    per_ps.sort_by(f64::total_cmp);
     let mem = text
         .lines()
         .rfind(|l| l.starts_with("Memory usage per processor"))
@@ -150,7 +185,9 @@ fn run_liggghts(a: &Args) -> Result<(f64, f64, usize), String> {
         .unwrap_or(f64::NAN);
     let _ = std::fs::remove_dir_all(&dir);
     Ok((
-        t / (steps * atoms as f64),
+        total,
+        per_ps[0],
+        per_ps[per_ps.len() / 2],
         mem * 1e6 * a.lig_np as f64 / atoms as f64,
         atoms,
     ))
@@ -216,13 +253,22 @@ fn main() {
     sim.counters = Default::default();
     let c0 = cpu_time();
     let t0 = Instant::now();
-    if let Err(e) = sim.run(a.steps) {
-        eprintln!("{e}");
-        std::process::exit(1);
+    let per = (a.steps / a.chunks).max(1);
+    let mut chunk_ps = Vec::new();
+    for _ in 0..a.chunks {
+        let tc = Instant::now();
+        if let Err(e) = sim.run(per) {
+            eprintln!("{e}");
+            std::process::exit(1);
+        }
+        chunk_ps.push(tc.elapsed().as_secs_f64() / (per as f64 * n as f64));
     }
     let wall = t0.elapsed().as_secs_f64();
-    let ours = wall / (a.steps as f64 * n as f64);
-    let ours_cpu = (cpu_time() - c0) / (a.steps as f64 * n as f64);
+    let steps = per * a.chunks;
+    let ours = wall / (steps as f64 * n as f64);
+    let ours_cpu = (cpu_time() - c0) / (steps as f64 * n as f64);
+    chunk_ps.sort_by(f64::total_cmp);
+    let (ours_min, ours_med) = (chunk_ps[0], chunk_ps[chunk_ps.len() / 2]);
     let rss = peak_rss_kb().unwrap_or(f64::NAN);
     let e = sim.energy();
     println!(
@@ -233,19 +279,25 @@ fn main() {
     );
     println!("{}", sim.counters);
     println!(
-        "dem_engine : {ours:.3e} s per particle-step wall clock, {ours_cpu:.3e} s CPU time ({} thread(s)), peak RSS {:.0} B/particle (process, {:.0} B/particle above start)",
+        "dem_engine : {ours:.3e} s per particle-step over {steps} steps (fastest chunk {ours_min:.3e}, median {ours_med:.3e}); CPU time {ours_cpu:.3e}; {} thread(s); peak RSS {:.0} B/particle (process; {:.0} B/particle above start)",
         a.threads,
         rss * 1024.0 / n as f64,
         (rss - rss0) * 1024.0 / n as f64
     );
     if a.liggghts {
         match run_liggghts(&a) {
-            Ok((lig, mem, atoms)) => {
+            Ok((lig, lmin, lmed, mem, atoms)) => {
                 println!(
-                    "LIGGGHTS   : {lig:.3e} s per particle-step ({} process(es), {atoms} atoms), memory {mem:.0} B/particle (its 'Memory usage' line)",
+                    "LIGGGHTS   : {lig:.3e} s per particle-step over {} steps (fastest chunk {lmin:.3e}, median {lmed:.3e}); {} process(es), {atoms} atoms; memory {mem:.0} B/particle ('Memory usage' line)",
+                    (a.lig_steps / a.chunks).max(1) * a.chunks,
                     a.lig_np
                 );
-                println!("ratio LIGGGHTS / dem_engine = {:.2}", lig / ours);
+                println!(
+                    "ratio LIGGGHTS / dem_engine: total {:.2}, fastest chunks {:.2}, median chunks {:.2}",
+                    lig / ours,
+                    lmin / ours_min,
+                    lmed / ours_med
+                );
             }
             Err(e) => println!("LIGGGHTS not run: {e}"),
         }

@@ -61,17 +61,22 @@ pub trait History:
 }
 
 impl History for Vector3<f64> {
+    /// Remove the normal component and restore the magnitude (LIGGGHTS/LAMMPS convention).
+    /// When the removed part is tiny, `(ξ·n)² ≤ 1e-12 |ξ|²` (the normal turned by less than
+    /// 1e-6 rad since the last step, the usual case in dense packings), the rescale
+    /// `sqrt(|ξ|²/(|ξ|² − (ξ·n)²))` differs from 1 by less than 5e-13 and is skipped: this
+    /// takes a division and a square root off the critical path of every sticking contact.
     #[inline]
     fn project(&mut self, n: &Vector3<f64>) {
-        // remove the normal component and keep the magnitude (LIGGGHTS/LAMMPS convention)
+        let dn = n.dot(self);
+        let q = dn * dn;
         let m2 = self.norm_squared();
-        if m2 == 0.0 {
-            return;
-        }
-        *self -= *n * n.dot(self);
-        let p2 = self.norm_squared();
-        if p2 > 0.0 {
-            *self *= (m2 / p2).sqrt();
+        *self -= *n * dn;
+        if q > 1e-12 * m2 {
+            let p2 = m2 - q;
+            if p2 > 0.0 {
+                *self *= (m2 / p2).sqrt();
+            }
         }
     }
 }
