@@ -118,7 +118,9 @@ pub struct Params {
     /// Convergence tolerance of the contact fixed-point iteration on the displacement
     /// update (max norm) [m]. Default 1e-8, range (0, 1e-3].
     pub tolerance: f64,
-    /// Maximum fixed-point iterations per sub-step. Default 40, range [2, 1000].
+    /// Maximum fixed-point iterations per sub-step. Default 40, range [1, 1000].
+    /// 1 = "fast mode": one solve per sub-step with the contact and frame forces of
+    /// the predictor (semi-explicit; stable while c_n A ≪ a₀ m, i.e. h ≲ 1e-4 s).
     pub max_iterations: usize,
 }
 
@@ -456,9 +458,9 @@ impl Params {
         check_n(
             "max_iterations",
             p.max_iterations,
-            2,
+            1,
             1000,
-            "2 <= max_iterations <= 1000",
+            "1 <= max_iterations <= 1000",
         )?;
         Ok(())
     }

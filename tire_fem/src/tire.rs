@@ -1068,7 +1068,10 @@ impl Tire {
             // converged, or the contraction ρ = d_k/d_{k−1} predicts the remaining
             // error ρ d_k/(1 − ρ) below tolerance
             let rho = dmax / dlast;
-            if dmax < tol || (it >= 1 && rho < 0.5 && rho * dmax / (1.0 - rho) < tol) {
+            if dmax < tol
+                || (it >= 1 && rho < 0.5 && rho * dmax / (1.0 - rho) < tol)
+                || self.params.max_iterations == 1
+            {
                 converged = true;
                 break;
             }
@@ -1304,9 +1307,10 @@ impl Tire {
         let mut fr = [0.0; 3];
         let mut my = 0.0;
         for (a, x) in self.model.xref.iter().enumerate() {
-            let phi = (a / self.model.nw) as f64 * self.model.dphi;
-            let er = crate::model::e_r(phi);
-            let et = crate::model::e_t(phi);
+            // e_r = X⊥/R_b, e_t = e_y × e_r (no trigonometry per node)
+            let irb = 1.0 / self.model.rb;
+            let er = [x[0] * irb, 0.0, x[2] * irb];
+            let et = [x[2] * irb, 0.0, -x[0] * irb];
             let u = &st.u[3 * a..3 * a + 3];
             let ud = &st.v[3 * a..3 * a + 3];
             let k = self.model.kfound[a];

@@ -72,7 +72,18 @@ fn rolling_grid_field_equals_hub_force_plus_belt_inertia() {
 
 #[test]
 fn energy_drift_over_one_revolution_at_30_mps_without_damping() {
+    energy_drift(40, 1e-3);
+}
+
+#[test]
+fn fast_mode_single_solve_energy_drift() {
+    // semi-explicit contact: looser, documented bound
+    energy_drift(1, 2e-3);
+}
+
+fn energy_drift(max_iterations: usize, limit: f64) {
     let p = Params {
+        max_iterations,
         damp_radial: 0.0,
         damp_tangential: 0.0,
         damp_lateral: 0.0,
@@ -94,10 +105,10 @@ fn energy_drift_over_one_revolution_at_30_mps_without_damping() {
     }
     let st = tire.state();
     println!(
-        "one revolution ({n} steps): E0 = {e0:.2} J, work in {:.3} J, dissipated (sliding) {:.3} J, max |drift| = {worst:.2e}",
+        "max_iterations {max_iterations}: one revolution ({n} steps): E0 = {e0:.2} J, work in {:.3} J, dissipated (sliding) {:.3} J, max |drift| = {worst:.2e}",
         st.work_in, st.dissipated
     );
-    assert!(worst < 1e-3);
+    assert!(worst < limit);
 }
 
 #[test]

@@ -16,7 +16,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or(1000);
     let dt = 1e-4;
     let speed = 30.0;
-    let meshes = [(100usize, 7usize), (80, 5), (50, 5)];
+    let meshes = [
+        (100usize, 7usize, 40usize),
+        (80, 5, 40),
+        (50, 5, 40),
+        (100, 7, 1),
+        (50, 5, 1),
+    ];
     println!(
         "tire_fem benchmark: free rolling {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up"
     );
@@ -35,10 +41,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "map%",
         "other%"
     );
-    for (nc, nw) in meshes {
+    for (nc, nw, max_iterations) in meshes {
         let p = Params {
             n_circ: nc,
             n_lat: nw,
+            max_iterations,
             ..Params::default()
         };
         let r0 = p.radius;
@@ -70,7 +77,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let its = (c.iterations - c0.iterations) as f64 / (c.substeps - c0.substeps) as f64;
         println!(
             "{:>9} {:>6} {:>8} {:>11.1} {:>12.1} {:>10.3} {:>8.2} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
-            format!("{nc}x{nw}"),
+            if max_iterations == 1 {
+                format!("{nc}x{nw}f")
+            } else {
+                format!("{nc}x{nw}")
+            },
             tire.model().ndof,
             tire.model().k.nnz(),
             per_step * 1e6,
@@ -85,6 +96,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         let _ = fz;
     }
-    println!("RT factor = simulated time / wall time (> 1: faster than real time)");
+    println!(
+        "RT factor = simulated time / wall time (> 1: faster than real time); suffix f = fast mode (max_iterations = 1)"
+    );
     Ok(())
 }
