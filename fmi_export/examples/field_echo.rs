@@ -21,6 +21,7 @@ pub const VARIABLES: &[Variable] = &[
         .unit("N")
         .array_sized_by(1),
     Variable::output(5, "sum_y", "Time integral of the sum of y").unit("N.s"),
+    Variable::bool_parameter(6, "panic_in_step", false, "Test hook: panic inside doStep (to test the guard)").tunable(),
 ];
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -55,6 +56,9 @@ impl FmuModel for FieldEcho {
         h: f64,
         _log: &dyn Log,
     ) -> Result<(), ModelError> {
+        if values.bool(6u32) {
+            panic!("panic_in_step requested");
+        }
         let gain = values.f64(2u32);
         let (u, y) = values.f64s_in_out(3u32, 4u32);
         let mut sum = 0.0;
