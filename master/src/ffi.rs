@@ -335,8 +335,14 @@ pub struct LogState {
 
 impl LogState {
     fn record(&self, status: Status, category: &str, msg: &str) {
-        if self.echo || status >= WARNING {
+        let seen = self.problems.lock().map(|p| p.len()).unwrap_or(0);
+        if self.echo || (status >= WARNING && seen < 20) {
             eprintln!("[{}] {} {category}: {msg}", self.name, status_name(status));
+        } else if status >= WARNING && seen == 20 {
+            eprintln!(
+                "[{}] further warnings are only counted (see summary.json)",
+                self.name
+            );
         }
         if status >= WARNING {
             if let Ok(mut l) = self.last_problem.lock() {
