@@ -189,6 +189,8 @@ pub struct Model {
     pub belt_mass: f64,
     /// Damping 3×3 block per node, stored as (xx, xz, zz, yy) in the rim frame.
     pub cblock: Vec<[f64; 4]>,
+    /// Foundation stiffness 3×3 block per node (row-major, rim frame).
+    pub kblock: Vec<[[f64; 3]; 3]>,
     /// Mass-matrix column of the rim DOF (belt part) m (e_y × X).
     pub m_rim: Vec<f64>,
     /// M_θθ = I_rim + Σ m |e_y × X|² [kg·m²].
@@ -268,6 +270,7 @@ impl Model {
             n_sub: p.tread_sub,
             belt_mass,
             cblock: Vec::new(),
+            kblock: Vec::new(),
             m_rim: Vec::new(),
             m_thth: 0.0,
         };
@@ -304,6 +307,30 @@ impl Model {
                     c.get(b + 2, b + 2),
                     c.get(b + 1, b + 1),
                 ]
+            })
+            .collect();
+        model.kblock = (0..n_nodes)
+            .map(|a| {
+                let i = a / nw;
+                let j = a % nw;
+                let na = e_r(i as f64 * dphi);
+                let et = e_t(i as f64 * dphi);
+                let kf = model.kfound[a];
+                let chi = -p.found_lateral_coupling * model.y[j] / (0.5 * tw);
+                let mut f = [[0.0; 3]; 3];
+                for r in 0..3 {
+                    for q in 0..3 {
+                        f[r][q] = kf[0] * na[r] * na[q]
+                            + kf[1] * et[r] * et[q]
+                            + kf[2] * chi * chi * na[r] * na[q];
+                    }
+                }
+                f[1][1] += kf[2];
+                for r in [0usize, 2] {
+                    f[1][r] -= kf[2] * chi * na[r];
+                    f[r][1] -= kf[2] * chi * na[r];
+                }
+                f
             })
             .collect();
         model.k = k;
@@ -412,6 +439,15 @@ impl Model {
                     }
                 }
                 f[1][1] += kf[2];
+                // lateral–radial coupling: ½ k_y (u_y − χ n·u)², χ = ν_s y/(b/2)
+                let chi = -p.found_lateral_coupling * self.y[j] / (0.5 * p.tread_width);
+                for r in [0usize, 2] {
+                    f[1][r] -= kf[2] * chi * n_a[r];
+                    f[r][1] -= kf[2] * chi * n_a[r];
+                    for q in [0usize, 2] {
+                        f[r][q] += kf[2] * chi * chi * n_a[r] * n_a[q];
+                    }
+                }
                 block_diag(s, a, &f);
                 if j + 1 < nw {
                     let d = self.node(i, j + 1);

@@ -61,6 +61,12 @@ pub struct Params {
     pub found_tangential_pressure: f64,
     /// Lateral foundation stiffness k_y [N/m²]. Default 2.0e5, range [0, 1e9].
     pub found_lateral: f64,
+    /// Lateral–radial coupling ν_s of the sidewall foundation [-]: the lateral
+    /// spring acts on u_y + ν_s (y/(b/2)) w, so a radially compressed belt edge
+    /// (w < 0) is pushed outwards (sidewall bulging, ν_s > 0). It also stiffens the
+    /// shoulders radially. Default 0 (off: with ν_s = 1 the edge-rib lateral force
+    /// grows only ≈ 30 % and K_z by 8 %, see README), range [-2, 2].
+    pub found_lateral_coupling: f64,
     /// Radial foundation damping c_r [N·s/m²]. Default 500, range [0, 1e6].
     /// The rigid-ring vertical damping is πR_b(c_r + c_t) = 850 N·s/m (seed 001).
     pub damp_radial: f64,
@@ -146,6 +152,7 @@ impl Default for Params {
             found_tangential: 1.0e5,
             found_tangential_pressure: 0.5,
             found_lateral: 2.0e5,
+            found_lateral_coupling: 0.0,
             damp_radial: 500.0,
             damp_tangential: 416.0,
             damp_lateral: 200.0,
@@ -319,6 +326,12 @@ impl Params {
             p.found_radial_pressure,
             1e3,
             "0 <= value <= 1e3 m",
+        )?;
+        check(
+            "found_lateral_coupling",
+            p.found_lateral_coupling,
+            (-2.0..=2.0).contains(&p.found_lateral_coupling),
+            "-2 <= value <= 2",
         )?;
         nonneg(
             "found_tangential",

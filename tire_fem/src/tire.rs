@@ -1307,24 +1307,14 @@ impl Tire {
         let mut fr = [0.0; 3];
         let mut my = 0.0;
         for (a, x) in self.model.xref.iter().enumerate() {
-            // e_r = X⊥/R_b, e_t = e_y × e_r (no trigonometry per node)
-            let irb = 1.0 / self.model.rb;
-            let er = [x[0] * irb, 0.0, x[2] * irb];
-            let et = [x[2] * irb, 0.0, -x[0] * irb];
             let u = &st.u[3 * a..3 * a + 3];
             let ud = &st.v[3 * a..3 * a + 3];
-            let k = self.model.kfound[a];
-            let cd = self.model.cfound[a];
-            let ur = u[0] * er[0] + u[2] * er[2];
-            let ut = u[0] * et[0] + u[2] * et[2];
-            let vr = ud[0] * er[0] + ud[2] * er[2];
-            let vt = ud[0] * et[0] + ud[2] * et[2];
-            let fr_ = k[0] * ur + cd[0] * vr;
-            let ft_ = k[1] * ut + cd[1] * vt;
+            let kb = &self.model.kblock[a];
+            let cb = &self.model.cblock[a];
             let f = [
-                fr_ * er[0] + ft_ * et[0],
-                k[2] * u[1] + cd[2] * ud[1],
-                fr_ * er[2] + ft_ * et[2],
+                kb[0][0] * u[0] + kb[0][1] * u[1] + kb[0][2] * u[2] + cb[0] * ud[0] + cb[1] * ud[2],
+                kb[1][0] * u[0] + kb[1][1] * u[1] + kb[1][2] * u[2] + cb[3] * ud[1],
+                kb[2][0] * u[0] + kb[2][1] * u[1] + kb[2][2] * u[2] + cb[1] * ud[0] + cb[2] * ud[2],
             ];
             for c in 0..3 {
                 fr[c] += f[c];

@@ -18,7 +18,19 @@ fn loaded(p: Params, speed: f64) -> (Tire, Inputs<'static>) {
 
 #[test]
 fn static_grid_field_force_and_moment_equal_hub_reaction() {
-    let (tire, inp) = loaded(Params::default(), 0.0);
+    static_balance(Params::default());
+}
+
+#[test]
+fn static_balance_holds_with_lateral_sidewall_coupling() {
+    static_balance(Params {
+        found_lateral_coupling: 1.0,
+        ..Params::default()
+    });
+}
+
+fn static_balance(p: Params) {
+    let (tire, inp) = loaded(p, 0.0);
     let o = tire.outputs();
     let (f, m) = o.field.totals(inp.road_height, [0.0, 0.0, inp.hub_z]);
     let fz = o.hub_fz;

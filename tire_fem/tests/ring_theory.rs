@@ -72,6 +72,8 @@ fn params(nc: usize) -> Params {
         n_circ: nc,
         n_lat: 3,
         contact_window: 0.6_f64.max(4.0 * std::f64::consts::TAU / nc as f64),
+        // the lateral–radial sidewall coupling is not part of the ring model
+        found_lateral_coupling: 0.0,
         ..Params::default()
     }
 }

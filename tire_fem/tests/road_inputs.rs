@@ -31,7 +31,8 @@ fn rolling_over_profile_and_moving_displacement_field() {
         for iy in 0..g.ny {
             for ix in 0..g.nx {
                 let (x, y) = g.node_offset(ix, iy);
-                uz[g.index(ix, iy)] = -0.001 * (-((x - xc).powi(2) + y * y) / (2.0 * 0.03f64.powi(2))).exp();
+                uz[g.index(ix, iy)] =
+                    -0.001 * (-((x - xc).powi(2) + y * y) / (2.0 * 0.03f64.powi(2))).exp();
             }
         }
         let inp = Inputs {
@@ -52,7 +53,10 @@ fn rolling_over_profile_and_moving_displacement_field() {
         fz_min = fz_min.min(o.hub_fz);
         fz_max = fz_max.max(o.hub_fz);
     }
-    println!("Fz range over the profile: {fz_min:.0} … {fz_max:.0} N; counters {:?}", tire.counters());
+    println!(
+        "Fz range over the profile: {fz_min:.0} … {fz_max:.0} N; counters {:?}",
+        tire.counters()
+    );
     // relative hub–road motion 0.7·4 mm → ΔFz ≈ ±0.7·4e-3·192e3 ≈ ±540 N
     assert!(fz_min > 3500.0 && fz_max < 6500.0 && fz_max - fz_min > 500.0);
 }
