@@ -278,3 +278,33 @@ fn bed_settles_under_gravity_with_local_damping_and_walls_feel_its_weight() {
         "the floor carries the weight once settled"
     );
 }
+
+#[test]
+fn moving_wall_squeezes_a_sphere_quasi_statically() {
+    // sphere between a floor and a lid moving down slowly: both reactions equal the Hertz
+    // force of the (equal) overlaps
+    let mut p = Particles::default();
+    let id = p.add_sphere(Vector3::new(0.0, 0.0, R), R, 2500.0);
+    let _ = id;
+    let prm = Params {
+        gravity: Vector3::zeros(),
+        viscous_damping: 2e3,
+        ..Params::default()
+    };
+    let e = 1e7;
+    let nu = 0.3;
+    let mut sim = Simulation::new(HertzMindlin::material(e, nu, 0.5, 0.5), prm, p).unwrap();
+    sim.add_wall(Wall::new(Vector3::zeros(), Vector3::z()));
+    sim.add_wall(
+        Wall::new(Vector3::new(0.0, 0.0, 2.0 * R), -Vector3::z())
+            .moving(Vector3::new(0.0, 0.0, -1e-3)),
+    );
+    sim.advance(0.02).unwrap(); // lid moved by 20 µm
+    let gap = sim.state.walls[1].point.z;
+    assert!((gap - (2.0 * R - 2e-5)).abs() < 1e-12, "lid position {gap}");
+    let (f0, f1) = (sim.state.walls[0].force.z, sim.state.walls[1].force.z);
+    let d = (2.0 * R - gap) / 2.0;
+    let fh = 4.0 / 3.0 * e / (2.0 * (1.0 - nu * nu)) * R.sqrt() * d.powf(1.5);
+    println!("floor {f0:.5e} N, lid {f1:.5e} N, Hertz {fh:.5e} N");
+    assert!(rel(-f0, fh) < 0.01 && rel(f1, fh) < 0.01);
+}
