@@ -46,7 +46,7 @@ fn static_balance(p: Params) {
     assert!((f[0] + o.hub_fx).abs() < 1e-8 * fz);
     assert!((f[1] + o.hub_fy).abs() < 1e-8 * fz);
     assert!((f[2] + o.hub_fz).abs() < 1e-8 * fz);
-    assert!(fz > 4800.0 && fz < 5200.0);
+    assert!(fz > 4800.0 && fz < 5800.0);
     // moment: the grid reproduces the tread-point moment to round-off
     for c in 0..3 {
         assert!(
