@@ -163,3 +163,35 @@ fn state_roundtrip_through_json_reproduces_the_run() {
     let oc = c.advance(1e-4, &braking).unwrap().clone();
     assert_eq!(oa, oc);
 }
+
+#[test]
+fn braking_torque_through_sidewalls_balances_the_field_moment() {
+    let (mut tire, inp) = loaded(Params::default(), 10.0);
+    let braking = Inputs {
+        drive_mode: DriveMode::Slip,
+        slip: -0.03,
+        ..inp
+    };
+    let n = 600;
+    let (mut my_grid, mut my_hub) = (0.0, 0.0);
+    for s in 0..n {
+        let o = tire.advance(1e-4, &braking).unwrap();
+        if s >= n - 200 {
+            let (_, m) = o.field.totals(0.0, [0.0, 0.0, inp.hub_z]);
+            my_grid += m[1] / 200.0;
+            my_hub += o.hub_my / 200.0;
+        }
+    }
+    let fx = tire.outputs().hub_fx;
+    println!(
+        "braking k = -3 %: field M_y about wheel centre {my_grid:.1} N·m, sidewall torque on rim {my_hub:.1} N·m, Fx {fx:.0} N"
+    );
+    // steady braking: the torque the tire passes to the rim equals the moment of the
+    // road forces on the tire (= −moment of the field on the pavement), up to the belt's
+    // angular-momentum change and the reference-lever (linear kinematics) error
+    assert!(my_grid.abs() > 100.0);
+    assert!(
+        (my_hub + my_grid).abs() < 0.03 * my_grid.abs(),
+        "{my_hub} vs {my_grid}"
+    );
+}
