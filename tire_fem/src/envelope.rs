@@ -18,6 +18,12 @@ pub struct Envelope {
     first: Vec<usize>,
     ptr: Vec<usize>,
     val: Vec<f64>,
+    /// Per row, a column range [lo, hi) of the factor whose entries are negligible
+    /// (|L_ij| ≤ 1e-18·max_j |L_ij|) and skipped by the solve; empty before
+    /// factorisation. The border rows of a ring factor decay exponentially away from
+    /// their wrap partners, so this removes most of the wrap-around fill from the
+    /// solve at a relative cost below 1e-14.
+    skip: Vec<(usize, usize)>,
 }
 
 impl Envelope {
@@ -38,6 +44,50 @@ impl Envelope {
             first,
             ptr,
             val: vec![0.0; acc],
+            skip: vec![(0, 0); n],
+        }
+    }
+
+    /// Entries the solve actually touches (after factorisation).
+    pub fn nnz_solve(&self) -> usize {
+        self.val.len() - self.skip.iter().map(|(lo, hi)| hi - lo).sum::<usize>()
+    }
+
+    fn find_skips(&mut self) {
+        for i in 0..self.n {
+            let fi = self.first[i];
+            let row = &self.val[self.ptr[i]..self.ptr[i + 1]];
+            let off = &row[..i - fi];
+            self.skip[i] = (fi, fi);
+            if off.len() < 64 {
+                continue;
+            }
+            let amax = off
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+                .max(row[i - fi].abs());
+            let eps = 1e-18 * amax;
+            // longest run of negligible entries
+            let (mut best, mut start) = ((0usize, 0usize), None);
+            for (k, v) in off.iter().enumerate() {
+                if v.abs() <= eps {
+                    if start.is_none() {
+                        start = Some(k);
+                    }
+                } else if let Some(s0) = start.take() {
+                    if k - s0 > best.1 - best.0 {
+                        best = (s0, k);
+                    }
+                }
+            }
+            if let Some(s0) = start {
+                if off.len() - s0 > best.1 - best.0 {
+                    best = (s0, off.len());
+                }
+            }
+            if best.1 - best.0 >= 32 {
+                self.skip[i] = (fi + best.0, fi + best.1);
+            }
         }
     }
 
@@ -153,6 +203,7 @@ impl Envelope {
             }
             d[0] = piv.sqrt();
         }
+        self.find_skips();
         Ok(())
     }
 
@@ -161,19 +212,24 @@ impl Envelope {
         // forward: L y = b
         for i in 0..self.n {
             let fi = self.first[i];
+            let (lo, hi) = self.skip[i];
             let row = &self.val[self.ptr[i]..self.ptr[i + 1]];
             let (off, d) = row.split_at(i - fi);
-            let s = dot(off, &b[fi..i]);
+            let s = dot(&off[..lo - fi], &b[fi..lo]) + dot(&off[hi - fi..], &b[hi..i]);
             b[i] = (b[i] - s) / d[0];
         }
         // backward: Lᵀ x = y
         for i in (0..self.n).rev() {
             let fi = self.first[i];
+            let (lo, hi) = self.skip[i];
             let row = &self.val[self.ptr[i]..self.ptr[i + 1]];
             let (off, d) = row.split_at(i - fi);
             let xi = b[i] / d[0];
             b[i] = xi;
-            for (bk, &l) in b[fi..i].iter_mut().zip(off) {
+            for (bk, &l) in b[fi..lo].iter_mut().zip(&off[..lo - fi]) {
+                *bk -= l * xi;
+            }
+            for (bk, &l) in b[hi..i].iter_mut().zip(&off[hi - fi..]) {
                 *bk -= l * xi;
             }
         }

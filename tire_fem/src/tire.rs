@@ -453,6 +453,12 @@ impl Tire {
         &self.counters
     }
 
+    /// Factor entries touched by one solve of the last used effective matrix (0 before
+    /// the first step).
+    pub fn solve_entries(&self) -> usize {
+        self.factors.last().map_or(0, |f| f.mat.nnz_solve())
+    }
+
     /// Tread points in contact after the last step.
     pub fn contact_points(&self) -> impl Iterator<Item = ContactPointInfo> + '_ {
         let ncols = self.model.n_cols;

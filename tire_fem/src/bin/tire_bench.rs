@@ -27,7 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "tire_fem benchmark: free rolling {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up"
     );
     println!(
-        "{:>9} {:>6} {:>8} {:>11} {:>12} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "{:>9} {:>6} {:>9} {:>11} {:>12} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "mesh",
         "DOFs",
         "nnz(L)",
@@ -76,14 +76,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let other = el - contact - solve - frame - map;
         let its = (c.iterations - c0.iterations) as f64 / (c.substeps - c0.substeps) as f64;
         println!(
-            "{:>9} {:>6} {:>8} {:>11.1} {:>12.1} {:>10.3} {:>8.2} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+            "{:>9} {:>6} {:>9} {:>11.1} {:>12.1} {:>10.3} {:>8.2} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
             if max_iterations == 1 {
                 format!("{nc}x{nw}f")
             } else {
                 format!("{nc}x{nw}")
             },
             tire.model().ndof,
-            tire.model().k.nnz(),
+            tire.solve_entries(),
             per_step * 1e6,
             per_step * 1e9 / nodes as f64,
             dt / per_step,
