@@ -74,16 +74,16 @@ impl Envelope {
                     if start.is_none() {
                         start = Some(k);
                     }
-                } else if let Some(s0) = start.take() {
-                    if k - s0 > best.1 - best.0 {
-                        best = (s0, k);
-                    }
+                } else if let Some(s0) = start.take()
+                    && k - s0 > best.1 - best.0
+                {
+                    best = (s0, k);
                 }
             }
-            if let Some(s0) = start {
-                if off.len() - s0 > best.1 - best.0 {
-                    best = (s0, off.len());
-                }
+            if let Some(s0) = start
+                && off.len() - s0 > best.1 - best.0
+            {
+                best = (s0, off.len());
             }
             if best.1 - best.0 >= 32 {
                 self.skip[i] = (fi + best.0, fi + best.1);
