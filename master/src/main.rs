@@ -104,53 +104,71 @@ fn main() -> ExitCode {
     }
 }
 
+fn print_info(path: &std::path::Path, f: &Fmu) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let md = &f.md;
+    writeln!(
+        out,
+        "{}: FMI {:?}, model '{}', identifier '{}'",
+        path.display(),
+        md.version,
+        md.model_name,
+        md.model_identifier
+    )?;
+    writeln!(
+        out,
+        "capabilities: getSetState={} serializeState={} variableStep={} interpolateInputs={}",
+        md.can_get_set_state,
+        md.can_serialize_state,
+        md.can_handle_variable_step,
+        md.can_interpolate_inputs
+    )?;
+    let de = &md.default_experiment;
+    writeln!(
+        out,
+        "default experiment: start={:?} stop={:?} step={:?} tol={:?}",
+        de.start_time, de.stop_time, de.step_size, de.tolerance
+    )?;
+    writeln!(
+        out,
+        "{:<28} {:>6} {:<8} {:<20} {:<11} {:<10} {:<12} description",
+        "name", "vr", "type", "causality", "variability", "unit", "start"
+    )?;
+    for v in &md.variables {
+        let dims = if v.dims.is_empty() {
+            String::new()
+        } else {
+            format!("[{}]", md.len_of(v))
+        };
+        let start: String = v.start.as_deref().unwrap_or("-").chars().take(12).collect();
+        writeln!(
+            out,
+            "{:<28} {:>6} {:<8} {:<20} {:<11} {:<10} {:<12} {}",
+            format!("{}{dims}", v.name),
+            v.vr,
+            format!("{:?}", v.ty),
+            format!("{:?}", v.causality),
+            format!("{:?}", v.variability),
+            v.unit.as_deref().unwrap_or("-"),
+            start,
+            v.description
+        )?;
+    }
+    out.flush()
+}
+
 fn real_main(cli: Cli) -> Result<ExitCode> {
     match cli.cmd {
         Cmd::Info { fmu } => {
             let f = Fmu::load_description(&fmu)?;
-            let md = &f.md;
-            println!(
-                "{}: FMI {:?}, model '{}', identifier '{}'",
-                fmu.display(),
-                md.version,
-                md.model_name,
-                md.model_identifier
-            );
-            println!(
-                "capabilities: getSetState={} serializeState={} variableStep={} interpolateInputs={}",
-                md.can_get_set_state,
-                md.can_serialize_state,
-                md.can_handle_variable_step,
-                md.can_interpolate_inputs
-            );
-            let de = &md.default_experiment;
-            println!(
-                "default experiment: start={:?} stop={:?} step={:?} tol={:?}",
-                de.start_time, de.stop_time, de.step_size, de.tolerance
-            );
-            println!(
-                "{:<28} {:>6} {:<8} {:<20} {:<11} {:<10} {:<12} description",
-                "name", "vr", "type", "causality", "variability", "unit", "start"
-            );
-            for v in &md.variables {
-                let dims = if v.dims.is_empty() {
-                    String::new()
-                } else {
-                    format!("[{}]", md.len_of(v))
-                };
-                println!(
-                    "{:<28} {:>6} {:<8} {:<20} {:<11} {:<10} {:<12} {}",
-                    format!("{}{dims}", v.name),
-                    v.vr,
-                    format!("{:?}", v.ty),
-                    format!("{:?}", v.causality),
-                    format!("{:?}", v.variability),
-                    v.unit.as_deref().unwrap_or("-"),
-                    v.start.as_deref().unwrap_or("-"),
-                    v.description
-                );
+            match print_info(&fmu, &f) {
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(ExitCode::SUCCESS),
+                r => {
+                    r.context("writing to stdout")?;
+                    Ok(ExitCode::SUCCESS)
+                }
             }
-            Ok(ExitCode::SUCCESS)
         }
         Cmd::Check { scene } => {
             let mut s = Scene::load(&scene)?;
