@@ -138,6 +138,7 @@ pub struct BuildScratch<H> {
     tmp_v: Vec<Vector3<f64>>,
     tmp_s: Vec<f64>,
     tmp_u: Vec<u32>,
+    tmp_q: Vec<nalgebra::UnitQuaternion<f64>>,
 }
 
 /// Rebuild the neighbour lists; reorders `p` along the cells if `reorder`.
@@ -274,7 +275,13 @@ pub fn rebuild<H: History>(
         sc.count[c] += 1;
     }
     if reorder {
-        p.permute(&sc.order, &mut sc.tmp_v, &mut sc.tmp_s, &mut sc.tmp_u);
+        p.permute(
+            &sc.order,
+            &mut sc.tmp_v,
+            &mut sc.tmp_s,
+            &mut sc.tmp_u,
+            &mut sc.tmp_q,
+        );
         sc.cell_members.clear();
         sc.cell_members.extend(0..n as u32);
     } else {

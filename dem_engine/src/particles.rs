@@ -1,6 +1,6 @@
 //! Particle storage (structure of arrays) and the builder used to create particle sets.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Marker for "not part of a clump" in [`Particles::body`].
@@ -41,6 +41,10 @@ pub struct Particles {
     pub tag: Vec<u32>,
     /// local index of each permanent id
     pub local_of: Vec<u32>,
+    /// orientation (body → world) of each sphere; integrated only with
+    /// `Params::track_orientation`
+    #[serde(default)]
+    pub orient: Vec<UnitQuaternion<f64>>,
 }
 
 impl Particles {
@@ -80,6 +84,7 @@ impl Particles {
         self.body.push(NO_BODY);
         self.tag.push(0);
         self.local_of.push(id);
+        self.orient.push(UnitQuaternion::identity());
         id
     }
 
@@ -120,6 +125,7 @@ impl Particles {
         tmp_v: &mut Vec<Vector3<f64>>,
         tmp_s: &mut Vec<f64>,
         tmp_u: &mut Vec<u32>,
+        tmp_q: &mut Vec<UnitQuaternion<f64>>,
     ) {
         fn pv(a: &mut Vec<Vector3<f64>>, order: &[u32], tmp: &mut Vec<Vector3<f64>>) {
             tmp.clear();
@@ -150,6 +156,11 @@ impl Particles {
         pu(&mut self.gid, order, tmp_u);
         pu(&mut self.body, order, tmp_u);
         pu(&mut self.tag, order, tmp_u);
+        if self.orient.len() == order.len() {
+            tmp_q.clear();
+            tmp_q.extend(order.iter().map(|&k| self.orient[k as usize]));
+            std::mem::swap(&mut self.orient, tmp_q);
+        }
         for (i, &g) in self.gid.iter().enumerate() {
             self.local_of[g as usize] = i as u32;
         }

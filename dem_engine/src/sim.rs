@@ -36,6 +36,12 @@ pub struct Params {
     /// blow-up guard: a particle faster than this stops the step with an error (m/s);
     /// default 1e3
     pub max_speed: f64,
+    /// blow-up guard: a velocity change larger than this within one step stops the step
+    /// with an error (m/s); default 1e2
+    pub max_velocity_jump: f64,
+    /// integrate the orientation quaternion of every sphere (`Particles::orient`); default
+    /// false (no contact law here needs sphere orientations; clumps always carry theirs)
+    pub track_orientation: bool,
     /// reorder particles along the cell list at every rebuild (-); default true
     pub reorder: bool,
     /// periodic box; default `None` (no periodic axis)
@@ -53,6 +59,8 @@ impl Default for Params {
             viscous_damping: 0.0,
             local_damping: 0.0,
             max_speed: 1e3,
+            max_velocity_jump: 1e2,
+            track_orientation: false,
             reorder: true,
             domain: None,
         }
@@ -610,6 +618,12 @@ impl<M: ContactModel> Simulation<M> {
             let h = if s == 0 { 0.5 * dt } else { dt };
             let t0 = Instant::now();
             let (bad, d2) = self.kick(h, true, dt);
+            if self.params.track_orientation {
+                let p = &mut self.state.particles;
+                for (q, w) in p.orient.iter_mut().zip(&p.omega) {
+                    *q = nalgebra::UnitQuaternion::from_scaled_axis(w * dt) * *q;
+                }
+            }
             self.clumps_kick(h, Some(dt));
             for w in self.state.walls.iter_mut() {
                 w.point += w.velocity * dt;
@@ -617,7 +631,7 @@ impl<M: ContactModel> Simulation<M> {
             let t1 = Instant::now();
             self.counters.integration += t1 - t0;
             if bad {
-                self.check_blowup()?;
+                self.check_blowup(dt)?;
             }
             let rb = if self.state.clumps.is_empty() {
                 self.needs_rebuild_given(d2)
@@ -637,7 +651,7 @@ impl<M: ContactModel> Simulation<M> {
         let (bad, _) = self.kick(0.5 * dt, false, dt);
         self.clumps_kick(0.5 * dt, None);
         let r = if bad || !self.state.clumps.is_empty() {
-            self.check_blowup()
+            self.check_blowup(dt)
         } else {
             Ok(())
         };
@@ -654,6 +668,7 @@ impl<M: ContactModel> Simulation<M> {
         let cv = self.params.viscous_damping;
         let al = self.params.local_damping;
         let vmax2 = self.params.max_speed * self.params.max_speed;
+        let jump2 = (self.params.max_velocity_jump / (2.0 * h / dt).max(1.0)).powi(2);
         let check_disp = drift && x_ref.len() == p.pos.len();
         #[allow(clippy::type_complexity)]
         let work = |(((((v, w), x), f), t), (im, ii)): (
@@ -663,6 +678,7 @@ impl<M: ContactModel> Simulation<M> {
                     xr: Option<&V3>|
          -> (bool, f64) {
             let (im, ii) = (*im, *ii);
+            let mut jump = false;
             if im > 0.0 {
                 let mut fe = *f;
                 if cv > 0.0 {
@@ -673,7 +689,9 @@ impl<M: ContactModel> Simulation<M> {
                         fe[k] -= al * f[k].abs() * v[k].signum() * (v[k] != 0.0) as i32 as f64;
                     }
                 }
-                *v += fe * (im * h);
+                let dv = fe * (im * h);
+                *v += dv;
+                jump |= dv.norm_squared() > jump2;
             }
             if ii > 0.0 {
                 let mut te = *t;
@@ -695,7 +713,7 @@ impl<M: ContactModel> Simulation<M> {
                 }
             }
             let v2 = v.norm_squared();
-            let bad = v2.is_nan() || v2 > vmax2 || !w.iter().all(|a| a.is_finite());
+            let bad = jump || v2.is_nan() || v2 > vmax2 || !w.iter().all(|a| a.is_finite());
             (bad, d2)
         };
         let comb = |a: (bool, f64), b: (bool, f64)| (a.0 | b.0, a.1.max(b.1));
@@ -773,7 +791,7 @@ impl<M: ContactModel> Simulation<M> {
         }
     }
 
-    fn check_blowup(&self) -> Result<(), DemError> {
+    fn check_blowup(&self, dt: f64) -> Result<(), DemError> {
         let p = &self.state.particles;
         let vmax2 = self.params.max_speed * self.params.max_speed;
         let bad = |(v, w): (&V3, &V3)| {
@@ -791,7 +809,12 @@ impl<M: ContactModel> Simulation<M> {
             }),
             None => p.vel.iter().zip(p.omega.iter()).any(bad),
         };
-        if !any {
+        let jump = p
+            .force
+            .iter()
+            .zip(&p.inv_mass)
+            .any(|(f, im)| (f * (im * dt)).norm() > self.params.max_velocity_jump);
+        if !any && !jump {
             return Ok(());
         }
         // serial scan to name the particle with the smallest id
@@ -803,6 +826,8 @@ impl<M: ContactModel> Simulation<M> {
                 ("angular velocity", p.omega[i].norm())
             } else if !p.pos[i].iter().all(|a| a.is_finite()) {
                 ("position", p.pos[i].norm())
+            } else if (p.force[i] * (p.inv_mass[i] * dt)).norm() > self.params.max_velocity_jump {
+                ("velocity jump", (p.force[i] * (p.inv_mass[i] * dt)).norm())
             } else if p.vel[i].norm_squared() > vmax2 {
                 ("speed", p.vel[i].norm())
             } else {

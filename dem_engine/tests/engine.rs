@@ -308,3 +308,40 @@ fn moving_wall_squeezes_a_sphere_quasi_statically() {
     println!("floor {f0:.5e} N, lid {f1:.5e} N, Hertz {fh:.5e} N");
     assert!(rel(-f0, fh) < 0.01 && rel(f1, fh) < 0.01);
 }
+
+#[test]
+fn velocity_jump_is_a_blow_up_and_orientation_is_tracked() {
+    let mut sim = packing(1);
+    let i = sim.state.particles.idx(5);
+    sim.state.particles.ext_force[i] = Vector3::new(0.0, 0.0, 1e6); // absurd load
+    sim.invalidate();
+    let e = sim.step().unwrap_err();
+    println!("{e}");
+    assert!(
+        matches!(
+            e,
+            DemError::BlowUp {
+                particle: 5,
+                what: "velocity jump",
+                ..
+            }
+        ),
+        "{e}"
+    );
+
+    // a free sphere spinning about z for 10 000 steps turns by ω t
+    let mut p = Particles::default();
+    let id = p.add_sphere(Vector3::zeros(), R, 2500.0);
+    p.set_velocity(id, Vector3::zeros(), Vector3::new(0.0, 0.0, 3.0));
+    let prm = Params {
+        gravity: Vector3::zeros(),
+        dt: Some(1e-5),
+        track_orientation: true,
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(HertzMindlin::material(1e7, 0.3, 0.5, 0.5), prm, p).unwrap();
+    sim.run(10_000).unwrap();
+    let q = sim.state.particles.orient[sim.state.particles.idx(id)];
+    let ang = q.angle() * q.axis().map(|a| a.z.signum()).unwrap_or(1.0);
+    assert!((ang - 0.3).abs() < 1e-10, "angle {ang}");
+}

@@ -41,6 +41,7 @@ struct Args {
     lig_steps: u64,
     mu: f64,
     chunks: u64,
+    skin: f64,
 }
 
 fn parse() -> Result<Args, String> {
@@ -55,6 +56,7 @@ fn parse() -> Result<Args, String> {
         lig_steps: 5000,
         mu: 0.8,
         chunks: 10,
+        skin: 0.0004,
     };
     // default dump path: ../shared relative to the repository root (this crate's parent)
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -85,8 +87,9 @@ fn parse() -> Result<Args, String> {
             "--liggghts-settle" => a.lig_settle = num(i)?,
             "--liggghts-steps" => a.lig_steps = num(i)?,
             "--chunks" => a.chunks = num(i)?.max(1),
+            "--skin" => a.skin = v.get(i + 1).ok_or("--skin needs a value")?.parse().map_err(|e| format!("--skin: {e}"))?,
             "--mu" => a.mu = v.get(i + 1).ok_or("--mu needs a value")?.parse().map_err(|e| format!("--mu: {e}"))?,
-            "-h" | "--help" => return Err("usage: dem_anchor_bench [--threads N] [--steps N] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-settle N] [--liggghts-steps N] [--chunks K] [--mu MU]".into()),
+            "-h" | "--help" => return Err("usage: dem_anchor_bench [--threads N] [--steps N] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-settle N] [--liggghts-steps N] [--chunks K] [--mu MU] [--skin M]".into()),
             o => return Err(format!("unknown argument {o}")),
         }
         i += 2;
@@ -223,7 +226,7 @@ fn main() {
     let params = Params {
         gravity: Vector3::new(0.0, 0.0, -9.81),
         dt: Some(1e-5),
-        skin: Some(0.0004),
+        skin: Some(a.skin),
         threads: a.threads,
         ..Params::default()
     };
