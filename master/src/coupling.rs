@@ -91,6 +91,8 @@ pub struct Settings {
     /// the classic Jacobi of libcosim (outputs read right after the step). Always on
     /// with adaptive steps.
     pub refresh_outputs: bool,
+    /// Threads for the units' `doStep` in explicit Jacobi steps (1 = serial).
+    pub threads: usize,
 }
 
 impl Default for Settings {
@@ -117,6 +119,7 @@ impl Default for Settings {
             gs_order: None,
             record_every: 1,
             refresh_outputs: true,
+            threads: 1,
         }
     }
 }
@@ -635,6 +638,71 @@ impl Master {
         }
     }
 
+    /// `doStep` of every unit on up to `threads` scoped threads (units dealt round-robin;
+    /// FMI allows different instances to be called from different threads).
+    fn step_all_parallel(&mut self, t: f64, h: f64) -> Result<StepOutcome> {
+        let n = self.sys.units.len();
+        let threads = self.set.threads.min(n).max(1);
+        let mut groups: Vec<Vec<(usize, &mut Box<dyn Unit>)>> =
+            (0..threads).map(|_| Vec::new()).collect();
+        for (i, u) in self.sys.units.iter_mut().enumerate() {
+            groups[i % threads].push((i, u));
+        }
+        let results: Vec<Vec<(usize, Result<StepOutcome>, Duration)>> = std::thread::scope(|sc| {
+            let handles: Vec<_> = groups
+                .into_iter()
+                .map(|g| {
+                    sc.spawn(move || {
+                        g.into_iter()
+                            .map(|(i, u)| {
+                                let t0 = Instant::now();
+                                let r = u.do_step(t, h);
+                                (i, r, t0.elapsed())
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|hd| {
+                    hd.join().unwrap_or_else(|_| {
+                        vec![(
+                            usize::MAX,
+                            Err(Error::Simulation {
+                                time: t,
+                                message: "a unit panicked in doStep".into(),
+                            }),
+                            Duration::ZERO,
+                        )]
+                    })
+                })
+                .collect()
+        });
+        let mut outcome = StepOutcome::Done;
+        let mut first_err = None;
+        for (i, r, d) in results.into_iter().flatten() {
+            if i < n {
+                self.unit_time[i] += d;
+            }
+            match r {
+                Ok(StepOutcome::Done) => {}
+                Ok(o) => {
+                    if outcome == StepOutcome::Done {
+                        outcome = o;
+                    }
+                }
+                Err(e) => {
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+        match first_err {
+            Some(e) => Err(e),
+            None => Ok(outcome),
+        }
+    }
+
     fn step_unit(&mut self, u: usize, t: f64, h: f64) -> Result<StepOutcome> {
         self.timed(u, |unit| unit.do_step(t, h))
     }
@@ -647,13 +715,26 @@ impl Master {
                     let s = self.coupling[k];
                     self.build_poly(s, order, None);
                 }
-                for u in 0..self.sys.units.len() {
-                    self.set_inputs(u, h, order)?;
-                    match self.step_unit(u, t, h)? {
+                if self.set.threads > 1 && self.sys.units.len() > 1 {
+                    for u in 0..self.sys.units.len() {
+                        self.set_inputs(u, h, order)?;
+                    }
+                    match self.step_all_parallel(t, h)? {
                         StepOutcome::Done => {}
                         other => return Ok(other),
                     }
-                    self.set_inputs_end(u, h, order)?;
+                    for u in 0..self.sys.units.len() {
+                        self.set_inputs_end(u, h, order)?;
+                    }
+                } else {
+                    for u in 0..self.sys.units.len() {
+                        self.set_inputs(u, h, order)?;
+                        match self.step_unit(u, t, h)? {
+                            StepOutcome::Done => {}
+                            other => return Ok(other),
+                        }
+                        self.set_inputs_end(u, h, order)?;
+                    }
                 }
                 self.read_all()?;
             }

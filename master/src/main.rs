@@ -62,6 +62,9 @@ enum Cmd {
         /// Echo every FMU log message.
         #[arg(long)]
         fmu_log: bool,
+        /// Threads for the units' doStep in Jacobi steps (default 1 or the scene's setting).
+        #[arg(long)]
+        threads: Option<usize>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -196,6 +199,7 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
             record,
             out,
             fmu_log,
+            threads,
             quiet,
         } => {
             let iteration = iteration
@@ -219,6 +223,7 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
                 adaptive: adaptive.then_some(true),
                 record,
                 fmu_log,
+                threads,
             };
             let mut s = Scene::load(&scene)?;
             let (sys, settings) = s.build(&ov)?;

@@ -70,6 +70,8 @@ pub struct SceneSettings {
     pub record_every: Option<usize>,
     /// `refreshOutputs`.
     pub refresh_outputs: Option<bool>,
+    /// `threads`.
+    pub threads: Option<usize>,
 }
 
 /// One parameter assignment.
@@ -234,6 +236,7 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         "record",
         "recordEvery",
         "refreshOutputs",
+        "threads",
     ];
     for (k, _) in &el.attrs {
         if !known.contains(&k.as_str()) {
@@ -297,6 +300,7 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         record,
         record_every: usize_attr(file, el, "recordEvery")?,
         refresh_outputs: bool_attr(file, el, "refreshOutputs")?,
+        threads: usize_attr(file, el, "threads")?,
     })
 }
 
@@ -1136,6 +1140,7 @@ impl Scene {
             gs_order,
             record_every: s.record_every.unwrap_or(d.record_every),
             refresh_outputs: s.refresh_outputs.unwrap_or(d.refresh_outputs),
+            threads: o.threads.or(s.threads).unwrap_or(d.threads).max(1),
         })
     }
 }
@@ -1159,6 +1164,8 @@ pub struct Overrides {
     pub record: Option<Record>,
     /// Echo FMU log messages.
     pub fmu_log: bool,
+    /// `--threads`.
+    pub threads: Option<usize>,
 }
 
 /// A connection resolved against the FMUs.

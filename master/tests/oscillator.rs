@@ -203,3 +203,20 @@ fn adaptive_step_control_tracks_tolerance_and_handles_discard() {
         "{st:?}"
     );
 }
+
+#[test]
+fn parallel_jacobi_equals_serial() {
+    let run = |threads: usize| {
+        let mut set = settings(1.0 / 400.0, 2, Algorithm::Jacobi);
+        set.threads = threads;
+        let mut m = Master::new(system(), set).unwrap();
+        let mut obs = VecObserver::default();
+        m.run(&mut obs).unwrap();
+        obs
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.t.len(), b.t.len());
+    for (x, y) in a.v.iter().zip(&b.v) {
+        assert_eq!(x, y, "threads must not change results");
+    }
+}
