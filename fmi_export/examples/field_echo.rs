@@ -21,7 +21,13 @@ pub const VARIABLES: &[Variable] = &[
         .unit("N")
         .array_sized_by(1),
     Variable::output(5, "sum_y", "Time integral of the sum of y").unit("N.s"),
-    Variable::bool_parameter(6, "panic_in_step", false, "Test hook: panic inside doStep (to test the guard)").tunable(),
+    Variable::bool_parameter(
+        6,
+        "panic_in_step",
+        false,
+        "Test hook: panic inside doStep (to test the guard)",
+    )
+    .tunable(),
 ];
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

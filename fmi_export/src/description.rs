@@ -142,18 +142,15 @@ fn common_attrs(v: &Variable) -> String {
 
 /// Length of an array at its default configuration (structural parameters at start).
 pub fn default_len(vars: &[Variable], v: &Variable) -> usize {
-    match v.dim {
-        Dim::Scalar => 1,
-        Dim::Fixed(n) => n,
-        Dim::Param(svr) => vars
-            .iter()
+    v.dim.len_with(|svr| {
+        vars.iter()
             .find(|w| w.vr == svr)
             .map(|w| match w.start {
                 Start::Int(n) => n.max(0) as usize,
                 _ => 0,
             })
-            .unwrap_or(0),
-    }
+            .unwrap_or(0)
+    })
 }
 
 /// FMI 3.0 `modelDescription.xml`.
@@ -230,11 +227,12 @@ pub fn fmi3_model_description(info: &ModelInfo, vars: &[Variable]) -> String {
                     "    <{ty} {attrs}>\n      <Dimension start=\"{n}\"/>\n    </{ty}>"
                 );
             }
-            Dim::Param(svr) => {
-                let _ = writeln!(
-                    s,
-                    "    <{ty} {attrs}>\n      <Dimension valueReference=\"{svr}\"/>\n    </{ty}>"
-                );
+            Dim::Param(_) | Dim::Grid(..) => {
+                let _ = writeln!(s, "    <{ty} {attrs}>");
+                for svr in v.dim.structural_refs() {
+                    let _ = writeln!(s, "      <Dimension valueReference=\"{svr}\"/>");
+                }
+                let _ = writeln!(s, "    </{ty}>");
             }
         }
     }
@@ -408,12 +406,16 @@ pub fn markdown_table(info: &ModelInfo, vars: &[Variable]) -> String {
         let size = match v.dim {
             Dim::Scalar => String::new(),
             Dim::Fixed(n) => n.to_string(),
-            Dim::Param(svr) => vars
-                .iter()
-                .find(|w| w.vr == svr)
-                .map_or(String::new(), |w| {
-                    format!("`{}` ({})", w.name, default_len(vars, v))
-                }),
+            Dim::Param(_) | Dim::Grid(..) => {
+                let names: Vec<String> = v
+                    .dim
+                    .structural_refs()
+                    .iter()
+                    .filter_map(|svr| vars.iter().find(|w| w.vr == *svr))
+                    .map(|w| format!("`{}`", w.name))
+                    .collect();
+                format!("{} ({})", names.join(" × "), default_len(vars, v))
+            }
         };
         let _ = writeln!(
             s,

@@ -119,7 +119,7 @@ impl Log for ModelLog<'_> {
 }
 
 /// Everything that `get/setFMUState` saves and restores.
-#[derive(Clone, Serialize, Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(bound = "M: FmuModel")]
 pub struct Snapshot<M: FmuModel> {
     phase: Phase,
@@ -130,6 +130,33 @@ pub struct Snapshot<M: FmuModel> {
     dirty: bool,
     /// Lazy outputs are up to date with the state.
     lazy_fresh: bool,
+}
+
+// Clone by hand so that `clone_from` reaches the model's `clone_from`: a model can
+// then restore a snapshot into its live, expensive-to-build state (factorizations,
+// neighbour lists) instead of rebuilding it.
+impl<M: FmuModel> Clone for Snapshot<M> {
+    fn clone(&self) -> Self {
+        Snapshot {
+            phase: self.phase,
+            time: self.time,
+            start_time: self.start_time,
+            values: self.values.clone(),
+            model: self.model.clone(),
+            dirty: self.dirty,
+            lazy_fresh: self.lazy_fresh,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.phase = source.phase;
+        self.time = source.time;
+        self.start_time = source.start_time;
+        self.values.clone_from(&source.values);
+        self.model.clone_from(&source.model);
+        self.dirty = source.dirty;
+        self.lazy_fresh = source.lazy_fresh;
+    }
 }
 
 impl<M: FmuModel> std::fmt::Debug for Snapshot<M> {

@@ -27,6 +27,8 @@ pub mod fmi2;
 pub mod fmi3;
 pub mod instance;
 pub mod model;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod values;
 pub mod variables;
 

@@ -66,7 +66,8 @@ pub trait Log {
 ///
 /// The layer owns the [`Values`] store: parameters and inputs arrive there through
 /// `fmi*Set*`, the model reads them, computes, and writes its outputs back.
-/// `Clone` backs `get/setFMUState`, serde backs `serialize/deserializeFMUState`.
+/// `Clone` backs `get/setFMUState` (`clone` for a snapshot, `clone_from` to restore one
+/// into the live model), serde backs `serialize/deserializeFMUState`.
 pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Names, token, default experiment.
     const INFO: ModelInfo;

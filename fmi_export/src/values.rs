@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::variables::{Dim, Start, VarType, Variable};
+use crate::variables::{Start, VarType, Variable};
 
 /// Value references must stay below this so that FMI 2 element references fit in 32 bits.
 pub const MAX_VR: u32 = 1 << 11;
@@ -66,10 +66,8 @@ impl Values {
     fn layout(&mut self, vars: &[Variable], old: Option<&Values>) {
         let sizes: Vec<usize> = vars
             .iter()
-            .map(|v| match v.dim {
-                Dim::Scalar => 1,
-                Dim::Fixed(n) => n,
-                Dim::Param(svr) => {
+            .map(|v| {
+                v.dim.len_with(|svr| {
                     let source = old.unwrap_or(self);
                     match source.row(svr) {
                         Some(r) if !source.slots.is_empty() => {
@@ -84,7 +82,7 @@ impl Values {
                             })
                             .unwrap_or(0),
                     }
-                }
+                })
             })
             .collect();
         self.slots.clear();

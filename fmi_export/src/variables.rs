@@ -121,6 +121,30 @@ pub enum Dim {
     Fixed(usize),
     /// An array whose length is the value of the structural parameter with this value reference.
     Param(u32),
+    /// A two-dimensional array (rows, columns), each sized by a structural parameter;
+    /// stored row-major (the column index runs fastest), flattened to `name[k]` in FMI 2.
+    Grid(u32, u32),
+}
+
+impl Dim {
+    /// Value references of the structural parameters this size depends on.
+    pub fn structural_refs(&self) -> Vec<u32> {
+        match *self {
+            Dim::Param(a) => vec![a],
+            Dim::Grid(a, b) => vec![a, b],
+            Dim::Scalar | Dim::Fixed(_) => Vec::new(),
+        }
+    }
+
+    /// Number of elements, given the value of each structural parameter.
+    pub fn len_with(&self, structural_value: impl Fn(u32) -> usize) -> usize {
+        match *self {
+            Dim::Scalar => 1,
+            Dim::Fixed(n) => n,
+            Dim::Param(a) => structural_value(a),
+            Dim::Grid(a, b) => structural_value(a) * structural_value(b),
+        }
+    }
 }
 
 /// One row of the variable table.
@@ -340,6 +364,13 @@ impl Variable {
         self
     }
 
+    /// Makes the variable a (rows × columns) array, row-major, each dimension sized by
+    /// a structural parameter.
+    pub const fn array_grid(mut self, rows_vr: u32, cols_vr: u32) -> Self {
+        self.dim = Dim::Grid(rows_vr, cols_vr);
+        self
+    }
+
     /// Makes the variable an array sized by a structural parameter.
     pub const fn array_sized_by(mut self, structural_vr: u32) -> Self {
         self.dim = Dim::Param(structural_vr);
@@ -462,7 +493,7 @@ pub fn check_table(vars: &[Variable]) -> Result<(), TableError> {
         if !start_ok {
             return Err(TableError::StartType(v.name));
         }
-        if let Dim::Param(svr) = v.dim {
+        for svr in v.dim.structural_refs() {
             let ok = vars.iter().any(|w| {
                 w.vr == svr
                     && w.causality == Causality::StructuralParameter
