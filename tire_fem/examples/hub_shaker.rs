@@ -2,6 +2,7 @@
 //! the 5 kN equilibrium (standing or rolling); Fz(t) is fitted to
 //! F0 + K A sin ωt + c A ω cos ωt over whole periods.
 //! `cargo run --release -p tire_fem --example hub_shaker -- [freq Hz] [speed m/s]`
+//! (parameter overrides as JSON in `TIRE_PARAMS`)
 use tire_fem::{Inputs, Params, Tire};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -15,7 +16,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|s| s.parse())
         .transpose()?
         .unwrap_or(0.0);
-    let p = Params::default();
+    let mut pv = serde_json::to_value(Params::default())?;
+    if let Ok(s) = std::env::var("TIRE_PARAMS") {
+        let o: serde_json::Value = serde_json::from_str(&s)?;
+        for (k, x) in o.as_object().ok_or("object expected")? {
+            pv[k] = x.clone();
+        }
+    }
+    let p: Params = serde_json::from_value(pv)?;
     let z0 = p.radius - 0.0319;
     let mut tire = Tire::new(p)?;
     let base = Inputs {

@@ -72,6 +72,13 @@ pub struct Params {
     pub damp_radial: f64,
     /// Tangential foundation damping c_t [N·s/m²]. Default 416, range [0, 1e6].
     pub damp_tangential: f64,
+    /// Belt-translation damper c_h [N·s/m]: viscous force −c_h v̄ on the belt centre
+    /// of mass relative to the rim (hysteresis of the sidewall/air in the rigid-ring
+    /// mode). It damps hub-vs-belt vertical/longitudinal motion but does no work in
+    /// steady rolling, so it adds vertical damping without rolling resistance.
+    /// Default 6000 (effective vertical damping ≈ 850 N·s/m at 5–10 Hz, seed 001),
+    /// range [0, 1e5].
+    pub belt_translation_damping: f64,
     /// Lateral foundation damping c_y [N·s/m²]. Default 200, range [0, 1e6].
     pub damp_lateral: f64,
     // ---- tread (brush elements on ribs) ---------------------------------------------
@@ -156,6 +163,7 @@ impl Default for Params {
             damp_radial: 500.0,
             damp_tangential: 416.0,
             damp_lateral: 200.0,
+            belt_translation_damping: 6000.0,
             tread_normal_stiffness: 2.5e8,
             tread_shear_stiffness: 1.2e8,
             ribs: 5,
@@ -326,6 +334,12 @@ impl Params {
             p.found_radial_pressure,
             1e3,
             "0 <= value <= 1e3 m",
+        )?;
+        nonneg(
+            "belt_translation_damping",
+            p.belt_translation_damping,
+            1e5,
+            "0 <= value <= 1e5 N·s/m",
         )?;
         check(
             "found_lateral_coupling",

@@ -240,6 +240,52 @@ struct Factor {
     h: f64,
     prescribed: bool,
     mat: Envelope,
+    /// Woodbury data of the implicit belt-translation damper a₁c_h U Uᵀ
+    /// (U_c = m/M on the c-components): Z = K⁻¹U and S = (I/(a₁c_h) + UᵀZ)⁻¹.
+    woodbury: Option<Woodbury>,
+}
+
+/// Z = K⁻¹U (3 columns) and the 3×3 capacitance inverse S.
+type Woodbury = ([Vec<f64>; 3], [[f64; 3]; 3]);
+
+impl Factor {
+    /// x = (K_eff + a₁ c_h U Uᵀ)⁻¹ b in place.
+    fn solve(&self, model: &Model, b: &mut [f64]) {
+        self.mat.solve_in_place(b);
+        if let Some((z, s)) = &self.woodbury {
+            let t = u_transpose(model, b);
+            let w: [f64; 3] = std::array::from_fn(|r| (0..3).map(|q| s[r][q] * t[q]).sum());
+            for (c, zc) in z.iter().enumerate() {
+                for (bi, zi) in b.iter_mut().zip(zc) {
+                    *bi -= zi * w[c];
+                }
+            }
+        }
+    }
+}
+
+/// Uᵀx: mass-weighted mean of the belt components, Σ m x_c / M.
+fn u_transpose(model: &Model, x: &[f64]) -> [f64; 3] {
+    let mut t = [0.0; 3];
+    for (a, &m) in model.mass.iter().enumerate() {
+        for c in 0..3 {
+            t[c] += m * x[3 * a + c];
+        }
+    }
+    let im = 1.0 / model.belt_mass;
+    [t[0] * im, t[1] * im, t[2] * im]
+}
+
+fn invert3(a: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    let c = |r: usize, q: usize| {
+        let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+        let (q1, q2) = ((q + 1) % 3, (q + 2) % 3);
+        a[r1][q1] * a[r2][q2] - a[r1][q2] * a[r2][q1]
+    };
+    std::array::from_fn(|r| std::array::from_fn(|q| c(q, r) / det))
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -934,7 +980,36 @@ impl Tire {
         if self.factors.len() >= 6 {
             self.factors.remove(0);
         }
-        self.factors.push(Factor { h, prescribed, mat });
+        let ch = self.params.belt_translation_damping;
+        let woodbury = if ch > 0.0 {
+            let n = self.model.ndof;
+            let im = 1.0 / self.model.belt_mass;
+            let z: [Vec<f64>; 3] = std::array::from_fn(|c| {
+                let mut v = vec![0.0; n];
+                for (a, &m) in self.model.mass.iter().enumerate() {
+                    v[3 * a + c] = m * im;
+                }
+                mat.solve_in_place(&mut v);
+                v
+            });
+            let mut s = [[0.0; 3]; 3];
+            for (r, zr) in z.iter().enumerate() {
+                let t = u_transpose(&self.model, zr);
+                for q in 0..3 {
+                    s[q][r] = t[q];
+                }
+                s[r][r] += 1.0 / (c[1] * ch);
+            }
+            Some((z, invert3(s)))
+        } else {
+            None
+        };
+        self.factors.push(Factor {
+            h,
+            prescribed,
+            mat,
+            woodbury,
+        });
         Ok(self.factors.len() - 1)
     }
 
@@ -966,6 +1041,17 @@ impl Tire {
         self.model.damping_mul(&self.tmp, &mut self.rhs);
         for i in 0..n {
             self.rhs0[i] += self.rhs[i];
+        }
+        // implicit belt-translation damper: + c_h U Uᵀ (a₁u + a₄v + a₅a)
+        let ch = self.params.belt_translation_damping;
+        if ch > 0.0 {
+            let t = u_transpose(&self.model, &self.tmp);
+            let im = 1.0 / self.model.belt_mass;
+            for (a, &m) in self.model.mass.iter().enumerate() {
+                for c in 0..3 {
+                    self.rhs0[3 * a + c] += ch * m * im * t[c];
+                }
+            }
         }
         if prescribed {
             for i in 0..n {
@@ -1041,6 +1127,16 @@ impl Tire {
                 a_hub,
                 &mut self.fc,
             );
+            if self.params.belt_translation_damping > 0.0 {
+                // the u̇ part is implicit (Woodbury); the frame part Ω e_y × ū here
+                translation_damper(
+                    &self.model,
+                    self.params.belt_translation_damping,
+                    &self.x,
+                    omega,
+                    &mut self.fc,
+                );
+            }
             self.counters.t_inertia += t1.elapsed().as_secs_f64();
             for i in 0..n {
                 self.rhs[i] = self.rhs0[i] + self.fc[i];
@@ -1051,7 +1147,7 @@ impl Tire {
                 self.rhs[rim] += t_fict + end.torque;
             }
             let t2 = Instant::now();
-            self.factors[fi].mat.solve_in_place(&mut self.rhs);
+            self.factors[fi].solve(&self.model, &mut self.rhs);
             self.counters.t_solve += t2.elapsed().as_secs_f64();
             self.counters.iterations += 1;
             let mut dmax = 0.0f64;
@@ -1183,7 +1279,9 @@ impl Tire {
     fn damper_power(&mut self) -> f64 {
         let st = &self.state;
         self.model.damping_mul(&st.v, &mut self.tmp);
-        st.v.iter().zip(&self.tmp).map(|(a, b)| a * b).sum()
+        let p: f64 = st.v.iter().zip(&self.tmp).map(|(a, b)| a * b).sum();
+        let vc = cm_velocity(&self.model, &st.u, &st.v, st.v[self.model.rim_dof]);
+        p + self.params.belt_translation_damping * (vc[0] * vc[0] + vc[1] * vc[1] + vc[2] * vc[2])
     }
 
     fn input_power(&mut self) -> f64 {
@@ -1327,6 +1425,14 @@ impl Tire {
             }
             my += x[2] * f[0] - x[0] * f[2];
         }
+        // belt-translation damper acts between belt centre of mass and rim
+        let ch = self.params.belt_translation_damping;
+        if ch > 0.0 {
+            let vc = cm_velocity(&self.model, &st.u, &st.v, omega);
+            for c in 0..3 {
+                fr[c] += ch * vc[c];
+            }
+        }
         let fg = rot(theta, fr);
         out.hub_fx = fg[0];
         out.hub_fy = fg[1];
@@ -1364,6 +1470,39 @@ impl Tire {
         }
         self.counters.t_mapping += t0.elapsed().as_secs_f64();
         Ok(())
+    }
+}
+
+/// Velocity of the belt centre of mass relative to the hub, rim-frame components:
+/// v̄ = Σ m (u̇ + Ω e_y × u)/M (Σ m X = 0 for the uniform ring). Zero in steady
+/// rolling (the deformed shape is fixed in space), non-zero when the hub moves
+/// relative to the belt.
+fn cm_velocity(model: &Model, x: &[f64], vel: &[f64], omega: f64) -> [f64; 3] {
+    let mut v = [0.0; 3];
+    for (a, &m) in model.mass.iter().enumerate() {
+        let i = 3 * a;
+        v[0] += m * (vel[i] + omega * x[i + 2]);
+        v[1] += m * vel[i + 1];
+        v[2] += m * (vel[i + 2] - omega * x[i]);
+    }
+    let im = 1.0 / model.belt_mass;
+    [v[0] * im, v[1] * im, v[2] * im]
+}
+
+/// Belt-translation damper (sidewall/air hysteresis of the rigid-ring mode):
+/// F = −c_h v̄ on the belt centre of mass, distributed by mass, reacting on the rim.
+/// Only the frame term Ω e_y × ū of v̄ is applied here; the u̇ term is in the
+/// effective matrix through a rank-3 Woodbury update of the cached factor.
+fn translation_damper(model: &Model, ch: f64, x: &[f64], omega: f64, f: &mut [f64]) {
+    // v̄ − Uᵀu̇ = Ω e_y × ū
+    let ub = u_transpose(model, x);
+    let vc = [omega * ub[2], 0.0, -omega * ub[0]];
+    let s = -ch / model.belt_mass;
+    for (a, &m) in model.mass.iter().enumerate() {
+        let i = 3 * a;
+        f[i] += s * m * vc[0];
+        f[i + 1] += s * m * vc[1];
+        f[i + 2] += s * m * vc[2];
     }
 }
 

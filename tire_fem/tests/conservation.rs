@@ -93,15 +93,33 @@ fn fast_mode_single_solve_energy_drift() {
     energy_drift(1, 2e-3);
 }
 
+#[test]
+fn energy_ledger_balances_with_default_damping() {
+    // dampers on: their dissipation (trapezoidal u̇ᵀCu̇ + c_h|v̄|²) enters the ledger
+    energy_drift_with(
+        Params {
+            newmark_dissipation: 0.0,
+            ..Params::default()
+        },
+        2e-3,
+    );
+}
+
 fn energy_drift(max_iterations: usize, limit: f64) {
     let p = Params {
         max_iterations,
         damp_radial: 0.0,
         damp_tangential: 0.0,
         damp_lateral: 0.0,
+        belt_translation_damping: 0.0,
         newmark_dissipation: 0.0,
         ..Params::default()
     };
+    energy_drift_with(p, limit);
+}
+
+fn energy_drift_with(p: Params, limit: f64) {
+    let max_iterations = p.max_iterations;
     let (mut tire, inp) = loaded(p, 30.0);
     tire.start_energy_tracking();
     let rev = std::f64::consts::TAU * 0.3055 / 30.0;
@@ -117,7 +135,7 @@ fn energy_drift(max_iterations: usize, limit: f64) {
     }
     let st = tire.state();
     println!(
-        "max_iterations {max_iterations}: one revolution ({n} steps): E0 = {e0:.2} J, work in {:.3} J, dissipated (sliding) {:.3} J, max |drift| = {worst:.2e}",
+        "max_iterations {max_iterations}: one revolution ({n} steps): E0 = {e0:.2} J, work in {:.3} J, dissipated (sliding + dampers) {:.3} J, max |drift| = {worst:.2e}",
         st.work_in, st.dissipated
     );
     assert!(worst < limit);
