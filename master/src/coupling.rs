@@ -42,6 +42,17 @@ pub enum IterMethod {
     IqnIls,
 }
 
+/// What the adaptive step controller measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ErrorEstimate {
+    /// Extrapolated vs computed coupling values at the step end.
+    Extrapolation,
+    /// Power residual on declared power bonds (ECCO-style).
+    Energy,
+    /// The larger of both.
+    Both,
+}
+
 /// Run settings (scene annotation and CLI); see master/README.md for defaults.
 #[derive(Debug, Clone, Serialize)]
 pub struct Settings {
@@ -93,6 +104,16 @@ pub struct Settings {
     pub refresh_outputs: bool,
     /// Threads for the units' `doStep` in explicit Jacobi steps (1 = serial).
     pub threads: usize,
+    /// Power bonds (force signal, velocity signal): the force flows from one unit to the
+    /// other, the velocity back. Their power residual `p_F·y_v − y_F·p_v` (extrapolated
+    /// times computed, both sides of the bond) is an energy-based error estimate.
+    pub power_bonds: Vec<(usize, usize)>,
+    /// Power residual accepted when `|δP| <= power_abs + power_rel · |y_F · y_v|` (W).
+    pub power_abs: f64,
+    /// See `power_abs`.
+    pub power_rel: f64,
+    /// Error estimate of the adaptive controller.
+    pub error_estimate: ErrorEstimate,
 }
 
 impl Default for Settings {
@@ -120,6 +141,10 @@ impl Default for Settings {
             record_every: 1,
             refresh_outputs: true,
             threads: 1,
+            power_bonds: Vec::new(),
+            power_abs: 1.0,
+            power_rel: 1e-3,
+            error_estimate: ErrorEstimate::Extrapolation,
         }
     }
 }
@@ -235,6 +260,8 @@ pub struct Stats {
     pub warnings: Vec<String>,
     /// Ended by the interrupt flag.
     pub interrupted: bool,
+    /// Largest power residual |δP| over the declared power bonds at accepted steps (W).
+    pub max_power_residual: f64,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -299,6 +326,8 @@ pub struct Master {
     signals_of: Vec<Vec<usize>>,
     /// Signals that feed connections.
     coupling: Vec<usize>,
+    /// Offset of each coupling signal in the gathered coupling vector (MAX: not coupling).
+    coupling_offset: Vec<usize>,
     /// Signals iterated on: all coupling signals (Jacobi) or the loop-closing ones (Gauss-Seidel).
     iter_signals: Vec<usize>,
     gs_order: Vec<usize>,
@@ -415,6 +444,25 @@ impl Master {
                 })
                 .collect(),
         };
+        let mut coupling_offset = vec![usize::MAX; sys.signals.len()];
+        let mut off = 0;
+        for &s in &coupling {
+            coupling_offset[s] = off;
+            off += sys.signals[s].len;
+        }
+        for &(f, v) in &set.power_bonds {
+            let ok = f < sys.signals.len()
+                && v < sys.signals.len()
+                && coupling_offset[f] != usize::MAX
+                && coupling_offset[v] != usize::MAX
+                && sys.signals[f].len == sys.signals[v].len;
+            if !ok {
+                return Err(Error::Usage(
+                    "a power bond needs two connected outputs of equal length (force, velocity)"
+                        .into(),
+                ));
+            }
+        }
         let vals = sys.signals.iter().map(|s| vec![0.0; s.len]).collect();
         let poly = sys
             .signals
@@ -443,6 +491,7 @@ impl Master {
             inputs_of,
             signals_of,
             coupling,
+            coupling_offset,
             iter_signals,
             gs_order,
             scratch: Vec::new(),
@@ -1060,6 +1109,23 @@ impl Master {
         Ok(())
     }
 
+    /// Normalised power residual over the bonds, and the largest |δP|.
+    fn energy_err(&self, pred: &[f64], y: &[f64]) -> (f64, f64) {
+        let (mut e, mut dmax): (f64, f64) = (0.0, 0.0);
+        for &(f, v) in &self.set.power_bonds {
+            let (of, ov) = (self.coupling_offset[f], self.coupling_offset[v]);
+            let mut dp = 0.0;
+            let mut scale = 0.0;
+            for i in 0..self.sys.signals[f].len {
+                dp += pred[of + i] * y[ov + i] - y[of + i] * pred[ov + i];
+                scale += (y[of + i] * y[ov + i]).abs();
+            }
+            dmax = dmax.max(dp.abs());
+            e = e.max(dp.abs() / (self.set.power_abs + self.set.power_rel * scale));
+        }
+        (e, dmax)
+    }
+
     fn err_norm(&self, pred: &[f64], y: &[f64]) -> f64 {
         let mut e: f64 = 0.0;
         for (p, v) in pred.iter().zip(y) {
@@ -1132,6 +1198,9 @@ impl Master {
             let mut h_try = h.min(target - t);
             if target - t - h_try < 1e-9 * h_try {
                 h_try = target - t;
+            } else if adaptive && target - t < 2.0 * h_try {
+                // split the remainder instead of leaving a sliver for the last step
+                h_try = 0.5 * (target - t);
             }
             let (outcome, pred) = self.attempt(t, h_try, need_save)?;
             match outcome {
@@ -1167,7 +1236,16 @@ impl Master {
             }
             if adaptive {
                 self.gather(&mut y);
-                let err = self.err_norm(&pred, &y);
+                let mut err: f64 = 0.0;
+                if self.set.error_estimate != ErrorEstimate::Energy {
+                    err = self.err_norm(&pred, &y);
+                }
+                let mut dp = 0.0;
+                if self.set.error_estimate != ErrorEstimate::Extrapolation {
+                    let (e, d) = self.energy_err(&pred, &y);
+                    err = err.max(e);
+                    dp = d;
+                }
                 if err > 1.0 && h_try > self.set.h_min * (1.0 + 1e-12) {
                     self.restore_all(0)?;
                     self.stats.rejected += 1;
@@ -1180,6 +1258,7 @@ impl Master {
                 let k_p = 0.4 / (p as f64 + 1.0);
                 let fac = (0.9 * e.powf(-k_i) * (err_prev / e).powf(k_p)).clamp(0.2, 5.0);
                 err_prev = e;
+                self.stats.max_power_residual = self.stats.max_power_residual.max(dp);
                 t += h_try;
                 self.stats.t_end = t;
                 self.accept(t, h_try, obs)?;

@@ -8,7 +8,7 @@ use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use crate::archive::{self, TempDir};
-use crate::coupling::{Algorithm, Connection, IterMethod, Settings, Signal, System};
+use crate::coupling::{Algorithm, Connection, ErrorEstimate, IterMethod, Settings, Signal, System};
 use crate::error::{Error, Result};
 use crate::fmu::{Fmu, ParamValue, set_parameter};
 use crate::md::{Causality, UnitDef, VarType, parse_units};
@@ -72,6 +72,14 @@ pub struct SceneSettings {
     pub refresh_outputs: Option<bool>,
     /// `threads`.
     pub threads: Option<usize>,
+    /// `<PowerBond force=".." velocity=".."/>` children: (force, velocity, line).
+    pub power_bonds: Vec<(String, String, usize)>,
+    /// `powerTolAbs` (W).
+    pub power_abs: Option<f64>,
+    /// `powerTolRel`.
+    pub power_rel: Option<f64>,
+    /// `errorEstimate` = extrapolation | energy | both.
+    pub error_estimate: Option<ErrorEstimate>,
 }
 
 /// One parameter assignment.
@@ -237,6 +245,9 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         "recordEvery",
         "refreshOutputs",
         "threads",
+        "powerTolAbs",
+        "powerTolRel",
+        "errorEstimate",
     ];
     for (k, _) in &el.attrs {
         if !known.contains(&k.as_str()) {
@@ -273,6 +284,36 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
             format!("extrapolation=\"{p}\": expected 0, 1 or 2"),
         ));
     }
+    let error_estimate = el
+        .attr("errorEstimate")
+        .map(|a| match a {
+            "extrapolation" => Ok(ErrorEstimate::Extrapolation),
+            "energy" => Ok(ErrorEstimate::Energy),
+            "both" => Ok(ErrorEstimate::Both),
+            _ => Err(serr(
+                file,
+                el,
+                format!("errorEstimate=\"{a}\": expected extrapolation, energy or both"),
+            )),
+        })
+        .transpose()?;
+    let mut power_bonds = Vec::new();
+    for c in &el.children {
+        if c.name != "PowerBond" {
+            return Err(serr(
+                file,
+                c,
+                "unexpected element inside <Settings> (only <PowerBond force=\"comp.var\" velocity=\"comp.var\"/>)",
+            ));
+        }
+        let f = c
+            .attr("force")
+            .ok_or_else(|| serr(file, c, "missing attribute 'force'"))?;
+        let v = c
+            .attr("velocity")
+            .ok_or_else(|| serr(file, c, "missing attribute 'velocity'"))?;
+        power_bonds.push((f.to_string(), v.to_string(), c.line));
+    }
     let record = el.attr("record").map(|r| match r.trim() {
         "all-outputs" => Record::AllOutputs,
         "connected" => Record::Connected,
@@ -301,6 +342,10 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         record_every: usize_attr(file, el, "recordEvery")?,
         refresh_outputs: bool_attr(file, el, "refreshOutputs")?,
         threads: usize_attr(file, el, "threads")?,
+        power_bonds,
+        power_abs: f64_attr(file, el, "powerTolAbs")?,
+        power_rel: f64_attr(file, el, "powerTolRel")?,
+        error_estimate,
     })
 }
 
@@ -1090,7 +1135,25 @@ impl Scene {
                 }
             }
         }
-        let settings = self.merged_settings(overrides, gs_order, &loaded, &comp_fmu)?;
+        let mut bonds = Vec::new();
+        for (f, v, line) in &self.settings.power_bonds {
+            let find = |n: &str| {
+                let i = signals.iter().position(|s| s.name == n);
+                i.filter(|&i| conns.iter().any(|c: &Connection| c.signal == i))
+                    .ok_or_else(|| Error::Scene {
+                        file: self.file.clone(),
+                        line: *line,
+                        element: "PowerBond".into(),
+                        message: format!("'{n}' is not a connected output"),
+                    })
+            };
+            bonds.push((find(f)?, find(v)?));
+        }
+        let mut settings = self.merged_settings(overrides, gs_order, &loaded, &comp_fmu)?;
+        if !bonds.is_empty() {
+            settings.error_estimate = self.settings.error_estimate.unwrap_or(ErrorEstimate::Both);
+        }
+        settings.power_bonds = bonds;
         Ok((
             System {
                 units,
@@ -1141,6 +1204,10 @@ impl Scene {
             record_every: s.record_every.unwrap_or(d.record_every),
             refresh_outputs: s.refresh_outputs.unwrap_or(d.refresh_outputs),
             threads: o.threads.or(s.threads).unwrap_or(d.threads).max(1),
+            power_bonds: Vec::new(),
+            power_abs: s.power_abs.unwrap_or(d.power_abs),
+            power_rel: s.power_rel.unwrap_or(d.power_rel),
+            error_estimate: s.error_estimate.unwrap_or(d.error_estimate),
         })
     }
 }

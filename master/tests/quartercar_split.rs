@@ -305,3 +305,70 @@ fn split_quarter_car_error_table_and_jacobi_stability_limits() {
     }
     assert!(lim[0] > lim[1] && lim[1] > lim[2], "{lim:?}");
 }
+
+/// Monolithic exact solution at the given (increasing) times.
+fn monolithic_at(times: &[f64]) -> Vec<[f64; 4]> {
+    let mut qc = QuarterCar::new(
+        Params::default(),
+        TireMode::Internal,
+        20.0,
+        0.0,
+        RoadSpec::Flat,
+    )
+    .unwrap();
+    qc.set_state([Z1_0, 0.0, 0.0, 0.0]);
+    let mut t = 0.0;
+    times
+        .iter()
+        .map(|&ti| {
+            if ti > t {
+                qc.step(ti - t);
+                t = ti;
+            }
+            qc.state()
+        })
+        .collect()
+}
+
+#[test]
+fn adaptive_step_on_the_tire_power_bond_ecco_style() {
+    let mut last: Option<(f64, u64)> = None;
+    for tol in [1e-1, 1e-3] {
+        let set = Settings {
+            stop: 1.0,
+            step: 1e-3,
+            extrapolation: 1,
+            adaptive: true,
+            h_max: 0.02,
+            error_estimate: master::coupling::ErrorEstimate::Energy,
+            // bond: tire force Fz (signal 3) into the chassis, wheel velocity (signal 1) back
+            power_bonds: vec![(3, 1)],
+            power_abs: tol,
+            power_rel: tol,
+            ..Default::default()
+        };
+        let mut m = Master::new(system(), set).unwrap();
+        let mut obs = VecObserver::default();
+        let st = m.run(&mut obs).unwrap();
+        let exact = monolithic_at(&obs.t);
+        let e = obs
+            .v
+            .iter()
+            .zip(&exact)
+            .map(|(v, x)| (v[0][0] - x[0]).abs().max((v[2][0] - x[2]).abs()))
+            .fold(0.0, f64::max)
+            / Z1_0;
+        eprintln!(
+            "power tol {tol:e}: {} steps, {} rejected, h in [{:.2e}, {:.2e}] s, max |dP| = {:.3e} W, rel. error {e:.3e}",
+            st.steps, st.rejected, st.h_min_used, st.h_max_used, st.max_power_residual
+        );
+        assert!(st.h_max_used > 2.0 * st.h_min_used, "the step must adapt");
+        if let Some((e_prev, n_prev)) = last {
+            assert!(
+                e < e_prev && st.steps > n_prev,
+                "tighter power tolerance: error {e} vs {e_prev}"
+            );
+        }
+        last = Some((e, st.steps));
+    }
+}
