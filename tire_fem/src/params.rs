@@ -111,7 +111,7 @@ pub struct Params {
     /// Tread columns per rib across its width. Default 2, range [1, 8].
     pub tread_cols_per_rib: usize,
     /// Half-angle of the angular contact-search window around the contact centre [rad].
-    /// Default 0.55, range (0.05, π/2].
+    /// Default 0.45 (patch half-angle at 5 kN ≈ 0.27 rad), range (0.05, π/2].
     pub contact_window: f64,
     // ---- contact-force grid (tire frame) ---------------------------------------------
     /// Grid nodes along x (rolling direction). Default 81, range [2, 4096].
@@ -175,7 +175,7 @@ impl Default for Params {
             n_lat: 7,
             tread_sub: 4,
             tread_cols_per_rib: 2,
-            contact_window: 0.55,
+            contact_window: 0.45,
             grid_nx: 81,
             grid_ny: 41,
             grid_dx: 0.005,
