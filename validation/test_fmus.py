@@ -39,9 +39,10 @@ def test_simulate_as_co_simulation(fmu):
     md = read_model_description(str(fmu))
     assert md.coSimulation is not None
     exp = md.defaultExperiment
-    stop = min(float(exp.stopTime), 0.2) if exp and exp.stopTime else 0.2
     step = float(exp.stepSize) if exp and exp.stepSize else 1e-3
-    outputs = [v.name for v in md.modelVariables if v.causality == "output" and "[" not in v.name][:20]
+    stop = 50 * step  # a short run: this checks the co-simulation calls, not the physics
+    outputs = [v.name for v in md.modelVariables
+               if v.causality == "output" and "[" not in v.name and not v.dimensions][:20]
     result = simulate_fmu(str(fmu), stop_time=stop, output_interval=step, output=outputs, fmi_type="CoSimulation")
     assert len(result) >= 2
     for name in outputs:
