@@ -499,10 +499,14 @@ impl Tire {
         &self.counters
     }
 
-    /// Factor entries touched by one solve of the last used effective matrix (0 before
-    /// the first step).
+    /// Factor entries touched by one solve of the effective matrix (0 before the
+    /// first step).
     pub fn solve_entries(&self) -> usize {
-        self.factors.last().map_or(0, |f| f.mat.nnz_solve())
+        // the factor of the largest cached sub-step (the regular one, not a halving)
+        self.factors
+            .iter()
+            .max_by(|a, b| a.h.total_cmp(&b.h))
+            .map_or(0, |f| f.mat.nnz_solve())
     }
 
     /// Tread points in contact after the last step.

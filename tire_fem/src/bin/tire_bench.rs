@@ -30,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{:>9} {:>6} {:>9} {:>11} {:>12} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "mesh",
         "DOFs",
-        "nnz(L)",
+        "nnz_solve",
         "us/step",
         "ns/step/node",
         "RT factor",
