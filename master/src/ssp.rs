@@ -1270,3 +1270,50 @@ pub struct Plan {
     /// Gauss-Seidel order, if declared.
     pub gs_order: Option<Vec<usize>>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(xml: &str) -> Result<SceneSettings> {
+        let doc = Document::parse(Path::new("s.ssd"), xml)?;
+        parse_settings(Path::new("s.ssd"), &doc.root)
+    }
+
+    #[test]
+    fn settings_annotation_parses_and_rejects() {
+        let s = settings(
+            r#"<Settings algorithm="gauss-seidel" step="2e-3" extrapolation="2" iteration="iqn-ils" adaptive="true"
+                 errorEstimate="both" powerTolAbs="0.5" gsOrder="a, b" record="a.x b.y" threads="2">
+                 <PowerBond force="b.F" velocity="a.v"/></Settings>"#,
+        )
+        .unwrap();
+        assert_eq!(s.algorithm, Some(Algorithm::GaussSeidel));
+        assert_eq!(s.step, Some(2e-3));
+        assert_eq!(s.extrapolation, Some(2));
+        assert_eq!(s.iteration, Some(IterMethod::IqnIls));
+        assert_eq!(s.error_estimate, Some(ErrorEstimate::Both));
+        assert_eq!(s.gs_order, Some(vec!["a".to_string(), "b".to_string()]));
+        assert_eq!(
+            s.record,
+            Some(Record::List(vec!["a.x".into(), "b.y".into()]))
+        );
+        assert_eq!(
+            s.power_bonds,
+            vec![("b.F".to_string(), "a.v".to_string(), 3)]
+        );
+        for (bad, want) in [
+            (r#"<Settings stepp="1"/>"#, "unknown setting 'stepp'"),
+            (r#"<Settings extrapolation="3"/>"#, "expected 0, 1 or 2"),
+            (
+                r#"<Settings algorithm="newton"/>"#,
+                "expected jacobi or gauss-seidel",
+            ),
+            (r#"<Settings step="fast"/>"#, "expected a number"),
+            (r#"<Settings><Bond/></Settings>"#, "unexpected element"),
+        ] {
+            let e = settings(bad).unwrap_err().to_string();
+            assert!(e.contains("s.ssd:1") && e.contains(want), "{e}");
+        }
+    }
+}

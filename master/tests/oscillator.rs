@@ -160,6 +160,20 @@ fn iteration_converges_and_methods_agree() {
         e_impl < e_explicit,
         "iterated {e_impl} vs explicit {e_explicit}"
     );
+    // the iterated scheme converges to the monolithic solution at order 3 as h -> 0
+    let iterated = |h: f64| {
+        let mut set = settings(h, 2, Algorithm::Jacobi);
+        set.iteration = IterMethod::IqnIls;
+        set.iter_abs = 1e-13;
+        set.iter_rel = 1e-13;
+        max_error(set).0
+    };
+    let (e1, e2) = (iterated(1.0 / 200.0), iterated(1.0 / 400.0));
+    let order = (e1 / e2).log2();
+    eprintln!(
+        "iterated IQN-ILS, interpolation order 2: errors {e1:.3e}, {e2:.3e}, order {order:.2}"
+    );
+    assert!((order - 3.0).abs() < 0.2, "order {order}");
 }
 
 #[test]
