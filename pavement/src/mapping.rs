@@ -1,0 +1,423 @@
+//! Mapping between the tire-frame contact grid and the pavement's surface particles.
+//!
+//! Forces (grid → particles, conservative): a node force F acting at the node point
+//! r_n is shared among the surface particles near the node with weights w_i ≥ 0,
+//! Σ w_i = 1. Particle i receives the force w_i F at its centre c_i **and the couple
+//! (r_n − c_i) × w_i F**, so that for every node
+//!
+//! ```text
+//! Σ_i w_i F = F                                   (total force)
+//! Σ_i [c_i × w_i F + (r_n − c_i) × w_i F] = r_n × F  (total moment about any point)
+//! ```
+//!
+//! exactly, to round-off. (Seed 000's Algorithm 3 spreads the moments in a way that
+//! is not r × F; this is the rigid-body-correct transfer of a force acting at r_n.)
+//! A node always finds a particle: when no surface particle lies within the kernel
+//! radius (a gap between aggregates), the nearest surface particle takes the whole
+//! force, so no force is dropped.
+//!
+//! Displacements (particles → grid, consistent): u(r_n) = Σ_i w_i (u_i + θ_i × (r_n − c_i))
+//! with the same weights, i.e. the transpose of the force map: the work of the node
+//! forces on the node displacements equals the work of the particle forces and
+//! couples on the particle displacements and rotations.
+
+use nalgebra::Vector3;
+
+/// Kernel weight of a particle at horizontal distance `d` from the node, for a
+/// kernel radius `h`: (1 − (d/h)²)², compact, smooth, positive inside.
+#[inline]
+fn kernel(d: f64, h: f64) -> f64 {
+    let q = d / h;
+    if q >= 1.0 {
+        0.0
+    } else {
+        let s = 1.0 - q * q;
+        s * s
+    }
+}
+
+/// Node → particle weights in CSR form, rebuilt whenever the grid or the surface moves.
+#[derive(Debug, Clone, Default)]
+pub struct SurfaceMap {
+    /// `start[n]..start[n + 1]` indexes node n's entries.
+    start: Vec<u32>,
+    particle: Vec<u32>,
+    weight: Vec<f64>,
+    /// Node points r_n the map was built for.
+    nodes: Vec<Vector3<f64>>,
+    /// Bins of surface particles in the horizontal plane (reused scratch).
+    bins: Vec<Vec<u32>>,
+}
+
+/// Where the surface particles are (horizontal binning for the node search).
+#[derive(Debug, Clone, Copy)]
+pub struct SurfaceBins {
+    /// Lower corner of the binned area, x and y [m].
+    pub origin: [f64; 2],
+    /// Bin size [m] (≥ the kernel radius, so a search looks at 3 × 3 bins).
+    pub size: f64,
+    /// Number of bins along x and y.
+    pub count: [usize; 2],
+}
+
+impl SurfaceMap {
+    /// Builds the map for node points `nodes` over the surface particles `surface`
+    /// (indices into `centres`), with kernel radius `h` [m] (e.g. the mean surface
+    /// particle radius × 1.5).
+    pub fn build(
+        &mut self,
+        nodes: &[Vector3<f64>],
+        centres: &[Vector3<f64>],
+        surface: &[u32],
+        h: f64,
+    ) {
+        assert!(h > 0.0, "kernel radius must be positive");
+        self.start.clear();
+        self.particle.clear();
+        self.weight.clear();
+        self.nodes.clear();
+        self.nodes.extend_from_slice(nodes);
+        if surface.is_empty() {
+            self.start.resize(nodes.len() + 1, 0);
+            return;
+        }
+        let bins = self.bin(centres, surface, h);
+        self.start.push(0);
+        for r in nodes {
+            let first = self.particle.len();
+            let (bx, by) = bins.locate(r.x, r.y);
+            let mut total = 0.0;
+            for ix in bx.saturating_sub(1)..(bx + 2).min(bins.count[0]) {
+                for iy in by.saturating_sub(1)..(by + 2).min(bins.count[1]) {
+                    for &p in &self.bins[ix * bins.count[1] + iy] {
+                        let c = centres[p as usize];
+                        let d = ((c.x - r.x).powi(2) + (c.y - r.y).powi(2)).sqrt();
+                        let w = kernel(d, h);
+                        if w > 0.0 {
+                            self.particle.push(p);
+                            self.weight.push(w);
+                            total += w;
+                        }
+                    }
+                }
+            }
+            if total > 0.0 {
+                for w in &mut self.weight[first..] {
+                    *w /= total;
+                }
+            } else {
+                // A gap (or a node off the specimen): the nearest surface particle
+                // takes the whole force.
+                let nearest = surface
+                    .iter()
+                    .copied()
+                    .min_by(|&a, &b| {
+                        let da = (centres[a as usize].xy() - r.xy()).norm_squared();
+                        let db = (centres[b as usize].xy() - r.xy()).norm_squared();
+                        da.total_cmp(&db)
+                    })
+                    .unwrap_or(surface[0]);
+                self.particle.push(nearest);
+                self.weight.push(1.0);
+            }
+            self.start.push(self.particle.len() as u32);
+        }
+    }
+
+    fn bin(&mut self, centres: &[Vector3<f64>], surface: &[u32], h: f64) -> SurfaceBins {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for &p in surface {
+            let c = centres[p as usize];
+            lo = [lo[0].min(c.x), lo[1].min(c.y)];
+            hi = [hi[0].max(c.x), hi[1].max(c.y)];
+        }
+        let count = [
+            (((hi[0] - lo[0]) / h).floor() as usize + 1).min(4096),
+            (((hi[1] - lo[1]) / h).floor() as usize + 1).min(4096),
+        ];
+        let size = h
+            .max((hi[0] - lo[0]) / count[0] as f64)
+            .max((hi[1] - lo[1]) / count[1] as f64);
+        let bins = SurfaceBins {
+            origin: lo,
+            size,
+            count,
+        };
+        self.bins.resize_with(count[0] * count[1], Vec::new);
+        self.bins.truncate(count[0] * count[1]);
+        for b in &mut self.bins {
+            b.clear();
+        }
+        for &p in surface {
+            let c = centres[p as usize];
+            let (ix, iy) = bins.locate(c.x, c.y);
+            self.bins[ix * count[1] + iy].push(p);
+        }
+        bins
+    }
+
+    /// Number of nodes.
+    pub fn nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// (particle, weight) entries of node n.
+    pub fn entries(&self, n: usize) -> impl Iterator<Item = (u32, f64)> + '_ {
+        let (a, b) = (self.start[n] as usize, self.start[n + 1] as usize);
+        self.particle[a..b]
+            .iter()
+            .copied()
+            .zip(self.weight[a..b].iter().copied())
+    }
+
+    /// Adds the node forces to the particles' external forces and couples.
+    pub fn apply_forces(
+        &self,
+        node_forces: &[Vector3<f64>],
+        centres: &[Vector3<f64>],
+        force: &mut [Vector3<f64>],
+        torque: &mut [Vector3<f64>],
+    ) {
+        for (n, f) in node_forces.iter().enumerate() {
+            if *f == Vector3::zeros() {
+                continue;
+            }
+            let r = self.nodes[n];
+            for (p, w) in self.entries(n) {
+                let p = p as usize;
+                let fp = f * w;
+                force[p] += fp;
+                torque[p] += (r - centres[p]).cross(&fp);
+            }
+        }
+    }
+
+    /// Consistent interpolation of particle displacements and rotations to the nodes.
+    pub fn interpolate(
+        &self,
+        centres: &[Vector3<f64>],
+        displacement: &[Vector3<f64>],
+        rotation: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+    ) {
+        for (n, o) in out.iter_mut().enumerate() {
+            let r = self.nodes[n];
+            *o = Vector3::zeros();
+            for (p, w) in self.entries(n) {
+                let p = p as usize;
+                *o += (displacement[p] + rotation[p].cross(&(r - centres[p]))) * w;
+            }
+        }
+    }
+}
+
+impl SurfaceBins {
+    fn locate(&self, x: f64, y: f64) -> (usize, usize) {
+        let ix = ((x - self.origin[0]) / self.size)
+            .floor()
+            .clamp(0.0, (self.count[0] - 1) as f64) as usize;
+        let iy = ((y - self.origin[1]) / self.size)
+            .floor()
+            .clamp(0.0, (self.count[1] - 1) as f64) as usize;
+        (ix, iy)
+    }
+}
+
+/// Surface particles: those whose top z + R lies within `depth` of the highest top in
+/// their horizontal neighbourhood (bins of size `bin`) — the particles a tire can touch.
+pub fn surface_particles(
+    centres: &[Vector3<f64>],
+    radii: &[f64],
+    bin: f64,
+    depth: f64,
+) -> Vec<u32> {
+    if centres.is_empty() {
+        return Vec::new();
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for c in centres {
+        lo = [lo[0].min(c.x), lo[1].min(c.y)];
+        hi = [hi[0].max(c.x), hi[1].max(c.y)];
+    }
+    let nx = ((hi[0] - lo[0]) / bin).floor() as usize + 1;
+    let ny = ((hi[1] - lo[1]) / bin).floor() as usize + 1;
+    let index = |c: &Vector3<f64>| {
+        let ix = (((c.x - lo[0]) / bin).floor() as usize).min(nx - 1);
+        let iy = (((c.y - lo[1]) / bin).floor() as usize).min(ny - 1);
+        ix * ny + iy
+    };
+    let mut top = vec![f64::NEG_INFINITY; nx * ny];
+    for (c, r) in centres.iter().zip(radii) {
+        let k = index(c);
+        top[k] = top[k].max(c.z + r);
+    }
+    // The neighbourhood maximum (3 × 3 bins) so that a small particle beside a big
+    // one is not counted as exposed.
+    let mut neigh = top.clone();
+    for ix in 0..nx {
+        for iy in 0..ny {
+            let mut m = f64::NEG_INFINITY;
+            for jx in ix.saturating_sub(1)..(ix + 2).min(nx) {
+                for jy in iy.saturating_sub(1)..(iy + 2).min(ny) {
+                    m = m.max(top[jx * ny + jy]);
+                }
+            }
+            neigh[ix * ny + iy] = m;
+        }
+    }
+    centres
+        .iter()
+        .zip(radii)
+        .enumerate()
+        .filter(|(_, (c, r))| c.z + *r >= neigh[index(c)] - depth)
+        .map(|(i, _)| i as u32)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tiny deterministic generator for the random fields of these tests.
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    fn random_surface(rng: &mut Lcg, n: usize) -> (Vec<Vector3<f64>>, Vec<f64>) {
+        let mut c = Vec::new();
+        let mut r = Vec::new();
+        for _ in 0..n {
+            let radius = 0.001 + 0.004 * rng.next();
+            c.push(Vector3::new(
+                0.3 * rng.next(),
+                0.3 * rng.next(),
+                -radius - 0.002 * rng.next(),
+            ));
+            r.push(radius);
+        }
+        (c, r)
+    }
+
+    fn grid(x_w: f64, nx: usize, ny: usize, d: f64) -> Vec<Vector3<f64>> {
+        let mut v = Vec::new();
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let x = x_w + (ix as f64 - (nx as f64 - 1.0) / 2.0) * d;
+                let y = 0.15 + (iy as f64 - (ny as f64 - 1.0) / 2.0) * d;
+                v.push(Vector3::new(x, y, 0.0));
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn random_fields_conserve_total_force_and_moment_to_round_off() {
+        let mut rng = Lcg(7);
+        for trial in 0..20 {
+            let (centres, radii) = random_surface(&mut rng, 800);
+            let surface = surface_particles(&centres, &radii, 0.01, 0.004);
+            let nodes = grid(0.05 + 0.2 * rng.next(), 41, 21, 0.005);
+            let forces: Vec<Vector3<f64>> = nodes
+                .iter()
+                .map(|_| Vector3::new(rng.next() - 0.5, rng.next() - 0.5, -3.0 * rng.next()) * 10.0)
+                .collect();
+            let mut map = SurfaceMap::default();
+            map.build(&nodes, &centres, &surface, 0.006);
+            let mut f = vec![Vector3::zeros(); centres.len()];
+            let mut t = vec![Vector3::zeros(); centres.len()];
+            map.apply_forces(&forces, &centres, &mut f, &mut t);
+            let f_grid: Vector3<f64> = forces.iter().sum();
+            let m_grid: Vector3<f64> = nodes.iter().zip(&forces).map(|(r, f)| r.cross(f)).sum();
+            let f_part: Vector3<f64> = f.iter().sum();
+            let m_part: Vector3<f64> = centres
+                .iter()
+                .zip(&f)
+                .map(|(c, f)| c.cross(f))
+                .sum::<Vector3<f64>>()
+                + t.iter().sum::<Vector3<f64>>();
+            let scale = forces.iter().map(|f| f.norm()).sum::<f64>();
+            assert!(
+                (f_grid - f_part).norm() <= 1e-13 * scale,
+                "trial {trial}: force"
+            );
+            assert!(
+                (m_grid - m_part).norm() <= 1e-13 * scale,
+                "trial {trial}: moment"
+            );
+            // Every node gave its force to surface particles only.
+            for n in 0..map.nodes() {
+                let s: f64 = map.entries(n).map(|(_, w)| w).sum();
+                assert!((s - 1.0).abs() < 1e-12);
+                assert!(map.entries(n).all(|(p, _)| surface.contains(&p)));
+            }
+        }
+    }
+
+    #[test]
+    fn a_node_over_a_gap_still_delivers_its_force() {
+        let centres = vec![
+            Vector3::new(0.0, 0.0, -0.002),
+            Vector3::new(0.1, 0.0, -0.002),
+        ];
+        let surface = vec![0, 1];
+        let nodes = vec![Vector3::new(0.05, 0.0, 0.0), Vector3::new(0.08, 0.0, 0.0)];
+        let mut map = SurfaceMap::default();
+        map.build(&nodes, &centres, &surface, 0.004);
+        let forces = vec![
+            Vector3::new(0.0, 0.0, -100.0),
+            Vector3::new(1.0, 0.0, -50.0),
+        ];
+        let mut f = vec![Vector3::zeros(); 2];
+        let mut t = vec![Vector3::zeros(); 2];
+        map.apply_forces(&forces, &centres, &mut f, &mut t);
+        assert_eq!(f[0] + f[1], forces[0] + forces[1]);
+        assert_eq!(
+            f[1], forces[1],
+            "the node at x = 0.08 goes to the particle at 0.1"
+        );
+    }
+
+    #[test]
+    fn interpolation_is_the_transpose_of_the_force_map() {
+        let mut rng = Lcg(11);
+        let (centres, radii) = random_surface(&mut rng, 500);
+        let surface = surface_particles(&centres, &radii, 0.01, 0.004);
+        let nodes = grid(0.15, 31, 31, 0.006);
+        let mut map = SurfaceMap::default();
+        map.build(&nodes, &centres, &surface, 0.006);
+        let forces: Vec<Vector3<f64>> = nodes
+            .iter()
+            .map(|_| Vector3::new(rng.next(), rng.next(), -rng.next()))
+            .collect();
+        let u: Vec<Vector3<f64>> = centres
+            .iter()
+            .map(|_| Vector3::new(rng.next(), rng.next(), rng.next()) * 1e-4)
+            .collect();
+        let th: Vec<Vector3<f64>> = centres
+            .iter()
+            .map(|_| Vector3::new(rng.next(), rng.next(), rng.next()) * 1e-3)
+            .collect();
+        let mut f = vec![Vector3::zeros(); centres.len()];
+        let mut t = vec![Vector3::zeros(); centres.len()];
+        map.apply_forces(&forces, &centres, &mut f, &mut t);
+        let mut un = vec![Vector3::zeros(); nodes.len()];
+        map.interpolate(&centres, &u, &th, &mut un);
+        let work_nodes: f64 = forces.iter().zip(&un).map(|(f, u)| f.dot(u)).sum();
+        let work_particles: f64 = f.iter().zip(&u).map(|(f, u)| f.dot(u)).sum::<f64>()
+            + t.iter().zip(&th).map(|(t, r)| t.dot(r)).sum::<f64>();
+        assert!((work_nodes - work_particles).abs() <= 1e-12 * work_nodes.abs());
+        // A rigid translation is reproduced exactly at every node.
+        let shift = Vector3::new(1e-4, -2e-4, -3e-4);
+        let ut = vec![shift; centres.len()];
+        let zero = vec![Vector3::zeros(); centres.len()];
+        map.interpolate(&centres, &ut, &zero, &mut un);
+        assert!(un.iter().all(|v| (v - shift).norm() < 1e-18));
+    }
+}
