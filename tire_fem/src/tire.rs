@@ -363,7 +363,6 @@ pub struct Tire {
     state: State,
     backup: State,
     out: Outputs,
-    m_rim: Vec<f64>,
     factors: Vec<Factor>,
     rhs0: Vec<f64>,
     rhs: Vec<f64>,
@@ -414,15 +413,6 @@ impl Tire {
             hub_accel: [0.0; 2],
             initialized: false,
         };
-        let m_rim: Vec<f64> = (0..n)
-            .map(|i| {
-                if i == model.rim_dof {
-                    0.0
-                } else {
-                    model.m.get(i, model.rim_dof)
-                }
-            })
-            .collect();
         let out = Outputs {
             field: ContactField::new(grid),
             hub_fx: 0.0,
@@ -448,7 +438,6 @@ impl Tire {
             backup: state.clone(),
             state,
             out,
-            m_rim,
             factors: Vec::new(),
             rhs0: vec![0.0; n],
             rhs: vec![0.0; n],
@@ -1059,7 +1048,7 @@ impl Tire {
         }
         if prescribed {
             for i in 0..n {
-                self.rhs0[i] -= self.m_rim[i] * alpha_p;
+                self.rhs0[i] -= self.model.m_rim[i] * alpha_p;
             }
         }
         // predictor
@@ -1765,4 +1754,50 @@ fn eval_contact(
         }
     }
     Ok(evaluated)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Woodbury-updated solve inverts K_eff + a₁c_h U Uᵀ: check the residual with
+    /// an independent matrix-vector product.
+    #[test]
+    fn woodbury_solve_inverts_the_damper_updated_matrix() {
+        let p = Params::default();
+        let mut tire = Tire::new(p.clone()).unwrap();
+        let h = 1e-4;
+        let fi = tire.factor_index(h, false).unwrap();
+        let c = newmark(h, p.newmark_dissipation);
+        let model = &tire.model;
+        let n = model.ndof;
+        let b: Vec<f64> = (0..n).map(|i| ((i * 37) % 101) as f64 - 50.0).collect();
+        let mut x = b.clone();
+        tire.factors[fi].solve(model, &mut x);
+        // A x = (K + a0 M + a1 C) x + a1 c_h U (Uᵀ x)
+        let mut ax = vec![0.0; n];
+        let mut t = vec![0.0; n];
+        model.k.mul_vec(&x, &mut ax);
+        model.mass_mul(&x, &mut t);
+        for i in 0..n {
+            ax[i] += c[0] * t[i];
+        }
+        model.damping_mul(&x, &mut t);
+        for i in 0..n {
+            ax[i] += c[1] * t[i];
+        }
+        let ux = u_transpose(model, &x);
+        let s = c[1] * p.belt_translation_damping / model.belt_mass;
+        for (a, &m) in model.mass.iter().enumerate() {
+            for comp in 0..3 {
+                ax[3 * a + comp] += s * m * ux[comp];
+            }
+        }
+        let err = ax
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-7 * 50.0, "residual {err}");
+    }
 }
