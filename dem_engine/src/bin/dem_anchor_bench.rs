@@ -1,17 +1,24 @@
 //! Performance anchor: the scene of `../shared/bench/dem_anchor.liggghts` in this engine,
-//! optionally side by side with LIGGGHTS.
+//! side by side with LIGGGHTS when `--liggghts` is given.
 //!
 //! ```text
 //! cargo run --release -p dem_engine --bin dem_anchor_bench -- [--threads N] [--steps N]
-//!     [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P]
-//!     [--liggghts-settle N] [--liggghts-steps N]
+//!     [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE]
+//!     [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec [--liggghts-settle N]]
 //! ```
-//! Prints seconds per particle-step of both codes, their ratio, peak memory per particle and
-//! the per-stage timers of this engine.
+//!
+//! Both codes time the *identical* state: the settled bed of
+//! `../shared/bench/dem_anchor_settled.dump` (default path relative to the repository root).
+//! LIGGGHTS gets it as a data file written from the dump, with the spec script's model, wall,
+//! neighbour and integrator lines verbatim (`--liggghts-spec` instead runs the spec script
+//! itself: lattice, 20 000 settling steps, then the timed phase). The timed runs are split
+//! into `K` chunks and the whole comparison is repeated `R` times, alternating the codes, so
+//! that the fastest and median chunks of both codes are compared under the same (shared,
+//! fluctuating) machine load, besides the totals.
 
 use dem_engine::contact::HertzMindlin;
 use dem_engine::scene::{ANCHOR_BOX, ANCHOR_DENSITY, anchor_lattice, read_liggghts_dump};
-use dem_engine::{Params, Simulation, Vector3, Wall};
+use dem_engine::{Params, Particles, Simulation, Vector3, Wall};
 use std::process::Command;
 use std::time::Instant;
 
@@ -30,129 +37,234 @@ fn peak_rss_kb() -> Option<f64> {
     l.split_whitespace().nth(1)?.parse().ok()
 }
 
+#[derive(Clone)]
 struct Args {
     threads: usize,
     steps: u64,
+    chunks: u64,
+    rounds: u64,
     dump: String,
     lattice: Option<u64>,
     liggghts: bool,
     lig_np: usize,
+    lig_spec: bool,
     lig_settle: u64,
     lig_steps: u64,
     mu: f64,
-    chunks: u64,
     skin: f64,
 }
 
+const USAGE: &str = "usage: dem_anchor_bench [--threads N] [--steps N] [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec] [--liggghts-settle N] [--mu MU] [--skin M]";
+
 fn parse() -> Result<Args, String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut a = Args {
         threads: 1,
         steps: 2000,
-        dump: String::new(),
+        chunks: 10,
+        rounds: 1,
+        dump: root
+            .join("../shared/bench/dem_anchor_settled.dump")
+            .to_string_lossy()
+            .into_owned(),
         lattice: None,
         liggghts: false,
         lig_np: 1,
+        lig_spec: false,
         lig_settle: 20000,
-        lig_steps: 5000,
+        lig_steps: 2000,
         mu: 0.8,
-        chunks: 10,
         skin: 0.0004,
     };
-    // default dump path: ../shared relative to the repository root (this crate's parent)
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    a.dump = root
-        .join("../shared/bench/dem_anchor_settled.dump")
-        .to_string_lossy()
-        .into_owned();
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
-    let num = |i: usize| -> Result<u64, String> {
-        v.get(i + 1)
-            .ok_or(format!("{} needs a value", v[i]))?
-            .parse()
-            .map_err(|e| format!("{}: {e}", v[i]))
-    };
     while i < v.len() {
+        let val = |i: usize| -> Result<&String, String> {
+            v.get(i + 1).ok_or(format!("{} needs a value", v[i]))
+        };
+        let num = |i: usize| -> Result<u64, String> {
+            val(i)?.parse().map_err(|e| format!("{}: {e}", v[i]))
+        };
+        let flt = |i: usize| -> Result<f64, String> {
+            val(i)?.parse().map_err(|e| format!("{}: {e}", v[i]))
+        };
+        let mut flag = false;
         match v[i].as_str() {
-            "--threads" => a.threads = num(i)? as usize,
+            "--threads" => a.threads = num(i)?.max(1) as usize,
             "--steps" => a.steps = num(i)?,
-            "--dump" => a.dump = v.get(i + 1).ok_or("--dump needs a path")?.clone(),
+            "--chunks" => a.chunks = num(i)?.max(1),
+            "--rounds" => a.rounds = num(i)?.max(1),
+            "--dump" => a.dump = val(i)?.clone(),
             "--lattice" => a.lattice = Some(num(i)?),
             "--liggghts" => {
                 a.liggghts = true;
-                i += 1;
-                continue;
+                flag = true;
             }
-            "--liggghts-np" => a.lig_np = num(i)? as usize,
+            "--liggghts-spec" => {
+                a.lig_spec = true;
+                flag = true;
+            }
+            "--liggghts-np" => a.lig_np = num(i)?.max(1) as usize,
             "--liggghts-settle" => a.lig_settle = num(i)?,
             "--liggghts-steps" => a.lig_steps = num(i)?,
-            "--chunks" => a.chunks = num(i)?.max(1),
-            "--skin" => a.skin = v.get(i + 1).ok_or("--skin needs a value")?.parse().map_err(|e| format!("--skin: {e}"))?,
-            "--mu" => a.mu = v.get(i + 1).ok_or("--mu needs a value")?.parse().map_err(|e| format!("--mu: {e}"))?,
-            "-h" | "--help" => return Err("usage: dem_anchor_bench [--threads N] [--steps N] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-settle N] [--liggghts-steps N] [--chunks K] [--mu MU] [--skin M]".into()),
-            o => return Err(format!("unknown argument {o}")),
+            "--mu" => a.mu = flt(i)?,
+            "--skin" => a.skin = flt(i)?,
+            "-h" | "--help" => return Err(USAGE.into()),
+            o => return Err(format!("unknown argument {o}\n{USAGE}")),
         }
-        i += 2;
+        i += if flag { 1 } else { 2 };
     }
     Ok(a)
 }
 
-/// LIGGGHTS timings: (loop time per particle-step over the whole timed phase, fastest
-/// chunk, median chunk, memory per particle, atoms). The timed phase of the spec script is
-/// run as `chunks` consecutive `run` commands (a temporary copy of the script differing
-/// only in that last line), so both codes are also compared on their least-disturbed chunk.
-fn run_liggghts(a: &Args) -> Result<(f64, f64, f64, f64, usize), String> {
+/// LAMMPS/LIGGGHTS data file (atom_style granular) of the particle set.
+fn write_data_file(p: &Particles, path: &std::path::Path) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut s = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        s,
+        "dem_anchor_settled.dump as a LIGGGHTS data file (written by dem_anchor_bench)\n"
+    )?;
+    writeln!(s, "{} atoms\n1 atom types\n", p.len())?;
+    writeln!(
+        s,
+        "0 {} xlo xhi\n0 {} ylo yhi\n0 {} zlo zhi\n",
+        ANCHOR_BOX[0], ANCHOR_BOX[1], ANCHOR_BOX[2]
+    )?;
+    writeln!(s, "Atoms\n")?;
+    for g in 0..p.len() as u32 {
+        let i = p.idx(g);
+        let x = p.pos[i];
+        writeln!(
+            s,
+            "{} 1 {:e} {} {:e} {:e} {:e}",
+            g + 1,
+            2.0 * p.radius[i],
+            ANCHOR_DENSITY,
+            x.x,
+            x.y,
+            x.z
+        )?;
+    }
+    writeln!(s, "\nVelocities\n")?;
+    for g in 0..p.len() as u32 {
+        let i = p.idx(g);
+        let (v, w) = (p.vel[i], p.omega[i]);
+        writeln!(
+            s,
+            "{} {:e} {:e} {:e} {:e} {:e} {:e}",
+            g + 1,
+            v.x,
+            v.y,
+            v.z,
+            w.x,
+            w.y,
+            w.z
+        )?;
+    }
+    s.flush()
+}
+
+/// The LIGGGHTS input: the spec script with its timed `run` split into `chunks` runs; in
+/// dump mode the lattice/settling lines are replaced by `read_data` of the settled bed.
+fn liggghts_script(a: &Args, data: &std::path::Path) -> Result<String, String> {
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/bench/dem_anchor.liggghts");
     let text =
         std::fs::read_to_string(&script).map_err(|e| format!("{}: {e}", script.display()))?;
     let per = (a.lig_steps / a.chunks).max(1);
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let last = lines
-        .iter()
-        .rposition(|l| l.trim_start().starts_with("run"))
-        .ok_or("no run command in the script")?;
-    lines[last] = (0..a.chunks)
-        .map(|_| format!("run {per}"))
-        .collect::<Vec<_>>()
-        .join("\n");
-    let dir = std::env::temp_dir().join(format!("dem_anchor_lig_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-    let tmp = dir.join("bench.liggghts");
-    std::fs::write(&tmp, lines.join("\n") + "\n").map_err(|e| e.to_string())?;
-    let mut cmd = if a.lig_np > 1 {
-        let mut c = Command::new("mpirun");
-        c.args([
-            "--allow-run-as-root",
-            "-np",
-            &a.lig_np.to_string(),
-            "liggghts",
-        ]);
-        c
+    let runs: Vec<String> = (0..a.chunks).map(|_| format!("run {per}")).collect();
+    let mut out = Vec::new();
+    if a.lig_spec {
+        let lines: Vec<&str> = text.lines().collect();
+        let last = lines
+            .iter()
+            .rposition(|l| l.trim_start().starts_with("run"))
+            .ok_or("no run command in the script")?;
+        for (k, l) in lines.iter().enumerate() {
+            if k == last {
+                out.extend(runs.iter().cloned());
+            } else {
+                out.push(l.to_string());
+            }
+        }
     } else {
-        Command::new("liggghts")
-    };
-    cmd.current_dir(&dir)
-        .args(["-echo", "screen", "-in"])
-        .arg(&tmp)
-        .args([
-            "-var",
-            "nsettle",
-            &a.lig_settle.to_string(),
-            "-var",
-            "px",
-            &a.lig_np.to_string(),
-        ]);
-    eprintln!(
-        "running LIGGGHTS ({} settle + {} x {per} timed steps, {} process(es)) ...",
-        a.lig_settle, a.chunks, a.lig_np
-    );
+        // keep the model lines verbatim, drop box/lattice creation and the settling phase
+        let keep = |l: &str| {
+            let w = l.split_whitespace().next().unwrap_or("");
+            matches!(
+                w,
+                "variable"
+                    | "atom_style"
+                    | "atom_modify"
+                    | "boundary"
+                    | "newton"
+                    | "communicate"
+                    | "processors"
+                    | "units"
+            )
+        };
+        let model = |l: &str| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            match w.first().copied() {
+                Some("neighbor" | "neigh_modify" | "pair_style" | "pair_coeff" | "timestep") => {
+                    true
+                }
+                Some("fix") => !matches!(w.get(1).copied(), Some("ts")),
+                _ => false,
+            }
+        };
+        for l in text.lines().filter(|l| keep(l)) {
+            out.push(l.to_string());
+        }
+        out.push(format!("read_data {}", data.display()));
+        for l in text.lines().filter(|l| model(l)) {
+            out.push(l.to_string());
+        }
+        out.push("thermo_style custom step atoms ke cpu".into());
+        out.push(format!("thermo {per}"));
+        out.push("thermo_modify lost ignore norm no".into());
+        out.extend(runs);
+    }
+    Ok(out.join("\n") + "\n")
+}
+
+/// Run LIGGGHTS; returns (chunk seconds per particle-step, memory per particle from its
+/// 'Memory usage' line, peak RSS per particle and user+system CPU seconds of the whole run
+/// from /usr/bin/time if available).
+fn lig_dir() -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("dem_anchor_lig_{}", std::process::id()))
+}
+
+/// (chunk s per particle-step, memory per particle, peak RSS per particle, CPU seconds)
+type LigRun = (Vec<f64>, f64, Option<f64>, Option<f64>);
+
+fn run_liggghts(a: &Args) -> Result<LigRun, String> {
+    let dir = lig_dir();
+    let data = dir.join("anchor_settled.data");
+    let input = dir.join("bench.liggghts");
+    std::fs::write(&input, liggghts_script(a, &data)?).map_err(|e| e.to_string())?;
+    let gnu_time = std::path::Path::new("/usr/bin/time").exists();
+    let np = a.lig_np.to_string();
+    let nsettle = a.lig_settle.to_string();
+    let mut argv: Vec<&str> = Vec::new();
+    if gnu_time {
+        argv.extend(["/usr/bin/time", "-f", "MAXRSS_KB %M CPU_S %U %S"]);
+    }
+    if a.lig_np > 1 {
+        argv.extend(["mpirun", "--allow-run-as-root", "-np", &np]);
+    }
+    argv.extend([
+        "liggghts", "-echo", "screen", "-var", "px", &np, "-var", "nsettle", &nsettle, "-in",
+    ]);
+    let mut cmd = Command::new(argv[0]);
+    cmd.current_dir(&dir).args(&argv[1..]).arg(&input);
     let out = cmd
         .output()
         .map_err(|e| format!("cannot start liggghts: {e}"))?;
     let text = String::from_utf8_lossy(&out.stdout);
     // "Loop time of T on P procs for S steps with N atoms"
-    let loops: Vec<(f64, f64, usize)> = text
+    let loops: Vec<(f64, f64, f64)> = text
         .lines()
         .filter(|l| l.starts_with("Loop time of"))
         .filter_map(|l| {
@@ -164,19 +276,24 @@ fn run_liggghts(a: &Args) -> Result<(f64, f64, f64, f64, usize), String> {
             ))
         })
         .collect();
-    if loops.len() < 2 {
+    let skip = if a.lig_spec { 1 } else { 0 };
+    if loops.len() <= skip {
         return Err(format!(
-            "LIGGGHTS printed {} 'Loop time' lines; stderr: {}",
+            "LIGGGHTS printed {} 'Loop time' lines; end of its output:\n{}\n{}",
             loops.len(),
+            text.lines()
+                .rev()
+                .take(15)
+                .collect::<Vec<_>>()
+                .into_iter()
+                .rev()
+                .collect::<Vec<_>>()
+                .join("\n"),
             String::from_utf8_lossy(&out.stderr)
         ));
     }
-    let timed = &loops[1..];
-    let atoms = timed[0].2;
-    let mut per_ps: Vec<f64> = timed.iter().map(|(t, s, n)| t / (s * *n as f64)).collect();
-    let total = timed.iter().map(|x| x.0).sum::<f64>()
-        / (timed.iter().map(|x| x.1).sum::<f64>() * atoms as f64);
-    per_ps.sort_by(f64::total_cmp);
+    let atoms = loops[skip].2;
+    let chunks: Vec<f64> = loops[skip..].iter().map(|(t, s, n)| t / (s * n)).collect();
     let mem = text
         .lines()
         .rfind(|l| l.starts_with("Memory usage per processor"))
@@ -185,43 +302,64 @@ fn run_liggghts(a: &Args) -> Result<(f64, f64, f64, f64, usize), String> {
                 .nth(5)
                 .and_then(|x| x.parse::<f64>().ok())
         })
-        .unwrap_or(f64::NAN);
-    let _ = std::fs::remove_dir_all(&dir);
-    Ok((
-        total,
-        per_ps[0],
-        per_ps[per_ps.len() / 2],
-        mem * 1e6 * a.lig_np as f64 / atoms as f64,
-        atoms,
-    ))
+        .unwrap_or(f64::NAN)
+        * 1e6
+        * a.lig_np as f64
+        / atoms;
+    let err = String::from_utf8_lossy(&out.stderr);
+    let tl: Vec<&str> = err
+        .lines()
+        .rfind(|l| l.starts_with("MAXRSS_KB"))
+        .map(|l| l.split_whitespace().collect())
+        .unwrap_or_default();
+    let rss = tl
+        .get(1)
+        .and_then(|x| x.parse::<f64>().ok())
+        .map(|kb| kb * 1024.0 * a.lig_np as f64 / atoms);
+    let cpu = match (
+        tl.get(3).and_then(|x| x.parse::<f64>().ok()),
+        tl.get(4).and_then(|x| x.parse::<f64>().ok()),
+    ) {
+        (Some(u), Some(s)) => Some(u + s),
+        _ => None,
+    };
+    Ok((chunks, mem, rss, cpu))
+}
+
+fn stats(v: &[f64]) -> (f64, f64, f64) {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    (s[0], s[s.len() / 2], v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn fail(e: impl std::fmt::Display) -> ! {
+    eprintln!("{e}");
+    std::process::exit(1)
 }
 
 fn main() {
-    let a = match parse() {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(2);
-        }
-    };
+    let a = parse().unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2)
+    });
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "dem_anchor_bench: threads {}, steps {}, load average {}",
+        "dem_anchor_bench: threads {}, steps {} x {} rounds, load average {}",
         a.threads,
         a.steps,
+        a.rounds,
         load.trim()
     );
     let rss0 = peak_rss_kb().unwrap_or(0.0);
     let particles = match a.lattice {
         Some(_) => anchor_lattice(9, 15485863),
-        None => match read_liggghts_dump(&a.dump, ANCHOR_DENSITY) {
-            Ok(p) => p,
-            Err(e) => {
-                eprintln!("{e}");
-                std::process::exit(1);
-            }
-        },
+        None => read_liggghts_dump(&a.dump, ANCHOR_DENSITY).unwrap_or_else(|e| fail(e)),
     };
+    if a.liggghts && !a.lig_spec {
+        let dir = lig_dir();
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| fail(e));
+        write_data_file(&particles, &dir.join("anchor_settled.data")).unwrap_or_else(|e| fail(e));
+    }
     let n = particles.len();
     let params = Params {
         gravity: Vector3::new(0.0, 0.0, -9.81),
@@ -231,48 +369,69 @@ fn main() {
         ..Params::default()
     };
     let model = HertzMindlin::material(5e7, 0.3, 0.5, a.mu);
-    let mut sim = match Simulation::new(model, params, particles) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(1);
-        }
-    };
+    let mut sim = Simulation::new(model, params, particles).unwrap_or_else(|e| fail(e));
     for w in Wall::box_walls(Vector3::zeros(), Vector3::from(ANCHOR_BOX)) {
         sim.add_wall(w);
     }
     if let Some(ns) = a.lattice {
         println!("settling the lattice for {ns} steps ...");
-        if let Err(e) = sim.run(ns) {
-            eprintln!("{e}");
-            std::process::exit(1);
-        }
+        sim.run(ns).unwrap_or_else(|e| fail(e));
     }
-    // warm-up (first force evaluation and list build) outside the timed loop
-    if let Err(e) = sim.run(10) {
-        eprintln!("{e}");
-        std::process::exit(1);
-    }
+    sim.run(10).unwrap_or_else(|e| fail(e)); // warm-up: first list build and forces
+    let rss = peak_rss_kb().unwrap_or(f64::NAN); // before the rollback copy below
+    let start = sim.save_state();
     sim.counters = Default::default();
-    let c0 = cpu_time();
-    let t0 = Instant::now();
     let per = (a.steps / a.chunks).max(1);
-    let mut chunk_ps = Vec::new();
-    for _ in 0..a.chunks {
-        let tc = Instant::now();
-        if let Err(e) = sim.run(per) {
-            eprintln!("{e}");
-            std::process::exit(1);
+    let (mut ours, mut lig) = (Vec::new(), Vec::new());
+    let (mut cpu, mut lig_mem, mut lig_rss) = (0.0, f64::NAN, None);
+    let (mut lig_cpu, mut lig_cpu_steps) = (0.0, 0.0);
+    // LIGGGHTS setup CPU (start, read_data, first neighbour list): a run with 1-step chunks
+    let lig_setup_cpu = if a.liggghts {
+        let cal = Args {
+            lig_steps: a.chunks,
+            ..a.clone()
+        };
+        run_liggghts(&cal).ok().and_then(|r| r.3)
+    } else {
+        None
+    };
+    for round in 0..a.rounds {
+        sim.restore_state(&start); // every round times the same state
+        let c0 = cpu_time();
+        for _ in 0..a.chunks {
+            let tc = Instant::now();
+            sim.run(per).unwrap_or_else(|e| fail(e));
+            ours.push(tc.elapsed().as_secs_f64() / (per as f64 * n as f64));
         }
-        chunk_ps.push(tc.elapsed().as_secs_f64() / (per as f64 * n as f64));
+        cpu += cpu_time() - c0;
+        if a.liggghts {
+            eprintln!(
+                "round {}: running LIGGGHTS ({} x {} steps, {} process(es)) ...",
+                round + 1,
+                a.chunks,
+                (a.lig_steps / a.chunks).max(1),
+                a.lig_np
+            );
+            match run_liggghts(&a) {
+                Ok((c, m, r, cp)) => {
+                    lig.extend(c);
+                    lig_mem = m;
+                    lig_rss = r.or(lig_rss);
+                    if let (Some(cp), Some(c0)) = (cp, lig_setup_cpu) {
+                        lig_cpu += cp - c0;
+                        lig_cpu_steps += ((a.lig_steps / a.chunks).max(1) * a.chunks - a.chunks)
+                            as f64
+                            * n as f64;
+                    }
+                }
+                Err(e) => {
+                    println!("LIGGGHTS not run: {e}");
+                    break;
+                }
+            }
+        }
     }
-    let wall = t0.elapsed().as_secs_f64();
-    let steps = per * a.chunks;
-    let ours = wall / (steps as f64 * n as f64);
-    let ours_cpu = (cpu_time() - c0) / (steps as f64 * n as f64);
-    chunk_ps.sort_by(f64::total_cmp);
-    let (ours_min, ours_med) = (chunk_ps[0], chunk_ps[chunk_ps.len() / 2]);
-    let rss = peak_rss_kb().unwrap_or(f64::NAN);
+    let _ = std::fs::remove_dir_all(lig_dir());
     let e = sim.energy();
     println!(
         "particles {n}, dt {:e} s, kinetic energy {:.4e} J, contacts {}",
@@ -281,28 +440,45 @@ fn main() {
         sim.counters.contacts
     );
     println!("{}", sim.counters);
+    let (omin, omed, omean) = stats(&ours);
     println!(
-        "dem_engine : {ours:.3e} s per particle-step over {steps} steps (fastest chunk {ours_min:.3e}, median {ours_med:.3e}); CPU time {ours_cpu:.3e}; {} thread(s); peak RSS {:.0} B/particle (process; {:.0} B/particle above start)",
+        "dem_engine : {omean:.3e} s per particle-step (mean of {} chunks of {per} steps; fastest {omin:.3e}, median {omed:.3e}); CPU time {:.3e}; {} thread(s); peak RSS {:.0} B/particle ({:.0} above the process start; before the rollback snapshot the benchmark keeps)",
+        ours.len(),
+        cpu / (ours.len() as f64 * per as f64 * n as f64),
         a.threads,
         rss * 1024.0 / n as f64,
         (rss - rss0) * 1024.0 / n as f64
     );
-    if a.liggghts {
-        match run_liggghts(&a) {
-            Ok((lig, lmin, lmed, mem, atoms)) => {
-                println!(
-                    "LIGGGHTS   : {lig:.3e} s per particle-step over {} steps (fastest chunk {lmin:.3e}, median {lmed:.3e}); {} process(es), {atoms} atoms; memory {mem:.0} B/particle ('Memory usage' line)",
-                    (a.lig_steps / a.chunks).max(1) * a.chunks,
-                    a.lig_np
-                );
-                println!(
-                    "ratio LIGGGHTS / dem_engine: total {:.2}, fastest chunks {:.2}, median chunks {:.2}",
-                    lig / ours,
-                    lmin / ours_min,
-                    lmed / ours_med
-                );
-            }
-            Err(e) => println!("LIGGGHTS not run: {e}"),
+    if !lig.is_empty() {
+        let (lmin, lmed, lmean) = stats(&lig);
+        println!(
+            "LIGGGHTS   : {lmean:.3e} s per particle-step (mean of {} chunks; fastest {lmin:.3e}, median {lmed:.3e}); {} process(es); memory {lig_mem:.0} B/particle ('Memory usage'){}",
+            lig.len(),
+            a.lig_np,
+            lig_rss
+                .map(|r| format!(", peak RSS {r:.0} B/particle"))
+                .unwrap_or_default()
+        );
+        let ocpu = cpu / (ours.len() as f64 * per as f64 * n as f64);
+        if lig_cpu_steps > 0.0 {
+            let lc = lig_cpu / lig_cpu_steps;
+            println!(
+                "LIGGGHTS   : CPU time {lc:.3e} s per particle-step (whole-run CPU minus a setup-only calibration run)"
+            );
+            println!(
+                "ratio LIGGGHTS / dem_engine: wall-clock mean {:.2}, fastest {:.2}, median {:.2}; CPU time {:.2}",
+                lmean / omean,
+                lmin / omin,
+                lmed / omed,
+                lc / ocpu
+            );
+        } else {
+            println!(
+                "ratio LIGGGHTS / dem_engine: wall-clock mean {:.2}, fastest {:.2}, median {:.2}",
+                lmean / omean,
+                lmin / omin,
+                lmed / omed
+            );
         }
     }
 }
