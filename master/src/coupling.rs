@@ -1182,6 +1182,8 @@ impl Master {
         let mut y = Vec::new();
         // fixed-step grid: next grid point the run must land on
         let mut grid_k: u64 = 1;
+        // after a Discard, keep the reduced step for a few steps before growing again
+        let mut hold: u32 = 0;
         while t < stop - 1e-12 * stop.abs().max(1.0) {
             if let Some(f) = &self.stop_flag
                 && f.load(Ordering::Relaxed)
@@ -1220,6 +1222,7 @@ impl Master {
                     }
                     self.restore_all(0)?;
                     self.stats.discarded += 1;
+                    hold = 8;
                     h = h_try * 0.5;
                     if h < self.set.h_min {
                         return Err(Error::Simulation {
@@ -1270,10 +1273,20 @@ impl Master {
                 if (t - target).abs() <= 1e-9 * h_nominal {
                     t = target;
                     grid_k += 1;
-                    h = h_nominal;
+                    h = if hold > 0 {
+                        hold -= 1;
+                        h_try
+                    } else {
+                        h_nominal
+                    };
                 } else {
-                    // after a Discard: grow back towards the nominal step
-                    h = (2.0 * h_try).min(h_nominal);
+                    // after a Discard: hold the step a few times, then grow back
+                    if hold > 0 {
+                        hold -= 1;
+                        h = h_try;
+                    } else {
+                        h = (2.0 * h_try).min(h_nominal);
+                    }
                 }
             }
         }

@@ -182,7 +182,12 @@ fn fmu_discard_is_retried_with_smaller_steps() {
     let mut m = Master::new(sys, set).unwrap();
     let mut obs = master::coupling::VecObserver::default();
     let st = m.run(&mut obs).unwrap();
-    assert!(st.discarded >= 100, "discarded {}", st.discarded);
+    // discarded, retried at half size, and the reduced step is held for a while
+    assert!(
+        st.discarded >= 5 && st.discarded < 40,
+        "discarded {}",
+        st.discarded
+    );
     assert!((st.t_end - 1.0).abs() < 1e-12);
     assert!(st.h_max_used <= 0.006 + 1e-15);
     // every 0.01 grid point is still hit
