@@ -1760,6 +1760,28 @@ fn eval_contact(
 mod tests {
     use super::*;
 
+    /// Seed 000 eq. 1: ω from k and the realised k from ω are inverse to each other,
+    /// k = −1 locks the wheel, k = 0 rolls at ω₀ = v/r_w.
+    #[test]
+    fn slip_definition_round_trips() {
+        let mut tire = Tire::new(Params::default()).unwrap();
+        let v = 20.0;
+        let rw = tire.params.effective_rolling_radius();
+        assert_eq!(tire.omega_from_slip(v, -1.0), 0.0);
+        assert!((tire.omega_from_slip(v, 0.0) - v / rw).abs() < 1e-12);
+        for k in [-1.0, -0.5, -0.03, 0.0, 0.02, 0.3, 0.9] {
+            let w = tire.omega_from_slip(v, k);
+            tire.state.v[tire.model.rim_dof] = w;
+            tire.state.speed = v;
+            tire.compute_outputs().unwrap();
+            assert!(
+                (tire.out.slip - k).abs() < 1e-12,
+                "k {k}: {}",
+                tire.out.slip
+            );
+        }
+    }
+
     /// The Woodbury-updated solve inverts K_eff + a₁c_h U Uᵀ: check the residual with
     /// an independent matrix-vector product.
     #[test]
