@@ -123,6 +123,64 @@ pub(crate) unsafe fn guard<M: FmuModel>(
     }
 }
 
+/// Every `fmi*Get{Type}`: checked slices from the C arrays, then the typed copy `get`.
+///
+/// # Safety
+/// `instance` as for [`guard`]; non-NULL arrays must hold the announced elements.
+pub unsafe fn get_values<M: FmuModel, T>(
+    instance: *mut c_void,
+    call: &str,
+    vrs: *const u32,
+    n_vrs: usize,
+    values: *mut T,
+    n_values: usize,
+    get: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> CallResult,
+) -> Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(instance, call, |inst| {
+            get(
+                inst,
+                slice(vrs, n_vrs, "valueReferences")?,
+                slice_mut(values, n_values, "values")?,
+            )
+        })
+    }
+}
+
+/// Every `fmi*Set{Type}`: checked slices from the C arrays, then the typed copy `set`.
+///
+/// # Safety
+/// As for [`get_values`].
+pub unsafe fn set_values<M: FmuModel, T>(
+    instance: *mut c_void,
+    call: &str,
+    vrs: *const u32,
+    n_vrs: usize,
+    values: *const T,
+    n_values: usize,
+    set: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> CallResult,
+) -> Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(instance, call, |inst| {
+            set(
+                inst,
+                slice(vrs, n_vrs, "valueReferences")?,
+                slice(values, n_values, "values")?,
+            )
+        })
+    }
+}
+
+/// FMI 3 UInt64 values as the store's i64, refusing values above i64::MAX.
+pub fn u64_to_i64(values: &[u64]) -> CallResult<Vec<i64>> {
+    values
+        .iter()
+        .map(|&x| i64::try_from(x).map_err(|_| Failure::Error(format!("value {x} is too large"))))
+        .collect()
+}
+
 /// A slice from a C array, refusing NULL when elements are expected.
 ///
 /// # Safety

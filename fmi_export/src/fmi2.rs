@@ -5,10 +5,9 @@
 use std::ffi::{c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use crate::ffi::{Handle, c_str, guard, panic_message, slice, slice_mut, to_c_string, write_out};
+use crate::ffi::{Handle, c_str, guard, panic_message, slice, to_c_string, write_out};
 use crate::instance::{Failure, HostLogger, Instance, NoLogger, Status, Version};
 use crate::model::FmuModel;
-use crate::variables::VarType;
 
 /// `fmi2CallbackLogger`: C-variadic; we always call it with the format "%s".
 pub type CallbackLogger = unsafe extern "C" fn(
@@ -233,105 +232,6 @@ pub unsafe fn unsupported<M: FmuModel>(c: *mut c_void, call: &str, why: &str) ->
     unsafe {
         guard::<M>(c, call, |_| {
             Err(Failure::IllegalCall(format!("not supported: {why}")))
-        }) as c_int
-    }
-}
-
-/// `fmi2GetReal`.
-pub unsafe fn get_real<M: FmuModel>(
-    c: *mut c_void,
-    vrs: *const u32,
-    nvr: usize,
-    values: *mut f64,
-) -> c_int {
-    unsafe {
-        guard::<M>(c, "fmi2GetReal", |inst| {
-            let vrs = slice(vrs, nvr, "vr")?;
-            inst.get_f64(vrs, slice_mut(values, nvr, "value")?)
-        }) as c_int
-    }
-}
-
-/// `fmi2SetReal`.
-pub unsafe fn set_real<M: FmuModel>(
-    c: *mut c_void,
-    vrs: *const u32,
-    nvr: usize,
-    values: *const f64,
-) -> c_int {
-    unsafe {
-        guard::<M>(c, "fmi2SetReal", |inst| {
-            let vrs = slice(vrs, nvr, "vr")?;
-            inst.set_f64(vrs, slice(values, nvr, "value")?)
-        }) as c_int
-    }
-}
-
-/// `fmi2GetInteger`.
-pub unsafe fn get_integer<M: FmuModel>(
-    c: *mut c_void,
-    vrs: *const u32,
-    nvr: usize,
-    values: *mut c_int,
-) -> c_int {
-    unsafe {
-        guard::<M>(c, "fmi2GetInteger", |inst| {
-            let vrs = slice(vrs, nvr, "vr")?;
-            let out = slice_mut(values, nvr, "value")?;
-            inst.get_int(vrs, &[VarType::Int32, VarType::UInt64], out, |x| x as c_int)
-        }) as c_int
-    }
-}
-
-/// `fmi2SetInteger`.
-pub unsafe fn set_integer<M: FmuModel>(
-    c: *mut c_void,
-    vrs: *const u32,
-    nvr: usize,
-    values: *const c_int,
-) -> c_int {
-    unsafe {
-        guard::<M>(c, "fmi2SetInteger", |inst| {
-            let vrs = slice(vrs, nvr, "vr")?;
-            let input: Vec<i64> = slice(values, nvr, "value")?
-                .iter()
-                .map(|&x| x as i64)
-                .collect();
-            inst.set_int(vrs, &[VarType::Int32, VarType::UInt64], &input)
-        }) as c_int
-    }
-}
-
-/// `fmi2GetBoolean`.
-pub unsafe fn get_boolean<M: FmuModel>(
-    c: *mut c_void,
-    vrs: *const u32,
-    nvr: usize,
-    values: *mut c_int,
-) -> c_int {
-    unsafe {
-        guard::<M>(c, "fmi2GetBoolean", |inst| {
-            let vrs = slice(vrs, nvr, "vr")?;
-            inst.get_bool(vrs, slice_mut(values, nvr, "value")?, c_int::from)
-        }) as c_int
-    }
-}
-
-/// `fmi2SetBoolean`.
-pub unsafe fn set_boolean<M: FmuModel>(
-    c: *mut c_void,
-    vrs: *const u32,
-    nvr: usize,
-    values: *const c_int,
-) -> c_int {
-    unsafe {
-        guard::<M>(c, "fmi2SetBoolean", |inst| {
-            let vrs = slice(vrs, nvr, "vr")?;
-            let input: Vec<bool> = slice(values, nvr, "value")?
-                .iter()
-                .map(|&b| b != 0)
-                .collect();
-            inst.set_bool(vrs, &input)
         }) as c_int
     }
 }

@@ -48,7 +48,8 @@ macro_rules! export_fmu {
         mod __fmi_entry_points {
             use super::*;
             use ::std::ffi::{c_char, c_int, c_void};
-            use $crate::{fmi2 as f2, fmi3 as f3};
+            use $crate::{fmi2 as f2, fmi3 as f3, VarType};
+            use $crate::ffi::{get_values as get, set_values as set};
             type M = $m;
             type U32 = *const u32;
 
@@ -82,21 +83,21 @@ macro_rules! export_fmu {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3Reset(i: *mut c_void) -> i32 { unsafe { f3::simple::<M>(i, "fmi3Reset", |s| s.reset()) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetFloat64(i: *mut c_void, vr: U32, nvr: usize, v: *mut f64, nv: usize) -> i32 { unsafe { f3::get_float64::<M>(i, vr, nvr, v, nv) } }
+            pub unsafe extern "C" fn fmi3GetFloat64(i: *mut c_void, vr: U32, nvr: usize, v: *mut f64, nv: usize) -> i32 { unsafe { get::<M, _>(i, "fmi3GetFloat64", vr, nvr, v, nv, |s, r, o| s.get_f64(r, o)) as i32 } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetFloat64(i: *mut c_void, vr: U32, nvr: usize, v: *const f64, nv: usize) -> i32 { unsafe { f3::set_float64::<M>(i, vr, nvr, v, nv) } }
+            pub unsafe extern "C" fn fmi3SetFloat64(i: *mut c_void, vr: U32, nvr: usize, v: *const f64, nv: usize) -> i32 { unsafe { set::<M, _>(i, "fmi3SetFloat64", vr, nvr, v, nv, |s, r, x| s.set_f64(r, x)) as i32 } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt32(i: *mut c_void, vr: U32, nvr: usize, v: *mut i32, nv: usize) -> i32 { unsafe { f3::get_int32::<M>(i, vr, nvr, v, nv) } }
+            pub unsafe extern "C" fn fmi3GetInt32(i: *mut c_void, vr: U32, nvr: usize, v: *mut i32, nv: usize) -> i32 { unsafe { get::<M, _>(i, "fmi3GetInt32", vr, nvr, v, nv, |s, r, o| s.get_int(r, &[VarType::Int32], o, |x| x as i32)) as i32 } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt32(i: *mut c_void, vr: U32, nvr: usize, v: *const i32, nv: usize) -> i32 { unsafe { f3::set_int32::<M>(i, vr, nvr, v, nv) } }
+            pub unsafe extern "C" fn fmi3SetInt32(i: *mut c_void, vr: U32, nvr: usize, v: *const i32, nv: usize) -> i32 { unsafe { set::<M, _>(i, "fmi3SetInt32", vr, nvr, v, nv, |s, r, x| s.set_int(r, &[VarType::Int32], &x.iter().map(|&x| x as i64).collect::<Vec<_>>())) as i32 } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetUInt64(i: *mut c_void, vr: U32, nvr: usize, v: *mut u64, nv: usize) -> i32 { unsafe { f3::get_uint64::<M>(i, vr, nvr, v, nv) } }
+            pub unsafe extern "C" fn fmi3GetUInt64(i: *mut c_void, vr: U32, nvr: usize, v: *mut u64, nv: usize) -> i32 { unsafe { get::<M, _>(i, "fmi3GetUInt64", vr, nvr, v, nv, |s, r, o| s.get_int(r, &[VarType::UInt64], o, |x| x as u64)) as i32 } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetUInt64(i: *mut c_void, vr: U32, nvr: usize, v: *const u64, nv: usize) -> i32 { unsafe { f3::set_uint64::<M>(i, vr, nvr, v, nv) } }
+            pub unsafe extern "C" fn fmi3SetUInt64(i: *mut c_void, vr: U32, nvr: usize, v: *const u64, nv: usize) -> i32 { unsafe { set::<M, _>(i, "fmi3SetUInt64", vr, nvr, v, nv, |s, r, x| s.set_int(r, &[VarType::UInt64], &$crate::ffi::u64_to_i64(x)?)) as i32 } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetBoolean(i: *mut c_void, vr: U32, nvr: usize, v: *mut bool, nv: usize) -> i32 { unsafe { f3::get_boolean::<M>(i, vr, nvr, v, nv) } }
+            pub unsafe extern "C" fn fmi3GetBoolean(i: *mut c_void, vr: U32, nvr: usize, v: *mut bool, nv: usize) -> i32 { unsafe { get::<M, _>(i, "fmi3GetBoolean", vr, nvr, v, nv, |s, r, o| s.get_bool(r, o, |b| b)) as i32 } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetBoolean(i: *mut c_void, vr: U32, nvr: usize, v: *const u8, nv: usize) -> i32 { unsafe { f3::set_boolean::<M>(i, vr, nvr, v, nv) } }
+            pub unsafe extern "C" fn fmi3SetBoolean(i: *mut c_void, vr: U32, nvr: usize, v: *const u8, nv: usize) -> i32 { unsafe { set::<M, _>(i, "fmi3SetBoolean", vr, nvr, v, nv, |s, r, x| s.set_bool(r, &x.iter().map(|&b| b != 0).collect::<Vec<_>>())) as i32 } }
             $crate::__no_such_type_fmi3!(
                 fmi3GetFloat32 "Float32", fmi3SetFloat32 "Float32", fmi3GetInt8 "Int8", fmi3SetInt8 "Int8",
                 fmi3GetUInt8 "UInt8", fmi3SetUInt8 "UInt8", fmi3GetInt16 "Int16", fmi3SetInt16 "Int16",
@@ -206,17 +207,17 @@ macro_rules! export_fmu {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> c_int { unsafe { f2::simple::<M>(c, "fmi2Reset", |s| s.reset()) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vr: U32, n: usize, v: *mut f64) -> c_int { unsafe { f2::get_real::<M>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vr: U32, n: usize, v: *mut f64) -> c_int { unsafe { get::<M, _>(c, "fmi2GetReal", vr, n, v, n, |s, r, o| s.get_f64(r, o)) as c_int } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(c: *mut c_void, vr: U32, n: usize, v: *const f64) -> c_int { unsafe { f2::set_real::<M>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2SetReal(c: *mut c_void, vr: U32, n: usize, v: *const f64) -> c_int { unsafe { set::<M, _>(c, "fmi2SetReal", vr, n, v, n, |s, r, x| s.set_f64(r, x)) as c_int } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(c: *mut c_void, vr: U32, n: usize, v: *mut c_int) -> c_int { unsafe { f2::get_integer::<M>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2GetInteger(c: *mut c_void, vr: U32, n: usize, v: *mut c_int) -> c_int { unsafe { get::<M, _>(c, "fmi2GetInteger", vr, n, v, n, |s, r, o| s.get_int(r, &[VarType::Int32, VarType::UInt64], o, |x| x as c_int)) as c_int } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(c: *mut c_void, vr: U32, n: usize, v: *const c_int) -> c_int { unsafe { f2::set_integer::<M>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2SetInteger(c: *mut c_void, vr: U32, n: usize, v: *const c_int) -> c_int { unsafe { set::<M, _>(c, "fmi2SetInteger", vr, n, v, n, |s, r, x| s.set_int(r, &[VarType::Int32, VarType::UInt64], &x.iter().map(|&x| x as i64).collect::<Vec<_>>())) as c_int } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: *mut c_void, vr: U32, n: usize, v: *mut c_int) -> c_int { unsafe { f2::get_boolean::<M>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2GetBoolean(c: *mut c_void, vr: U32, n: usize, v: *mut c_int) -> c_int { unsafe { get::<M, _>(c, "fmi2GetBoolean", vr, n, v, n, |s, r, o| s.get_bool(r, o, c_int::from)) as c_int } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: *mut c_void, vr: U32, n: usize, v: *const c_int) -> c_int { unsafe { f2::set_boolean::<M>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2SetBoolean(c: *mut c_void, vr: U32, n: usize, v: *const c_int) -> c_int { unsafe { set::<M, _>(c, "fmi2SetBoolean", vr, n, v, n, |s, r, x| s.set_bool(r, &x.iter().map(|&b| b != 0).collect::<Vec<_>>())) as c_int } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetString(c: *mut c_void, vr: U32, n: usize, _v: *mut *const c_char) -> c_int { unsafe { f2::strings::<M>(c, "fmi2GetString", vr, n) } }
             #[unsafe(no_mangle)]
