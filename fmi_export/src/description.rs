@@ -153,6 +153,30 @@ pub fn default_len(vars: &[Variable], v: &Variable) -> usize {
     })
 }
 
+/// The elements both versions share, in schema order after the interface element:
+/// unit definitions, log categories, default experiment.
+fn units_logs_experiment(info: &ModelInfo, vars: &[Variable]) -> String {
+    let mut s = unit_definitions(vars);
+    s.push_str("  <LogCategories>\n");
+    for (n, d) in LOG_CATEGORIES {
+        let _ = writeln!(
+            s,
+            "    <Category name=\"{n}\" description=\"{}\"/>",
+            xml_escape(d)
+        );
+    }
+    s.push_str("  </LogCategories>\n");
+    let (t0, t1, h) = info.default_experiment;
+    let _ = writeln!(
+        s,
+        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
+        fmt_f64(t0),
+        fmt_f64(t1),
+        fmt_f64(h)
+    );
+    s
+}
+
 /// FMI 3.0 `modelDescription.xml`.
 pub fn fmi3_model_description(info: &ModelInfo, vars: &[Variable]) -> String {
     let mut s = String::new();
@@ -171,24 +195,7 @@ pub fn fmi3_model_description(info: &ModelInfo, vars: &[Variable]) -> String {
         "  <CoSimulation modelIdentifier=\"{}\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" canHandleVariableCommunicationStepSize=\"true\" hasEventMode=\"true\" canBeInstantiatedOnlyOncePerProcess=\"false\"/>",
         xml_escape(info.model_identifier)
     );
-    s.push_str(&unit_definitions(vars));
-    s.push_str("  <LogCategories>\n");
-    for (n, d) in LOG_CATEGORIES {
-        let _ = writeln!(
-            s,
-            "    <Category name=\"{n}\" description=\"{}\"/>",
-            xml_escape(d)
-        );
-    }
-    s.push_str("  </LogCategories>\n");
-    let (t0, t1, h) = info.default_experiment;
-    let _ = writeln!(
-        s,
-        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
-        fmt_f64(t0),
-        fmt_f64(t1),
-        fmt_f64(h)
-    );
+    s.push_str(&units_logs_experiment(info, vars));
     s.push_str("  <ModelVariables>\n");
     for v in vars {
         let ty = v.ty.fmi3_name();
@@ -294,24 +301,7 @@ pub fn fmi2_model_description(info: &ModelInfo, vars: &[Variable]) -> String {
         "  <CoSimulation modelIdentifier=\"{}\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canHandleVariableCommunicationStepSize=\"true\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\"/>",
         xml_escape(info.model_identifier)
     );
-    s.push_str(&unit_definitions(vars));
-    s.push_str("  <LogCategories>\n");
-    for (n, d) in LOG_CATEGORIES {
-        let _ = writeln!(
-            s,
-            "    <Category name=\"{n}\" description=\"{}\"/>",
-            xml_escape(d)
-        );
-    }
-    s.push_str("  </LogCategories>\n");
-    let (t0, t1, h) = info.default_experiment;
-    let _ = writeln!(
-        s,
-        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
-        fmt_f64(t0),
-        fmt_f64(t1),
-        fmt_f64(h)
-    );
+    s.push_str(&units_logs_experiment(info, vars));
     s.push_str("  <ModelVariables>\n");
     let mut outputs = Vec::new();
     let mut initial_unknowns = Vec::new();

@@ -784,11 +784,22 @@ impl<M: FmuModel> Instance<M> {
             }
             Ok(())
         })?;
+        self.store(vrs, &[VarType::Float64], input, Values::floats_mut)
+    }
+
+    /// Copies checked `input` into the store (after `walk` validated every reference).
+    fn store<T: Copy>(
+        &mut self,
+        vrs: &[u32],
+        types: &[VarType],
+        input: &[T],
+        storage: fn(&mut Values) -> &mut [T],
+    ) -> CallResult {
         let mut index = 0;
         for &vr in vrs {
-            let (_, r) = self.resolve(vr, &[VarType::Float64])?;
+            let (_, r) = self.resolve(vr, types)?;
             let len = r.len();
-            self.state.values.floats_mut()[r].copy_from_slice(&input[index..index + len]);
+            storage(&mut self.state.values)[r].copy_from_slice(&input[index..index + len]);
             index += len;
         }
         self.mark_dirty();
@@ -837,15 +848,7 @@ impl<M: FmuModel> Instance<M> {
             }
             Ok(())
         })?;
-        let mut index = 0;
-        for &vr in vrs {
-            let (_, r) = self.resolve(vr, types)?;
-            let len = r.len();
-            self.state.values.ints_mut()[r].copy_from_slice(&input[index..index + len]);
-            index += len;
-        }
-        self.mark_dirty();
-        Ok(())
+        self.store(vrs, types, input, Values::ints_mut)
     }
 
     /// Get boolean values.
@@ -870,15 +873,7 @@ impl<M: FmuModel> Instance<M> {
         self.walk(vrs, &[VarType::Boolean], input.len(), |var, _, _| {
             self.check_settable(var)
         })?;
-        let mut index = 0;
-        for &vr in vrs {
-            let (_, r) = self.resolve(vr, &[VarType::Boolean])?;
-            let len = r.len();
-            self.state.values.bools_mut()[r].copy_from_slice(&input[index..index + len]);
-            index += len;
-        }
-        self.mark_dirty();
-        Ok(())
+        self.store(vrs, &[VarType::Boolean], input, Values::bools_mut)
     }
 
     /// `fmi*GetFMUState`: a full copy of the instance's state.
