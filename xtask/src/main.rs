@@ -155,10 +155,16 @@ fn package(only: Option<&str>) -> Result<Vec<PathBuf>> {
             crates.iter().map(|c| &c.0).collect::<Vec<_>>()
         );
     }
+    // Building the whole workspace's libraries unifies features as `cargo test
+    // --workspace` does, so CI reuses the test build instead of compiling twice.
     let mut build = cargo();
     build.args(["build", "--release"]);
-    for (name, _) in &selected {
-        build.args(["-p", name]);
+    if only.is_some() {
+        for (name, _) in &selected {
+            build.args(["-p", name]);
+        }
+    } else {
+        build.args(["--workspace", "--lib"]);
     }
     run(&mut build)?;
     let mut written = Vec::new();
