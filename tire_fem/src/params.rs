@@ -34,7 +34,7 @@ pub struct Params {
     /// Circumferential membrane stiffness of the belt E_θ·h [N/m]. Default 4e6,
     /// range (0, 1e10].
     pub belt_membrane_circ: f64,
-    /// Lateral membrane stiffness E_y·h [N/m]. Default 1e6, range (0, 1e10].
+    /// Lateral membrane stiffness E_y·h [N/m]. Default 1e5, range (0, 1e10].
     pub belt_membrane_lat: f64,
     /// In-plane shear stiffness G·h [N/m]. Default 3e5, range (0, 1e10].
     pub belt_shear: f64,
@@ -48,7 +48,8 @@ pub struct Params {
     /// Areal mass of belt + tread ρh [kg/m²]. Default 16, range (0, 1e3].
     pub belt_areal_mass: f64,
     // ---- foundations (sidewall + air), per metre of circumference, whole width -----
-    /// Radial foundation stiffness at zero pressure k_r0 [N/m²]. Default 0.6e5.
+    /// Radial foundation stiffness at zero pressure k_r0 [N/m²]. Default 0 (the
+    /// radial support of the inflated sidewall is pneumatic).
     /// Range [0, 1e9]. Effective k_r = k_r0 + λ_r·p.
     pub found_radial: f64,
     /// Pressure coefficient of the radial foundation λ_r [m] (sidewall membrane
@@ -63,9 +64,9 @@ pub struct Params {
     pub found_lateral: f64,
     /// Lateral–radial coupling ν_s of the sidewall foundation [-]: the lateral
     /// spring acts on u_y + ν_s (y/(b/2)) w, so a radially compressed belt edge
-    /// (w < 0) is pushed outwards (sidewall bulging, ν_s > 0). It also stiffens the
-    /// shoulders radially. Default 0 (off: with ν_s = 1 the edge-rib lateral force
-    /// grows only ≈ 30 % and K_z by 8 %, see README), range [-2, 2].
+    /// (w < 0) is pushed outwards (sidewall bulging, ν_s > 0); with the tread sticking
+    /// this puts the largest lateral contact stresses on the shoulder ribs (seed 000
+    /// Fig. 4c). It also stiffens the shoulders radially. Default 1.0, range [-2, 2].
     pub found_lateral_coupling: f64,
     /// Radial foundation damping c_r [N·s/m²]. Default 500, range [0, 1e6].
     /// The rigid-ring vertical damping is πR_b(c_r + c_t) = 850 N·s/m (seed 001).
@@ -148,18 +149,18 @@ impl Default for Params {
             crown_radius: 0.6,
             pressure: 2.2e5,
             belt_membrane_circ: 4e6,
-            belt_membrane_lat: 1e6,
+            belt_membrane_lat: 1e5,
             belt_shear: 3e5,
             belt_bending_circ: 8.0,
             belt_bending_lat: 12.0,
             belt_twist: 6.0,
             belt_areal_mass: 16.0,
-            found_radial: 0.6e5,
+            found_radial: 0.0,
             found_radial_pressure: 1.2,
             found_tangential: 1.0e5,
             found_tangential_pressure: 0.5,
             found_lateral: 2.0e5,
-            found_lateral_coupling: 0.0,
+            found_lateral_coupling: 1.0,
             damp_radial: 500.0,
             damp_tangential: 416.0,
             damp_lateral: 200.0,
