@@ -146,6 +146,8 @@ enum Fns {
         get_bool: F3GetBool,
         set_bool: F3SetBool,
         set_str: F3SetStr,
+        enter_config: Option<F3Simple>,
+        exit_config: Option<F3Simple>,
     },
     V2 {
         instantiate: F2Instantiate,
@@ -232,6 +234,8 @@ impl Api {
                 get_bool: sym(&lib, p, "fmi3GetBoolean")?,
                 set_bool: sym(&lib, p, "fmi3SetBoolean")?,
                 set_str: sym(&lib, p, "fmi3SetString")?,
+                enter_config: opt_sym(&lib, "fmi3EnterConfigurationMode"),
+                exit_config: opt_sym(&lib, "fmi3ExitConfigurationMode"),
             },
             FmiVersion::V2 => Fns::V2 {
                 instantiate: sym(&lib, p, "fmi2Instantiate")?,
@@ -591,6 +595,49 @@ impl Instance {
                 .map(|m| m.clone())
                 .unwrap_or_default(),
         }
+    }
+
+    /// FMI 3 `EnterConfigurationMode` (to set structural parameters after instantiation).
+    pub fn enter_configuration_mode(&mut self) -> Result<()> {
+        self.configuration_call(true)
+    }
+
+    /// FMI 3 `ExitConfigurationMode`.
+    pub fn exit_configuration_mode(&mut self) -> Result<()> {
+        self.configuration_call(false)
+    }
+
+    fn configuration_call(&mut self, enter: bool) -> Result<()> {
+        let name = if enter {
+            "fmi3EnterConfigurationMode"
+        } else {
+            "fmi3ExitConfigurationMode"
+        };
+        let f = match self.api.fns {
+            Fns::V3 {
+                enter_config,
+                exit_config,
+                ..
+            } => {
+                if enter {
+                    enter_config
+                } else {
+                    exit_config
+                }
+            }
+            Fns::V2 { .. } => {
+                return Err(Error::Usage(
+                    "configuration mode does not exist in FMI 2.0".into(),
+                ));
+            }
+        };
+        let f = f.ok_or_else(|| Error::MissingSymbol {
+            path: self.api.path.clone(),
+            symbol: name.to_string(),
+        })?;
+        // SAFETY: live instance of this API.
+        let s = unsafe { f(self.ptr) };
+        self.check(name, s)
     }
 
     /// `SetupExperiment` (FMI 2) + `EnterInitializationMode`.

@@ -124,8 +124,17 @@ impl Fmu {
     /// Resolves a connector name to (references, element count, variable). FMI 3 arrays
     /// are one reference; FMI 2 arrays `name[1]..name[n]` (or `name[0]..`) one per element.
     pub fn resolve(&self, name: &str) -> Option<(Vec<u32>, usize, &Variable)> {
+        self.resolve_with(name, &std::collections::HashMap::new())
+    }
+
+    /// As [`Fmu::resolve`], with structural parameters set by the scene.
+    pub fn resolve_with(
+        &self,
+        name: &str,
+        structural: &std::collections::HashMap<u32, usize>,
+    ) -> Option<(Vec<u32>, usize, &Variable)> {
         if let Some(v) = self.md.variable(name) {
-            return Some((vec![v.vr], self.md.len_of(v), v));
+            return Some((vec![v.vr], self.md.len_of_with(v, structural), v));
         }
         // FMI 2 structured names
         let mut refs = Vec::new();
@@ -146,6 +155,15 @@ impl Fmu {
             (refs, n, v)
         })
     }
+}
+
+/// Whether a scene may set the variable (parameters, structural parameters, inputs;
+/// not constants, locals, outputs, calculated parameters or time).
+pub fn is_settable(v: &Variable) -> bool {
+    matches!(
+        v.causality,
+        Causality::Parameter | Causality::StructuralParameter | Causality::Input
+    ) && v.variability != crate::md::Variability::Constant
 }
 
 /// A parameter value from a scene.
@@ -171,15 +189,13 @@ pub fn set_parameter(inst: &mut Instance, v: &Variable, val: &ParamValue) -> Res
             v.ty
         ))
     };
-    if matches!(
-        v.causality,
-        Causality::Output | Causality::Independent | Causality::CalculatedParameter
-    ) {
+    if !is_settable(v) {
         return Err(Error::Usage(format!(
-            "instance '{}': '{}' has causality {:?} and cannot be set",
+            "instance '{}': '{}' has causality {:?}, variability {:?} and cannot be set",
             inst.name(),
             v.name,
-            v.causality
+            v.causality,
+            v.variability
         )));
     }
     match (v.ty, val) {

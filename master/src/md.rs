@@ -410,10 +410,17 @@ impl ModelDescription {
     /// Number of values of a variable, resolving FMI 3 dimensions through structural
     /// parameters' start values.
     pub fn len_of(&self, v: &Variable) -> usize {
+        self.len_of_with(v, &HashMap::new())
+    }
+
+    /// As [`ModelDescription::len_of`], with structural parameters set by the scene
+    /// (value reference → value) taking precedence over their start values.
+    pub fn len_of_with(&self, v: &Variable, structural: &HashMap<u32, usize>) -> usize {
         let mut n = 1usize;
         for d in &v.dims {
             n *= match *d {
                 Dim::Fixed(k) => k as usize,
+                Dim::Vr(vr) if structural.contains_key(&vr) => structural[&vr],
                 Dim::Vr(vr) => self
                     .variables
                     .iter()

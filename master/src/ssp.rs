@@ -743,6 +743,27 @@ impl Scene {
             };
             comp_fmu.push(k);
         }
+        // structural parameters set by the scene size arrays
+        let structural: Vec<HashMap<u32, usize>> = self
+            .components
+            .iter()
+            .enumerate()
+            .map(|(ci, c)| {
+                let md = &fmus[comp_fmu[ci]].md;
+                c.params
+                    .iter()
+                    .filter_map(|p| {
+                        let v = md.variable(&p.name)?;
+                        match (&p.value, v.causality) {
+                            (ParamValue::Integer(n), Causality::StructuralParameter) if *n >= 0 => {
+                                Some((v.vr, *n as usize))
+                            }
+                            _ => None,
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
         // parameters
         for (ci, c) in self.components.iter().enumerate() {
             let md = &fmus[comp_fmu[ci]].md;
@@ -774,17 +795,14 @@ impl Scene {
                         ),
                     });
                 }
-                if matches!(
-                    v.causality,
-                    Causality::Output | Causality::Independent | Causality::CalculatedParameter
-                ) {
+                if !crate::fmu::is_settable(v) {
                     return Err(Error::Scene {
                         file: p.file.clone(),
                         line: p.line,
                         element: format!("Parameter name=\"{}\"", p.name),
                         message: format!(
-                            "variable '{}' has causality {:?} and cannot be set",
-                            p.name, v.causality
+                            "variable '{}' has causality {:?}, variability {:?} and cannot be set",
+                            p.name, v.causality, v.variability
                         ),
                     });
                 }
@@ -798,7 +816,7 @@ impl Scene {
                     element: format!("Connector name=\"{}\"", d.name),
                     message: m,
                 };
-                let Some((_, len, v)) = fmu.resolve(&d.name) else {
+                let Some((_, len, v)) = fmu.resolve_with(&d.name, &structural[ci]) else {
                     return Err(derr(format!(
                         "component '{}': the FMU has no variable '{}'",
                         c.name, d.name
@@ -996,6 +1014,7 @@ impl Scene {
             comp_fmu,
             connections: plan_conns,
             gs_order,
+            structural,
         })
     }
 
@@ -1008,6 +1027,7 @@ impl Scene {
             comp_fmu,
             connections,
             gs_order,
+            structural,
         } = plan;
         // binaries: only FMUs that components reference (all in plan)
         let mut loaded = Vec::with_capacity(fmus.len());
@@ -1018,7 +1038,7 @@ impl Scene {
         for (ci, c) in self.components.iter().enumerate() {
             let fmu = &loaded[comp_fmu[ci]];
             let mut u = fmu.unit(&c.name, overrides.fmu_log)?;
-            for p in &c.params {
+            let set_one = |u: &mut crate::unit::FmuUnit, p: &ParamAssign| -> Result<()> {
                 let v = fmu
                     .md
                     .variable(&p.name)
@@ -1028,7 +1048,23 @@ impl Scene {
                     line: p.line,
                     element: format!("Parameter name=\"{}\"", p.name),
                     message: e.to_string(),
-                })?;
+                })
+            };
+            let is_structural = |p: &ParamAssign| {
+                fmu.md
+                    .variable(&p.name)
+                    .is_some_and(|v| v.causality == Causality::StructuralParameter)
+            };
+            // FMI 3 structural parameters are set in Configuration Mode, before the others
+            if c.params.iter().any(is_structural) {
+                u.inst.enter_configuration_mode()?;
+                for p in c.params.iter().filter(|p| is_structural(p)) {
+                    set_one(&mut u, p)?;
+                }
+                u.inst.exit_configuration_mode()?;
+            }
+            for p in c.params.iter().filter(|p| !is_structural(p)) {
+                set_one(&mut u, p)?;
             }
             units.push(Box::new(u));
         }
@@ -1092,7 +1128,7 @@ impl Scene {
                         if !seen.insert(base.clone()) {
                             continue;
                         }
-                        if let Some((refs, len, _)) = fmu.resolve(&base) {
+                        if let Some((refs, len, _)) = fmu.resolve_with(&base, &structural[ci]) {
                             add_signal(
                                 ci,
                                 &base,
@@ -1114,11 +1150,12 @@ impl Scene {
                         Error::Usage(format!("record: unknown component '{comp}'"))
                     })?;
                     let fmu = &loaded[comp_fmu[ci]];
-                    let (refs, len, v) = fmu.resolve(var).ok_or_else(|| {
-                        Error::Usage(format!(
-                            "record: component '{comp}' has no variable '{var}'"
-                        ))
-                    })?;
+                    let (refs, len, v) =
+                        fmu.resolve_with(var, &structural[ci]).ok_or_else(|| {
+                            Error::Usage(format!(
+                                "record: component '{comp}' has no variable '{var}'"
+                            ))
+                        })?;
                     if v.ty != VarType::Real {
                         return Err(Error::Usage(format!(
                             "record: '{n}' is not a Real variable"
@@ -1269,6 +1306,8 @@ pub struct Plan {
     pub connections: Vec<PlanConnection>,
     /// Gauss-Seidel order, if declared.
     pub gs_order: Option<Vec<usize>>,
+    /// Structural parameters each component sets (value reference → value).
+    pub structural: Vec<HashMap<u32, usize>>,
 }
 
 #[cfg(test)]
