@@ -10,13 +10,17 @@ use master::fixture::{self, SceneOpts};
 use master::md::FmiVersion;
 use master::ssp::{Overrides, Scene};
 
-/// `cargo test` builds the cdylib next to the test binary (target/<profile>/deps).
-fn cdylib() -> PathBuf {
+/// `cargo test` builds the cdylibs next to the test binary (target/<profile>/deps).
+fn cdylib_named(lib: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
     let deps = exe.parent().expect("deps folder");
-    let so = deps.join("libtf_mass.so");
+    let so = deps.join(format!("lib{lib}.so"));
     assert!(so.is_file(), "{} not built", so.display());
     so
+}
+
+fn cdylib() -> PathBuf {
+    cdylib_named("tf_mass")
 }
 
 fn document(so: &Path, version: c_int) -> String {
@@ -142,4 +146,45 @@ fn fmi_export_discard_is_retried_and_error_ends_the_run() {
             "{e}"
         );
     }
+}
+
+#[test]
+fn fmi3_structural_parameter_sizes_a_recorded_array() {
+    // the project's quarter-car FMU: n_road_ahead (structural) sizes the road_ahead output
+    let so = cdylib_named("fmu_quartercar");
+    let d = TempDir::new("qc").unwrap();
+    fixture::write_zip(
+        &d.path().join("qc.fmu"),
+        &[
+            ("modelDescription.xml".into(), document(&so, 3).into_bytes()),
+            (
+                "binaries/x86_64-linux/fmu_quartercar.so".into(),
+                std::fs::read(&so).unwrap(),
+            ),
+        ],
+    )
+    .unwrap();
+    let ssd = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="qc"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+  <ssd:System name="root"><ssd:Elements>
+    <ssd:Component name="car" type="application/x-fmu-sharedlibrary" source="qc.fmu">
+      <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+        <ssv:Parameter name="n_road_ahead"><ssv:Integer value="101"/></ssv:Parameter>
+      </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+    </ssd:Component>
+  </ssd:Elements></ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.05"/>
+  <ssd:Annotations><ssc:Annotation type="org.tirepave.master"><Settings step="1e-3" record="car.z1 car.road_ahead"/></ssc:Annotation></ssd:Annotations>
+</ssd:SystemStructureDescription>"#;
+    std::fs::write(d.path().join("SystemStructure.ssd"), ssd).unwrap();
+    let (o, st, n) = run(d.path()).unwrap();
+    assert_eq!(st.steps, 50);
+    let i = n.iter().position(|x| x == "car.road_ahead").unwrap();
+    assert!(
+        o.v.iter()
+            .all(|v| v[i].len() == 101 && v[i].iter().all(|x| x.is_finite()))
+    );
 }
