@@ -4,7 +4,13 @@ use tire_fem::Params;
 use tire_fem::model::Model;
 
 fn main() {
-    let p = Params::default();
+    // in-plane ring modes: the lateral–radial sidewall coupling is switched off (with it
+    // the laterally uniform modes couple to lateral motion and the 2×2 Fourier
+    // projection is only a Rayleigh–Ritz estimate)
+    let p = Params {
+        found_lateral_coupling: 0.0,
+        ..Params::default()
+    };
     let fine = Model::new(&Params {
         n_circ: 800,
         n_lat: 3,

@@ -126,6 +126,14 @@ fn contact_stresses_follow_seed_000_figures_3_and_4() {
         assert!(edge > ribsum[ribs / 2][1]);
         assert!((ribsum[0][1] - ribsum[ribs - 1][1]).abs() < 0.1 * edge);
     }
+    // Fig. 4(c): in free rolling the shoulder ribs carry the largest lateral stress
+    let free = &out[0].1;
+    for r in 1..ribs - 1 {
+        assert!(
+            free[0][1] > free[r][1] && free[ribs - 1][1] > free[r][1],
+            "rib {r}"
+        );
+    }
     // Fig. 4(f): full braking makes the longitudinal stress large and one-signed (backward
     // on the tire) over the whole patch, unlike free rolling where it changes sign
     let (_, _, ff, fr) = out[0];
