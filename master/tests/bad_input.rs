@@ -156,6 +156,8 @@ fn fmu_error_mid_run_keeps_results_up_to_the_failure() {
             && e.contains("injected failure"),
         "{e}"
     );
+    // the FMI 2 variadic logger shim formatted "%s (t=%g)"
+    assert!(e.contains("fail_time reached (t=0.5)"), "{e}");
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     let ncol = lines[0].split(',').count();
