@@ -174,6 +174,8 @@ pub struct State {
     pub energy0: f64,
     /// Hub acceleration (x, z) over the last sub-step [m/s²].
     pub hub_accel: [f64; 2],
+    /// Drive torque of the last sub-step [N·m].
+    pub drive_torque: f64,
     /// `true` once [`Tire::initialize`] has set up the static equilibrium.
     pub initialized: bool,
 }
@@ -411,6 +413,7 @@ impl Tire {
             last_damper_power: 0.0,
             energy0: 0.0,
             hub_accel: [0.0; 2],
+            drive_torque: 0.0,
             initialized: false,
         };
         let out = Outputs {
@@ -704,6 +707,7 @@ impl Tire {
         s.road_height = inp.road_height;
         s.drive_mode = inp.drive_mode;
         s.hub_accel = [0.0; 2];
+        s.drive_torque = inp.drive_torque;
         s.initialized = false;
         let top = inp.road_height
             + if self.has_field {
@@ -1221,6 +1225,7 @@ impl Tire {
         st.road_height = end.q;
         st.drive_mode = end.mode;
         st.hub_accel = [end.accel_x, end.hub_az];
+        st.drive_torque = end.torque;
         self.counters.substeps += 1;
         if self.state.energy0 > 0.0 {
             let p_in = self.input_power_with(end.torque, end.accel_x, end.hub_az);
@@ -1278,8 +1283,9 @@ impl Tire {
     }
 
     fn input_power(&mut self) -> f64 {
-        let torque = 0.0;
-        self.input_power_with(torque, 0.0, 0.0)
+        let st = &self.state;
+        let (torque, ax, az) = (st.drive_torque, st.hub_accel[0], st.hub_accel[1]);
+        self.input_power_with(torque, ax, az)
     }
 
     /// Power delivered to the tire by the hub (kinematic translation) and the rim
