@@ -573,6 +573,18 @@ impl Instance {
             .unwrap_or_default()
     }
 
+    /// FMI 2 calls take one value per reference: a shorter buffer would be overrun.
+    fn check_len2(&self, refs: usize, values: usize) -> Result<()> {
+        if refs == values {
+            Ok(())
+        } else {
+            Err(Error::Usage(format!(
+                "instance '{}': FMI 2 needs one value per reference ({refs} references, {values} values)",
+                self.log.name
+            )))
+        }
+    }
+
     fn check(&self, function: &'static str, s: Status) -> Result<()> {
         match s {
             OK | WARNING => Ok(()),
@@ -731,11 +743,7 @@ impl Instance {
                 self.check("fmi3GetFloat64", s)
             }
             Fns::V2 { get_real, .. } => {
-                assert_eq!(
-                    vrs.len(),
-                    out.len(),
-                    "FMI 2 get_real: one value per reference"
-                );
+                self.check_len2(vrs.len(), out.len())?;
                 // SAFETY: as above, lengths equal.
                 let s = unsafe { get_real(self.ptr, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
                 self.check("fmi2GetReal", s)
@@ -754,11 +762,7 @@ impl Instance {
                 self.check("fmi3SetFloat64", s)
             }
             Fns::V2 { set_real, .. } => {
-                assert_eq!(
-                    vrs.len(),
-                    vals.len(),
-                    "FMI 2 set_real: one value per reference"
-                );
+                self.check_len2(vrs.len(), vals.len())?;
                 // SAFETY: as above.
                 let s = unsafe { set_real(self.ptr, vrs.as_ptr(), vrs.len(), vals.as_ptr()) };
                 self.check("fmi2SetReal", s)
@@ -795,6 +799,9 @@ impl Instance {
 
     /// Gets Int32/Integer values.
     pub fn get_int(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
+        if self.api.version() == FmiVersion::V2 {
+            self.check_len2(vrs.len(), out.len())?;
+        }
         let s = match self.api.fns {
             // SAFETY: slices give valid pointers and lengths.
             Fns::V3 { get_i32, .. } => unsafe {
@@ -816,6 +823,9 @@ impl Instance {
 
     /// Sets Int32/Integer values.
     pub fn set_int(&mut self, vrs: &[u32], vals: &[i32]) -> Result<()> {
+        if self.api.version() == FmiVersion::V2 {
+            self.check_len2(vrs.len(), vals.len())?;
+        }
         let s = match self.api.fns {
             // SAFETY: slices give valid pointers and lengths.
             Fns::V3 { set_i32, .. } => unsafe {
@@ -869,6 +879,9 @@ impl Instance {
 
     /// Gets Boolean values.
     pub fn get_bool(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
+        if self.api.version() == FmiVersion::V2 {
+            self.check_len2(vrs.len(), out.len())?;
+        }
         let s = match self.api.fns {
             Fns::V3 { get_bool, .. } => {
                 // SAFETY: slices give valid pointers and lengths.
@@ -904,6 +917,9 @@ impl Instance {
 
     /// Sets Boolean values.
     pub fn set_bool(&mut self, vrs: &[u32], vals: &[bool]) -> Result<()> {
+        if self.api.version() == FmiVersion::V2 {
+            self.check_len2(vrs.len(), vals.len())?;
+        }
         let s = match self.api.fns {
             Fns::V3 { set_bool, .. } => {
                 self.scratch_bool.clear();

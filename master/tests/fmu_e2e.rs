@@ -101,6 +101,11 @@ fn fmi3_and_fmi2_load_and_describe() {
         let mut xb = [0.0];
         b.get_real(&[8], &mut xb).unwrap();
         assert_eq!(xb[0], 2.0, "instances are independent");
+        if v == FmiVersion::V2 {
+            // a buffer shorter than the references is refused, not overrun
+            let e = b.get_real(&[8, 9], &mut [0.0]).unwrap_err().to_string();
+            assert!(e.contains("one value per reference"), "{e}");
+        }
     }
 }
 
