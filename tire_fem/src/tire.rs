@@ -1710,20 +1710,17 @@ fn eval_contact(
                 let fr = [c * fk[0] - s * fk[2], fk[1], s * fk[0] + c * fk[2]];
                 // virtual work of the rotation term: −h (F·t) δψ
                 let ft = -tp.depth * (fr[0] * et[0] + fr[2] * et[2]);
-                let mut qtheta = 0.0;
                 for q in 0..8 {
-                    let a = tp.nodes[q] as usize;
-                    let nd = 3 * a;
+                    let nd = 3 * tp.nodes[q] as usize;
                     let wq = tp.weights[q];
                     let dq = tp.dweights[q] * ft;
                     f[nd] += wq * fr[0] - dq * et[2];
                     f[nd + 1] += wq * fr[1];
                     f[nd + 2] += wq * fr[2] + dq * et[0];
-                    let xr = model.xref[a];
-                    let r = [xr[0] + u[nd], xr[2] + u[nd + 2]];
-                    qtheta += wq * (r[1] * fr[0] - r[0] * fr[2]);
                 }
-                f[rim] += qtheta;
+                // rim row: ∂P₀/∂θ = Q (e_y × t₀) with t₀ the undeformed tip (rim frame),
+                // so Q_θ = (e_y × t₀)·QᵀF — the lever reaches the tread surface
+                f[rim] += t0[2] * fr[0] - t0[0] * fr[2];
                 if let Some(kt) = tangent.as_deref_mut() {
                     // stick tangent A(c_s I + (c_n − c_s) n nᵀ) in the rim frame
                     let nr = tp.normal;

@@ -239,3 +239,23 @@ fn small_slip_stiffness_and_adhesion_zone_match_brush_theory() {
     // sliding part: force below saturation μFz
     assert!(fx[3].1.abs() < mu * fx[3].4);
 }
+
+#[test]
+fn drive_torque_is_balanced_by_traction_about_the_axle() {
+    let (mut tire, inp) = rolling_tire(Params::default(), 10.0, DriveMode::Torque, 0.0);
+    let torque = 300.0;
+    let drive = Inputs {
+        drive_torque: torque,
+        ..inp
+    };
+    let (hub, _) = run_avg(&mut tire, &drive, 1e-4, 0.12, 0.06);
+    let o = tire.outputs();
+    // moment balance about the axle: T = F_x h_axle + M_rr (h_axle = hub height above road)
+    let fx_expected = (torque - o.rolling_resistance_moment) / inp.hub_z;
+    println!(
+        "drive torque {torque} N·m: Fx {:.1} N (balance {:.1} N), slip {:.4}, omega {:.3}",
+        hub[0], fx_expected, o.slip, o.omega
+    );
+    assert!(o.slip > 0.0);
+    assert!((hub[0] - fx_expected).abs() < 0.03 * fx_expected);
+}

@@ -89,8 +89,8 @@ fn energy_drift_over_one_revolution_at_30_mps_without_damping() {
 
 #[test]
 fn fast_mode_single_solve_energy_drift() {
-    // semi-explicit contact: looser, documented bound
-    energy_drift(1, 2e-3);
+    // semi-explicit contact (one solve per sub-step): same bound
+    energy_drift(1, 1e-3);
 }
 
 #[test]
