@@ -95,7 +95,9 @@ pub struct Outputs {
     pub hub_fy: f64,
     /// Vertical force of the tire on the hub [N] (`hub_fz`; > 0 carries the car).
     pub hub_fz: f64,
-    /// Torque of the tire (sidewall/air path) on the rim about +y [N·m] (`hub_my`).
+    /// Torque of the tire on the rim about +y [N·m] (`hub_my`): moment of the tread
+    /// forces about the axle minus the belt's angular-momentum rate (the brake/drive
+    /// reaction; −T_drive in steady torque-mode rolling).
     pub hub_my: f64,
     /// Rolling-resistance moment Σ (x_k − x_w) N_k [N·m] (`rolling_resistance_moment`;
     /// > 0 when the pressure centre is ahead of the wheel centre).
@@ -218,6 +220,8 @@ struct ContactPoint {
     e_new: f64,
     e_diss: f64,
     sliding: bool,
+    /// Generalised force of this point on the rim rotation (axle moment) [N·m].
+    q_theta: f64,
 }
 
 /// A tread point in contact (for diagnostics and tests).
@@ -1288,6 +1292,32 @@ impl Tire {
         self.input_power_with(torque, ax, az)
     }
 
+    /// Rate of change of the belt's angular momentum about the axle (+y) [N·m],
+    /// d/dt Σ m (r × v)_y = Σ m (r × a)_y with the ground-frame node accelerations
+    /// relative to the hub (hub acceleration included).
+    fn belt_angular_momentum_rate(&self) -> f64 {
+        let rim = self.model.rim_dof;
+        let st = &self.state;
+        let theta = st.u[rim];
+        let omega = st.v[rim];
+        let omega_dot = st.a[rim];
+        let ah = rot_t(theta, [st.hub_accel[0], 0.0, st.hub_accel[1]]);
+        let mut dl = 0.0;
+        for (a, x) in self.model.xref.iter().enumerate() {
+            let m = self.model.mass[a];
+            let u = &st.u[3 * a..3 * a + 3];
+            let ud = &st.v[3 * a..3 * a + 3];
+            let ua = &st.a[3 * a..3 * a + 3];
+            let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
+            let acc = [
+                ua[0] + 2.0 * omega * ud[2] - omega * omega * r[0] + omega_dot * r[2] + ah[0],
+                ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0] + ah[2],
+            ];
+            dl += m * (r[2] * acc[0] - r[0] * acc[1]);
+        }
+        dl
+    }
+
     /// Power delivered to the tire by the hub (kinematic translation) and the rim
     /// (drive torque, or the torque needed to impose ω in slip mode).
     fn input_power_with(&mut self, torque: f64, accel_x: f64, hub_az: f64) -> f64 {
@@ -1436,7 +1466,13 @@ impl Tire {
         out.hub_fx = fg[0];
         out.hub_fy = fg[1];
         out.hub_fz = fg[2];
-        out.hub_my = my;
+        let _ = my; // sidewall-path torque with reference levers (diagnostic only)
+        // torque of the tire on the rim from the belt's angular-momentum balance:
+        // T = Σ Q_θ(contact) − dL_belt/dt (exact for the discrete model)
+        let q_contact: f64 = self.points.iter().map(|p| p.q_theta).sum();
+        let dl = self.belt_angular_momentum_rate();
+        let out = &mut self.out;
+        out.hub_my = q_contact - dl;
         out.x_w = st.x_w;
         out.omega = omega;
         let rw = self.params.effective_rolling_radius();
@@ -1697,6 +1733,8 @@ fn eval_contact(
                 } else {
                     zr
                 };
+                // generalised forces: node a gets W_a Qᵀ F; rim row (e_y × t₀)·QᵀF
+                let fr = [c * fk[0] - s * fk[2], fk[1], s * fk[0] + c * fk[2]];
                 points.push(ContactPoint {
                     k: k as u32,
                     tip,
@@ -1705,9 +1743,8 @@ fn eval_contact(
                     e_new,
                     e_diss: (e_trial - e_new).max(0.0),
                     sliding: fh > fmax,
+                    q_theta: t0[2] * fr[0] - t0[0] * fr[2],
                 });
-                // generalised forces: node a gets W_a Qᵀ F; rim row Σ W_a (e_y × r_a)·QᵀF
-                let fr = [c * fk[0] - s * fk[2], fk[1], s * fk[0] + c * fk[2]];
                 // virtual work of the rotation term: −h (F·t) δψ
                 let ft = -tp.depth * (fr[0] * et[0] + fr[2] * et[2]);
                 for q in 0..8 {

@@ -202,11 +202,11 @@ fn braking_torque_through_sidewalls_balances_the_field_moment() {
     }
     let fx = tire.outputs().hub_fx;
     println!(
-        "braking k = -3 %: field M_y about wheel centre {my_grid:.1} N·m, sidewall torque on rim {my_hub:.1} N·m, Fx {fx:.0} N"
+        "braking k = -3 %: field M_y about wheel centre {my_grid:.1} N·m, torque on rim {my_hub:.1} N·m, Fx {fx:.0} N"
     );
     // steady braking: the torque the tire passes to the rim equals the moment of the
-    // road forces on the tire (= −moment of the field on the pavement), up to the belt's
-    // angular-momentum change and the reference-lever (linear kinematics) error
+    // road forces on the tire (= −moment of the field on the pavement) up to the belt's
+    // angular-momentum change (in hub_my) and the bristle-deflection lever tip vs P₀
     assert!(my_grid.abs() > 100.0);
     assert!(
         (my_hub + my_grid).abs() < 0.03 * my_grid.abs(),
