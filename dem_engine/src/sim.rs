@@ -185,6 +185,7 @@ struct ForceBuf {
     wall: Vec<V3>,
     contacts: usize,
     list: Vec<(u32, u32)>,
+    open: Vec<u32>,
     geo: Vec<(PairGeom, f64, f64)>,
     pf: Vec<PairForce>,
 }
@@ -1342,6 +1343,7 @@ fn process_chunk<M: ContactModel>(
         t,
         wall,
         list,
+        open,
         geo,
         pf: pf_buf,
         ..
@@ -1359,29 +1361,40 @@ fn process_chunk<M: ContactModel>(
             list.resize(blk, (0, 0));
         }
         let mut m = 0usize;
+        let mut mo = 0usize;
         {
+            if open.len() < list.len() {
+                open.resize(list.len(), 0);
+            }
             let list = &mut list[..];
+            let open = &mut open[..];
+            let (pos, rad) = (&p.pos[..], &p.radius[..]);
             for i in r0..r1 {
                 let (k0, k1) = (ctx.row_start[i] as usize, ctx.row_start[i + 1] as usize);
-                let xi = p.pos[i];
-                let ri = p.radius[i];
-                for k in k0..k1 {
-                    let j = ctx.partner[k] as usize;
-                    let mut d = p.pos[j] - xi;
+                let xi = pos[i];
+                let ri = rad[i];
+                for (k, &j) in (k0..k1).zip(&ctx.partner[k0..k1]) {
+                    let j = j as usize;
+                    let mut d = pos[j] - xi;
                     if let Some(dm) = ctx.domain {
                         dm.min_image(&mut d);
                     }
-                    let rs = ri + p.radius[j];
+                    let rs = ri + rad[j];
                     let closed = d.norm_squared() < rs * rs;
-                    list[m] = (i as u32, (k - base) as u32);
+                    let kl = (k - base) as u32;
+                    // branch-free compaction of closed and of open pairs
+                    list[m] = (i as u32, kl);
+                    open[mo] = kl;
                     m += closed as usize;
-                    if !closed {
-                        let h = &mut hist[k - base];
-                        if *h != M::History::default() {
-                            *h = M::History::default();
-                        }
-                    }
+                    mo += (!closed) as usize;
                 }
+            }
+        }
+        // reset the history of pairs that are open (rarely non-default: predictable branch)
+        for &kl in &open[..mo] {
+            let h = &mut hist[kl as usize];
+            if *h != M::History::default() {
+                *h = M::History::default();
             }
         }
         // loop fission: geometry, contact law and scatter in three short loops, so that the
