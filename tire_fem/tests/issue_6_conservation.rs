@@ -39,7 +39,7 @@ fn static_balance(p: Params) {
         o.hub_fx, o.hub_fy, o.hub_fz, f[0], f[1], f[2]
     );
     println!(
-        "grid M about wheel centre = {m:?}; tread-point M = {:?}; hub torque (sidewall path) = {:.4}",
+        "grid M about wheel centre = {m:?}; tread-point M = {:?}; hub torque = {:.4}",
         o.contact_moment, o.hub_my
     );
     // force: the hub reaction (sidewall + air path) balances the field to round-off
