@@ -897,6 +897,11 @@ impl Tire {
             }
             Err(e) => {
                 self.state.clone_from(&self.backup);
+                // outputs describe the restored state again (best effort: the previous
+                // step's outputs were valid, so this only fails if they were not)
+                if self.refresh_contact().is_ok() {
+                    let _ = self.compute_outputs();
+                }
                 Err(e)
             }
         }

@@ -107,6 +107,7 @@ fn nan_hub_motion_is_rejected_and_state_kept() {
     }
     assert_eq!(tire.state(), &before);
     assert!(tire.outputs().hub_fz.is_finite());
+    assert!((tire.outputs().hub_fz - 5000.0).abs() < 200.0);
 }
 
 #[test]
