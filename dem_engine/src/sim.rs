@@ -217,6 +217,8 @@ pub struct Simulation<M: ContactModel> {
     scratch: BuildScratch<M::History>,
     bufs: Vec<ForceBuf>,
     pool: Option<rayon::ThreadPool>,
+    /// (any external force, any external torque), refreshed at every `run`/`advance`/`step`
+    ext_any: (bool, bool),
     /// stage timers
     pub counters: Counters,
 }
@@ -278,6 +280,7 @@ impl<M: ContactModel> Simulation<M> {
             scratch: BuildScratch::default(),
             bufs: Vec::new(),
             pool,
+            ext_any: (true, true),
             counters: Counters::default(),
         };
         s.update_dt()?;
@@ -611,6 +614,11 @@ impl<M: ContactModel> Simulation<M> {
         if n == 0 {
             return Ok(());
         }
+        let p = &self.state.particles;
+        self.ext_any = (
+            p.ext_force.iter().any(|f| *f != V3::zeros()),
+            p.ext_torque.iter().any(|t| *t != V3::zeros()),
+        );
         if !self.state.forces_valid {
             self.ensure_list()?;
             self.compute_forces(dt);
@@ -877,6 +885,8 @@ impl<M: ContactModel> Simulation<M> {
                 walls: &st.walls,
                 domain: self.params.domain.as_ref().filter(|d| d.any_periodic()),
                 gravity: self.params.gravity,
+                ext_force: self.ext_any.0,
+                ext_torque: self.ext_any.1,
             };
             let chunks = &nl.chunks;
             match &self.pool {
@@ -1134,6 +1144,8 @@ struct Ctx<'a, M: ContactModel> {
     walls: &'a [Wall],
     domain: Option<&'a Domain>,
     gravity: V3,
+    ext_force: bool,
+    ext_torque: bool,
 }
 
 fn run_chunks<M: ContactModel>(
@@ -1313,15 +1325,19 @@ fn process_chunk<M: ContactModel>(
     if first {
         // the first chunk's buffer starts from the external forces and gravity
         let g = ctx.gravity;
-        for (((bf, bt), (ef, et)), (m, b)) in buf
-            .f
-            .iter_mut()
-            .zip(buf.t.iter_mut())
-            .zip(p.ext_force.iter().zip(p.ext_torque.iter()))
-            .zip(p.mass.iter().zip(p.body.iter()))
-        {
-            *bf = if *b == NO_BODY { *ef + g * *m } else { *ef };
-            *bt = *et;
+        if ctx.ext_force {
+            for (((bf, ef), m), b) in buf.f.iter_mut().zip(&p.ext_force).zip(&p.mass).zip(&p.body) {
+                *bf = if *b == NO_BODY { *ef + g * *m } else { *ef };
+            }
+        } else {
+            for ((bf, m), b) in buf.f.iter_mut().zip(&p.mass).zip(&p.body) {
+                *bf = if *b == NO_BODY { g * *m } else { V3::zeros() };
+            }
+        }
+        if ctx.ext_torque {
+            buf.t.copy_from_slice(&p.ext_torque);
+        } else {
+            buf.t.iter_mut().for_each(|v| *v = V3::zeros());
         }
     } else {
         buf.f.iter_mut().for_each(|v| *v = V3::zeros());
