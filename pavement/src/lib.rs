@@ -2,9 +2,13 @@
 //!
 //! - [`mapping`]: tire-grid node forces onto surface particles, conserving total force
 //!   and moment r × F to round-off and dropping nothing in gaps; particle
-//!   displacements back to the nodes by the transposed (consistent) interpolation.
+//!   displacements back to the nodes by the transposed (consistent) interpolation;
+//! - [`specimen`]: seeded specimen generators with an on-disk cache;
+//! - [`model`]: the specimen in its mould with Burgers contacts, loaded by the grid.
 #![forbid(unsafe_code)]
 
 pub mod mapping;
+pub mod model;
+pub mod specimen;
 
 pub use mapping::{SurfaceMap, surface_particles};

@@ -1,20 +1,24 @@
 //! Mapping between the tire-frame contact grid and the pavement's surface particles.
 //!
 //! Forces (grid → particles, conservative): a node force F acting at the node point
-//! r_n is shared among the surface particles near the node with weights w_i ≥ 0,
-//! Σ w_i = 1. Particle i receives the force w_i F at its centre c_i **and the couple
-//! (r_n − c_i) × w_i F**, so that for every node
+//! r_n is shared among the surface particles near the node with weights w_i,
+//! Σ w_i = 1. The weights are moving-least-squares shape functions with a linear
+//! basis in the horizontal plane (kernel (1 − d²/h²)²), so they also reproduce the
+//! node's horizontal position: Σ w_i (x_i, y_i) = (x_n, y_n). Particle i receives the
+//! force w_i F at its centre c_i and the couple (0, 0, z_n − z_i) × w_i F — the lever of
+//! a force acting on the surface above the centre — so that for every node
 //!
 //! ```text
-//! Σ_i w_i F = F                                   (total force)
-//! Σ_i [c_i × w_i F + (r_n − c_i) × w_i F] = r_n × F  (total moment about any point)
+//! Σ_i w_i F = F                                      (total force)
+//! Σ_i [c_i × w_i F + (0, 0, z_n − z_i) × w_i F] = r_n × F   (total moment)
 //! ```
 //!
-//! exactly, to round-off. (Seed 000's Algorithm 3 spreads the moments in a way that
-//! is not r × F; this is the rigid-body-correct transfer of a force acting at r_n.)
-//! A node always finds a particle: when no surface particle lies within the kernel
-//! radius (a gap between aggregates), the nearest surface particle takes the whole
-//! force, so no force is dropped.
+//! exactly, to round-off, and a vertical load spins no particle. (Seed 000's
+//! Algorithm 3 spreads the moments in a way that is not r × F.) Where fewer than three
+//! non-collinear particles are in reach, the weights fall back to the normalised
+//! kernel, and the full couple (r_n − c_i) × w_i F keeps the moment exact. A node
+//! always finds a particle: over a gap wider than the kernel the nearest surface
+//! particle takes the whole force, so no force is dropped.
 //!
 //! Displacements (particles → grid, consistent): u(r_n) = Σ_i w_i (u_i + θ_i × (r_n − c_i))
 //! with the same weights, i.e. the transpose of the force map: the work of the node
@@ -41,6 +45,8 @@ fn kernel(d: f64, h: f64) -> f64 {
 pub struct SurfaceMap {
     /// `start[n]..start[n + 1]` indexes node n's entries.
     start: Vec<u32>,
+    /// Node n's weights reproduce its horizontal position (MLS); else full couples.
+    linear: Vec<bool>,
     particle: Vec<u32>,
     weight: Vec<f64>,
     /// Node points r_n the map was built for.
@@ -73,12 +79,14 @@ impl SurfaceMap {
     ) {
         assert!(h > 0.0, "kernel radius must be positive");
         self.start.clear();
+        self.linear.clear();
         self.particle.clear();
         self.weight.clear();
         self.nodes.clear();
         self.nodes.extend_from_slice(nodes);
         if surface.is_empty() {
             self.start.resize(nodes.len() + 1, 0);
+            self.linear.resize(nodes.len(), false);
             return;
         }
         let bins = self.bin(centres, surface, h);
@@ -102,9 +110,13 @@ impl SurfaceMap {
                 }
             }
             if total > 0.0 {
-                for w in &mut self.weight[first..] {
-                    *w /= total;
+                let linear = self.linear_precision(first, r, centres);
+                if !linear {
+                    for w in &mut self.weight[first..] {
+                        *w /= total;
+                    }
                 }
+                self.linear.push(linear);
             } else {
                 // A gap (or a node off the specimen): the nearest surface particle
                 // takes the whole force.
@@ -119,9 +131,62 @@ impl SurfaceMap {
                     .unwrap_or(surface[0]);
                 self.particle.push(nearest);
                 self.weight.push(1.0);
+                self.linear.push(false);
             }
             self.start.push(self.particle.len() as u32);
         }
+    }
+
+    /// Turns the kernel weights of one node into MLS shape functions with a linear
+    /// basis [1, x − x_n, y − y_n]; false (weights untouched) if the moment matrix is
+    /// singular (fewer than three non-collinear particles).
+    fn linear_precision(
+        &mut self,
+        first: usize,
+        r: &Vector3<f64>,
+        centres: &[Vector3<f64>],
+    ) -> bool {
+        let mut a = nalgebra::Matrix3::<f64>::zeros();
+        let mut scale = 0.0f64;
+        for (&p, &w) in self.particle[first..].iter().zip(&self.weight[first..]) {
+            let c = centres[p as usize];
+            let b = nalgebra::Vector3::new(1.0, c.x - r.x, c.y - r.y);
+            a += b * b.transpose() * w;
+            scale = scale.max((c.x - r.x).abs()).max((c.y - r.y).abs());
+        }
+        // Conditioning in the scaled basis [1, dx/s, dy/s].
+        let s = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
+            1.0,
+            1.0 / scale.max(1e-300),
+            1.0 / scale.max(1e-300),
+        ));
+        let scaled = s * a * s;
+        let eig = scaled.symmetric_eigenvalues();
+        let (lo, hi) = (eig.min(), eig.max());
+        if lo.is_nan() || lo <= 1e-3 * hi {
+            return false;
+        }
+        let Some(inv) = scaled.try_inverse() else {
+            return false;
+        };
+        let row = (s * inv * s).row(0).into_owned();
+        let shape = |p: u32, w: f64| {
+            let c = centres[p as usize];
+            w * (row[0] + row[1] * (c.x - r.x) + row[2] * (c.y - r.y))
+        };
+        // Bounded weights only: a strongly negative weight would pull a particle up.
+        let total: f64 = self.weight[first..].iter().sum();
+        let bounded = self.particle[first..]
+            .iter()
+            .zip(&self.weight[first..])
+            .all(|(&p, &w)| shape(p, w).abs() <= 1.5 * w.max(1e-300) / total.max(1e-300) + 1.0);
+        if !bounded {
+            return false;
+        }
+        for i in first..self.particle.len() {
+            self.weight[i] = shape(self.particle[i], self.weight[i]);
+        }
+        true
     }
 
     fn bin(&mut self, centres: &[Vector3<f64>], surface: &[u32], h: f64) -> SurfaceBins {
@@ -183,16 +248,23 @@ impl SurfaceMap {
                 continue;
             }
             let r = self.nodes[n];
+            let linear = self.linear[n];
             for (p, w) in self.entries(n) {
                 let p = p as usize;
                 let fp = f * w;
                 force[p] += fp;
-                torque[p] += (r - centres[p]).cross(&fp);
+                let lever = if linear {
+                    Vector3::new(0.0, 0.0, r.z - centres[p].z)
+                } else {
+                    r - centres[p]
+                };
+                torque[p] += lever.cross(&fp);
             }
         }
     }
 
-    /// Consistent interpolation of particle displacements and rotations to the nodes.
+    /// Consistent interpolation of particle displacements and rotations to the nodes
+    /// (the transpose of [`SurfaceMap::apply_forces`], same levers).
     pub fn interpolate(
         &self,
         centres: &[Vector3<f64>],
@@ -203,9 +275,15 @@ impl SurfaceMap {
         for (n, o) in out.iter_mut().enumerate() {
             let r = self.nodes[n];
             *o = Vector3::zeros();
+            let linear = self.linear[n];
             for (p, w) in self.entries(n) {
                 let p = p as usize;
-                *o += (displacement[p] + rotation[p].cross(&(r - centres[p]))) * w;
+                let lever = if linear {
+                    Vector3::new(0.0, 0.0, r.z - centres[p].z)
+                } else {
+                    r - centres[p]
+                };
+                *o += (displacement[p] + rotation[p].cross(&lever)) * w;
             }
         }
     }
@@ -321,7 +399,7 @@ mod tests {
     fn random_fields_conserve_total_force_and_moment_to_round_off() {
         let mut rng = Lcg(7);
         for trial in 0..20 {
-            let (centres, radii) = random_surface(&mut rng, 800);
+            let (centres, radii) = random_surface(&mut rng, 5000);
             let surface = surface_particles(&centres, &radii, 0.01, 0.004);
             let nodes = grid(0.05 + 0.2 * rng.next(), 41, 21, 0.005);
             let forces: Vec<Vector3<f64>> = nodes
@@ -329,7 +407,7 @@ mod tests {
                 .map(|_| Vector3::new(rng.next() - 0.5, rng.next() - 0.5, -3.0 * rng.next()) * 10.0)
                 .collect();
             let mut map = SurfaceMap::default();
-            map.build(&nodes, &centres, &surface, 0.006);
+            map.build(&nodes, &centres, &surface, 0.012);
             let mut f = vec![Vector3::zeros(); centres.len()];
             let mut t = vec![Vector3::zeros(); centres.len()];
             map.apply_forces(&forces, &centres, &mut f, &mut t);
@@ -351,13 +429,58 @@ mod tests {
                 (m_grid - m_part).norm() <= 1e-13 * scale,
                 "trial {trial}: moment"
             );
-            // Every node gave its force to surface particles only.
-            for n in 0..map.nodes() {
+            // Every node gave its force to surface particles only, and (MLS) the
+            // weights reproduce the node's horizontal position.
+            let mut linear = 0;
+            for (n, node) in nodes.iter().enumerate() {
                 let s: f64 = map.entries(n).map(|(_, w)| w).sum();
                 assert!((s - 1.0).abs() < 1e-12);
                 assert!(map.entries(n).all(|(p, _)| surface.contains(&p)));
+                if map.linear[n] {
+                    linear += 1;
+                    let xy: Vector3<f64> =
+                        map.entries(n).map(|(p, w)| centres[p as usize] * w).sum();
+                    assert!((xy.x - node.x).abs() < 1e-12 && (xy.y - node.y).abs() < 1e-12);
+                }
             }
+            assert!(
+                linear * 2 > map.nodes(),
+                "{linear} of {} nodes have linear-precision weights",
+                map.nodes()
+            );
         }
+    }
+
+    #[test]
+    fn vertical_loads_spin_no_particle_where_weights_are_linear() {
+        let mut rng = Lcg(3);
+        let (centres, radii) = random_surface(&mut rng, 5000);
+        let surface = surface_particles(&centres, &radii, 0.01, 0.004);
+        let nodes = grid(0.15, 21, 21, 0.005);
+        let mut map = SurfaceMap::default();
+        map.build(&nodes, &centres, &surface, 0.012);
+        let forces = vec![Vector3::new(0.0, 0.0, -5.0); nodes.len()];
+        let mut f = vec![Vector3::zeros(); centres.len()];
+        let mut t = vec![Vector3::zeros(); centres.len()];
+        map.apply_forces(&forces, &centres, &mut f, &mut t);
+        // Nodes with linear weights give no couple; the others (few) do.
+        let linear = (0..map.nodes()).filter(|&n| map.linear[n]).count();
+        assert!(
+            linear * 10 > map.nodes() * 9,
+            "{linear} of {} nodes linear",
+            map.nodes()
+        );
+        // Against the kernel-only transfer (every node with full couples).
+        let spun: f64 = t.iter().map(|t| t.norm()).sum();
+        let mut kernel_only = map.clone();
+        kernel_only.linear.iter_mut().for_each(|l| *l = false);
+        let mut t_kernel = vec![Vector3::zeros(); centres.len()];
+        kernel_only.apply_forces(&forces, &centres, &mut f, &mut t_kernel);
+        let spun_kernel: f64 = t_kernel.iter().map(|t| t.norm()).sum();
+        assert!(
+            spun < 0.1 * spun_kernel,
+            "couples {spun} vs {spun_kernel} without linear precision"
+        );
     }
 
     #[test]
@@ -418,6 +541,6 @@ mod tests {
         let ut = vec![shift; centres.len()];
         let zero = vec![Vector3::zeros(); centres.len()];
         map.interpolate(&centres, &ut, &zero, &mut un);
-        assert!(un.iter().all(|v| (v - shift).norm() < 1e-18));
+        assert!(un.iter().all(|v| (v - shift).norm() < 1e-12 * shift.norm()));
     }
 }

@@ -1,0 +1,755 @@
+//! `fmu_pavement_dem`: the DEM asphalt layer of the `pavement` crate as an FMI 3.0 /
+//! 2.0 co-simulation FMU.
+//!
+//! Input: the tire's contact-force field on the grid (`Fx`, `Fy`, `Fz`, grid_ny ×
+//! grid_nx, x fastest, force on the pavement) at wheel position `x_w` (road frame);
+//! or, standalone, a load generated inside the FMU (`load_mode`: 1 = static square
+//! plate, 2 = moving rectangle). Outputs: the surface displacement at the grid nodes,
+//! the force on the bottom boundary (seed 000 Fig. 10), the tracked surface particle's
+//! displacement (Fig. 12), the load actually applied.
+//!
+//! Specimens are generated once per description and cached in
+//! `$TIREPAVE_SPECIMEN_CACHE` (default: the system temporary folder).
+
+use fmi_export::{FmuModel, Log, ModelError, ModelInfo, Values, Variable};
+use pavement::model::{Grid, Pavement, PavementParams};
+use pavement::specimen::{Kind, Specimen, SpecimenSpec};
+use serde::{Deserialize, Serialize};
+
+/// Value references.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Vr {
+    Time = 0,
+    SpecimenKind = 1,
+    Length = 2,
+    Width = 3,
+    Thickness = 4,
+    RMin = 5,
+    RMax = 6,
+    Density = 7,
+    Seed = 8,
+    Km = 10,
+    Cm = 11,
+    Kk = 12,
+    Ck = 13,
+    Nu = 14,
+    DtSafety = 15,
+    Threads = 16,
+    Gravity = 17,
+    LocalDamping = 18,
+    GridNx = 20,
+    GridNy = 21,
+    GridDx = 22,
+    GridDy = 23,
+    GridYOffset = 24,
+    SpecimenX0 = 25,
+    LoadMode = 30,
+    LoadPressure = 31,
+    LoadLength = 32,
+    LoadWidth = 33,
+    LoadSpeed = 34,
+    LoadX0 = 35,
+    Xw = 40,
+    Fx = 41,
+    Fy = 42,
+    Fz = 43,
+    SurfaceUx = 50,
+    SurfaceUy = 51,
+    SurfaceUz = 52,
+    BottomFx = 53,
+    BottomFy = 54,
+    BottomFz = 55,
+    TrackedUx = 56,
+    TrackedUy = 57,
+    TrackedUz = 58,
+    AppliedFx = 59,
+    AppliedFy = 60,
+    AppliedFz = 61,
+    Particles = 62,
+    Dt = 63,
+}
+
+impl From<Vr> for u32 {
+    fn from(v: Vr) -> u32 {
+        v as u32
+    }
+}
+
+const NX: u32 = Vr::GridNx as u32;
+const NY: u32 = Vr::GridNy as u32;
+
+const fn p(
+    vr: Vr,
+    name: &'static str,
+    start: f64,
+    unit: &'static str,
+    min: f64,
+    max: f64,
+    d: &'static str,
+) -> Variable {
+    Variable::parameter(vr as u32, name, start, d)
+        .unit(unit)
+        .range(min, max)
+}
+
+/// The variable table.
+pub const VARIABLES: &[Variable] = &[
+    Variable::time(Vr::Time as u32),
+    Variable::int_parameter(
+        Vr::SpecimenKind as u32,
+        "specimen",
+        1,
+        "0 = simple-cubic lattice (verification), 1 = seed 000 wearing layer",
+    )
+    .range(0.0, 1.0),
+    p(
+        Vr::Length,
+        "length",
+        0.3,
+        "m",
+        1e-3,
+        10.0,
+        "Specimen length along x (seed 000: 0.3 m)",
+    ),
+    p(
+        Vr::Width,
+        "width",
+        0.3,
+        "m",
+        1e-3,
+        10.0,
+        "Specimen width along y (seed 000: 0.3 m)",
+    ),
+    p(
+        Vr::Thickness,
+        "thickness",
+        0.04,
+        "m",
+        1e-3,
+        10.0,
+        "Layer thickness (seed 000: 0.04 m)",
+    ),
+    p(
+        Vr::RMin,
+        "r_min",
+        0.003,
+        "m",
+        1e-5,
+        0.5,
+        "Smallest particle radius",
+    ),
+    p(
+        Vr::RMax,
+        "r_max",
+        0.005,
+        "m",
+        1e-5,
+        0.5,
+        "Largest particle radius (lattice: the radius)",
+    ),
+    p(
+        Vr::Density,
+        "density",
+        2400.0,
+        "kg/m3",
+        1.0,
+        2e4,
+        "Particle density",
+    ),
+    Variable::int_parameter(Vr::Seed as u32, "seed", 1, "Seed of the specimen generator")
+        .range(0.0, 2147483647.0),
+    p(
+        Vr::Km,
+        "Km",
+        9.48e7,
+        "Pa",
+        1.0,
+        1e12,
+        "Burgers Maxwell stiffness (seed 000 Table 1), continuum",
+    ),
+    p(
+        Vr::Cm,
+        "Cm",
+        1.02e7,
+        "Pa.s",
+        1e-3,
+        1e15,
+        "Burgers Maxwell viscosity, continuum",
+    ),
+    p(
+        Vr::Kk,
+        "Kk",
+        1.70e8,
+        "Pa",
+        1.0,
+        1e12,
+        "Burgers Kelvin stiffness, continuum",
+    ),
+    p(
+        Vr::Ck,
+        "Ck",
+        1.79e6,
+        "Pa.s",
+        1e-3,
+        1e15,
+        "Burgers Kelvin viscosity, continuum",
+    ),
+    p(
+        Vr::Nu,
+        "nu",
+        0.35,
+        "1",
+        0.0,
+        0.499,
+        "Poisson ratio for the shear constants",
+    ),
+    p(
+        Vr::DtSafety,
+        "dt_safety",
+        0.15,
+        "1",
+        1e-3,
+        0.5,
+        "Fraction of the critical time step",
+    ),
+    Variable::int_parameter(
+        Vr::Threads as u32,
+        "threads",
+        1,
+        "DEM worker threads (results deterministic per count)",
+    )
+    .range(1.0, 256.0),
+    Variable::bool_parameter(Vr::Gravity as u32, "gravity", true, "Include gravity"),
+    p(
+        Vr::LocalDamping,
+        "local_damping",
+        0.0,
+        "1",
+        0.0,
+        0.99,
+        "PFC local damping (0.7 quasi-static, 0 dynamic)",
+    ),
+    Variable::structural(
+        NX,
+        "grid_nx",
+        81,
+        "Contact-grid nodes along x (as the tire's)",
+    ),
+    Variable::structural(
+        NY,
+        "grid_ny",
+        41,
+        "Contact-grid nodes along y (as the tire's)",
+    ),
+    p(
+        Vr::GridDx,
+        "grid_dx",
+        0.005,
+        "m",
+        1e-5,
+        1.0,
+        "Contact-grid spacing along x",
+    ),
+    p(
+        Vr::GridDy,
+        "grid_dy",
+        0.005,
+        "m",
+        1e-5,
+        1.0,
+        "Contact-grid spacing along y",
+    ),
+    p(
+        Vr::GridYOffset,
+        "grid_y_offset",
+        0.0,
+        "m",
+        -10.0,
+        10.0,
+        "Lateral offset of the wheel path from the specimen centre line",
+    ),
+    p(
+        Vr::SpecimenX0,
+        "specimen_x0",
+        0.0,
+        "m",
+        -1e7,
+        1e7,
+        "Road position of the specimen's x = 0 edge",
+    ),
+    Variable::int_parameter(
+        Vr::LoadMode as u32,
+        "load_mode",
+        0,
+        "0 = field input from the tire, 1 = static square plate, 2 = moving rectangle",
+    )
+    .range(0.0, 2.0),
+    p(
+        Vr::LoadPressure,
+        "load_pressure",
+        0.7e6,
+        "Pa",
+        0.0,
+        1e9,
+        "Standalone load pressure (seed 002: 0.7 MPa)",
+    ),
+    p(
+        Vr::LoadLength,
+        "load_length",
+        0.19,
+        "m",
+        1e-4,
+        10.0,
+        "Standalone load extent along x (seed 002 plate: 0.19 m)",
+    ),
+    p(
+        Vr::LoadWidth,
+        "load_width",
+        0.19,
+        "m",
+        1e-4,
+        10.0,
+        "Standalone load extent along y",
+    ),
+    p(
+        Vr::LoadSpeed,
+        "load_speed",
+        0.0,
+        "m/s",
+        0.0,
+        100.0,
+        "Speed of the moving rectangle (load_mode 2)",
+    ),
+    p(
+        Vr::LoadX0,
+        "load_x0",
+        0.15,
+        "m",
+        -10.0,
+        10.0,
+        "Specimen x of the load centre at t = 0",
+    ),
+    Variable::input(
+        Vr::Xw as u32,
+        "x_w",
+        0.0,
+        "Wheel (grid centre) position along the road",
+    )
+    .unit("m")
+    .range(-1e7, 1e7),
+    Variable::input(
+        Vr::Fx as u32,
+        "Fx",
+        0.0,
+        "Contact force on the pavement per grid node, x",
+    )
+    .unit("N")
+    .range(-1e7, 1e7)
+    .array_grid(NY, NX),
+    Variable::input(
+        Vr::Fy as u32,
+        "Fy",
+        0.0,
+        "Contact force on the pavement per grid node, y",
+    )
+    .unit("N")
+    .range(-1e7, 1e7)
+    .array_grid(NY, NX),
+    Variable::input(
+        Vr::Fz as u32,
+        "Fz",
+        0.0,
+        "Contact force on the pavement per grid node, z",
+    )
+    .unit("N")
+    .range(-1e7, 1e7)
+    .array_grid(NY, NX),
+    Variable::output(
+        Vr::SurfaceUx as u32,
+        "surface_ux",
+        "Surface displacement at the grid nodes, x",
+    )
+    .unit("m")
+    .array_grid(NY, NX),
+    Variable::output(
+        Vr::SurfaceUy as u32,
+        "surface_uy",
+        "Surface displacement at the grid nodes, y",
+    )
+    .unit("m")
+    .array_grid(NY, NX),
+    Variable::output(
+        Vr::SurfaceUz as u32,
+        "surface_uz",
+        "Surface displacement at the grid nodes, z (to the tire's surface_uz)",
+    )
+    .unit("m")
+    .array_grid(NY, NX),
+    Variable::output(
+        Vr::BottomFx as u32,
+        "bottom_fx",
+        "Force of the particles on the bottom boundary, x",
+    )
+    .unit("N"),
+    Variable::output(
+        Vr::BottomFy as u32,
+        "bottom_fy",
+        "Force of the particles on the bottom boundary, y",
+    )
+    .unit("N"),
+    Variable::output(
+        Vr::BottomFz as u32,
+        "bottom_fz",
+        "Force of the particles on the bottom boundary, z",
+    )
+    .unit("N"),
+    Variable::output(
+        Vr::TrackedUx as u32,
+        "tracked_ux",
+        "Displacement of the tracked surface particle, x",
+    )
+    .unit("m"),
+    Variable::output(
+        Vr::TrackedUy as u32,
+        "tracked_uy",
+        "Displacement of the tracked surface particle, y",
+    )
+    .unit("m"),
+    Variable::output(
+        Vr::TrackedUz as u32,
+        "tracked_uz",
+        "Displacement of the tracked surface particle, z",
+    )
+    .unit("m"),
+    Variable::output(
+        Vr::AppliedFx as u32,
+        "applied_fx",
+        "Total load applied to the particles, x",
+    )
+    .unit("N"),
+    Variable::output(
+        Vr::AppliedFy as u32,
+        "applied_fy",
+        "Total load applied to the particles, y",
+    )
+    .unit("N"),
+    Variable::output(
+        Vr::AppliedFz as u32,
+        "applied_fz",
+        "Total load applied to the particles, z",
+    )
+    .unit("N"),
+    Variable::int_output(Vr::Particles as u32, "particles", "Number of particles"),
+    Variable::output(Vr::Dt as u32, "dt", "DEM time step").unit("s"),
+];
+
+/// Everything needed to rebuild the model (and the FMU state's identity).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Config {
+    spec: SpecimenSpec,
+    burgers: [f64; 4],
+    nu: f64,
+    dt_safety: f64,
+    threads: usize,
+    gravity: bool,
+    local_damping: f64,
+    grid: (usize, usize, f64, f64, f64),
+    specimen_x0: f64,
+}
+
+type DemState =
+    dem_engine::State<<dem_engine::contact::Burgers as dem_engine::contact::ContactModel>::History>;
+
+/// The FMU model. As for the tire, a snapshot holds only the DEM `State`; restoring
+/// it puts the state into the live model (no specimen rebuild on rollback).
+#[derive(Debug)]
+pub struct PavementFmu {
+    config: Config,
+    live: Option<Box<Pavement>>,
+    pending: Option<DemState>,
+    field: [Vec<f64>; 3],
+}
+
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    config: Config,
+    state: DemState,
+}
+
+impl PavementFmu {
+    fn state(&self) -> DemState {
+        match (&self.live, &self.pending) {
+            (_, Some(s)) => s.clone(),
+            (Some(p), None) => p.save(),
+            (None, None) => unreachable!("a PavementFmu holds a model or a state"),
+        }
+    }
+
+    fn build(config: &Config) -> Result<Pavement, ModelError> {
+        let dir = std::env::var_os("TIREPAVE_SPECIMEN_CACHE")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(|| std::env::temp_dir().join("tirepave-specimens"));
+        let (specimen, _) = Specimen::load_or_generate(&config.spec, &dir)
+            .map_err(|e| ModelError::error(e.to_string()))?;
+        let [km, cm, kk, ck] = config.burgers;
+        let params = PavementParams {
+            burgers: dem_engine::contact::BurgersElement { km, cm, kk, ck },
+            nu: config.nu,
+            dt_safety: config.dt_safety,
+            threads: config.threads,
+            gravity: config.gravity,
+            local_damping: config.local_damping,
+        };
+        let (nx, ny, dx, dy, y) = config.grid;
+        let grid = Grid {
+            nx,
+            ny,
+            dx,
+            dy,
+            y_centre: y,
+        };
+        Pavement::new(&specimen, params, grid).map_err(|e| ModelError::error(e.to_string()))
+    }
+
+    fn live(&mut self) -> Result<&mut Pavement, ModelError> {
+        if self.live.is_none() {
+            let mut p = Self::build(&self.config)?;
+            if let Some(s) = self.pending.take() {
+                p.restore(&s);
+            }
+            self.live = Some(Box::new(p));
+        }
+        self.live
+            .as_deref_mut()
+            .ok_or_else(|| ModelError::error("pavement model could not be built"))
+    }
+
+    /// The load for the interval starting at `time`: the input field, or a generated one.
+    fn load(&mut self, values: &Values, time: f64) -> f64 {
+        let (nx, ny, dx, dy, _) = self.config.grid;
+        let n = nx * ny;
+        for f in &mut self.field {
+            f.resize(n, 0.0);
+        }
+        match values.int(Vr::LoadMode) {
+            0 => {
+                for (k, vr) in [Vr::Fx, Vr::Fy, Vr::Fz].into_iter().enumerate() {
+                    self.field[k].copy_from_slice(values.f64s(vr));
+                }
+                values.f64(Vr::Xw) - self.config.specimen_x0
+            }
+            mode => {
+                // A uniform pressure on a rectangle centred on the grid: node forces are
+                // pressure × the node's tributary area inside the rectangle.
+                let (lx, ly) = (values.f64(Vr::LoadLength), values.f64(Vr::LoadWidth));
+                let pressure = values.f64(Vr::LoadPressure);
+                let speed = if mode == 2 {
+                    values.f64(Vr::LoadSpeed)
+                } else {
+                    0.0
+                };
+                let overlap = |c: f64, d: f64, half: f64| {
+                    ((c + 0.5 * d).min(half) - (c - 0.5 * d).max(-half)).max(0.0)
+                };
+                for iy in 0..ny {
+                    for ix in 0..nx {
+                        let x = (ix as f64 - (nx as f64 - 1.0) / 2.0) * dx;
+                        let y = (iy as f64 - (ny as f64 - 1.0) / 2.0) * dy;
+                        let area = overlap(x, dx, 0.5 * lx) * overlap(y, dy, 0.5 * ly);
+                        self.field[0][iy * nx + ix] = 0.0;
+                        self.field[1][iy * nx + ix] = 0.0;
+                        self.field[2][iy * nx + ix] = -pressure * area;
+                    }
+                }
+                values.f64(Vr::LoadX0) + speed * time
+            }
+        }
+    }
+
+    fn write_outputs(&mut self, values: &mut Values) -> Result<(), ModelError> {
+        let pave = self.live()?;
+        let (ux, uy, uz) = (
+            values.f64s(Vr::SurfaceUx).len(),
+            values.f64s(Vr::SurfaceUy).len(),
+            values.f64s(Vr::SurfaceUz).len(),
+        );
+        let (mut a, mut b, mut c) = (vec![0.0; ux], vec![0.0; uy], vec![0.0; uz]);
+        pave.surface_displacement(&mut a, &mut b, &mut c);
+        let bottom = pave.bottom_force();
+        let tracked = pave.tracked_displacement();
+        let applied = pave.applied_force();
+        let (n, dt) = (pave.len(), pave.dt());
+        values.f64s_mut(Vr::SurfaceUx).copy_from_slice(&a);
+        values.f64s_mut(Vr::SurfaceUy).copy_from_slice(&b);
+        values.f64s_mut(Vr::SurfaceUz).copy_from_slice(&c);
+        for (vr, x) in [
+            (Vr::BottomFx, bottom.x),
+            (Vr::BottomFy, bottom.y),
+            (Vr::BottomFz, bottom.z),
+            (Vr::TrackedUx, tracked.x),
+            (Vr::TrackedUy, tracked.y),
+            (Vr::TrackedUz, tracked.z),
+            (Vr::AppliedFx, applied.x),
+            (Vr::AppliedFy, applied.y),
+            (Vr::AppliedFz, applied.z),
+            (Vr::Dt, dt),
+        ] {
+            values.set_f64(vr, x);
+        }
+        values.set_int(Vr::Particles, n as i64);
+        Ok(())
+    }
+}
+
+impl Clone for PavementFmu {
+    fn clone(&self) -> Self {
+        PavementFmu {
+            config: self.config.clone(),
+            live: None,
+            pending: Some(self.state()),
+            field: Default::default(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let state = source.state();
+        if self.config == source.config
+            && let Some(p) = self.live.as_mut()
+        {
+            p.restore(&state);
+            self.pending = None;
+            return;
+        }
+        self.config = source.config.clone();
+        self.live = None;
+        self.pending = Some(state);
+    }
+}
+
+impl Serialize for PavementFmu {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        Saved {
+            config: self.config.clone(),
+            state: self.state(),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for PavementFmu {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let saved = Saved::deserialize(d)?;
+        Ok(PavementFmu {
+            config: saved.config,
+            live: None,
+            pending: Some(saved.state),
+            field: Default::default(),
+        })
+    }
+}
+
+fn config_from(values: &Values) -> Result<Config, ModelError> {
+    let spec = SpecimenSpec {
+        kind: if values.int(Vr::SpecimenKind) == 0 {
+            Kind::Lattice
+        } else {
+            Kind::WearingLayer
+        },
+        length: values.f64(Vr::Length),
+        width: values.f64(Vr::Width),
+        thickness: values.f64(Vr::Thickness),
+        r_min: values.f64(Vr::RMin),
+        r_max: values.f64(Vr::RMax),
+        density: values.f64(Vr::Density),
+        seed: values.int(Vr::Seed) as u64,
+    };
+    spec.validate()
+        .map_err(|e| ModelError::error(e.to_string()))?;
+    let (nx, ny) = (
+        values.int(Vr::GridNx) as usize,
+        values.int(Vr::GridNy) as usize,
+    );
+    let (dx, dy) = (values.f64(Vr::GridDx), values.f64(Vr::GridDy));
+    let y = 0.5 * spec.width + values.f64(Vr::GridYOffset);
+    if y - 0.5 * (ny as f64 - 1.0) * dy < -1e-12
+        || y + 0.5 * (ny as f64 - 1.0) * dy > spec.width + 1e-12
+    {
+        return Err(ModelError::error(format!(
+            "the contact grid ({ny} nodes at {dy} m across, centred at y = {y} m) does not fit on the specimen width {} m",
+            spec.width
+        )));
+    }
+    Ok(Config {
+        burgers: [
+            values.f64(Vr::Km),
+            values.f64(Vr::Cm),
+            values.f64(Vr::Kk),
+            values.f64(Vr::Ck),
+        ],
+        nu: values.f64(Vr::Nu),
+        dt_safety: values.f64(Vr::DtSafety),
+        threads: values.int(Vr::Threads) as usize,
+        gravity: values.bool(Vr::Gravity),
+        local_damping: values.f64(Vr::LocalDamping),
+        grid: (nx, ny, dx, dy, y),
+        specimen_x0: values.f64(Vr::SpecimenX0),
+        spec,
+    })
+}
+
+impl FmuModel for PavementFmu {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "fmu_pavement_dem",
+        model_identifier: "fmu_pavement_dem",
+        instantiation_token: "{9a4f2d61-0c3b-4e8a-b7d5-pave00000001}",
+        description: "DEM asphalt layer (Burgers contacts, seed 000 Table 1) in a walled mould, loaded by the tire's contact-force field; returns the surface displacement and the bottom boundary force.",
+        version: env!("CARGO_PKG_VERSION"),
+        default_experiment: (0.0, 0.01, 1e-4),
+    };
+    const VARIABLES: &'static [Variable] = VARIABLES;
+
+    fn initialize(
+        values: &mut Values,
+        start_time: f64,
+        _log: &dyn Log,
+    ) -> Result<Self, ModelError> {
+        let mut m = PavementFmu {
+            config: config_from(values)?,
+            live: None,
+            pending: None,
+            field: Default::default(),
+        };
+        let x = m.load(values, start_time);
+        let field = std::mem::take(&mut m.field);
+        m.live()?.set_field(x, &field[0], &field[1], &field[2]);
+        m.field = field;
+        m.write_outputs(values)?;
+        Ok(m)
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        time: f64,
+        step: f64,
+        _log: &dyn Log,
+    ) -> Result<(), ModelError> {
+        let x = self.load(values, time);
+        let field = std::mem::take(&mut self.field);
+        let result = self.live().and_then(|pave| {
+            pave.set_field(x, &field[0], &field[1], &field[2]);
+            let before = pave.save();
+            pave.advance(step).map_err(|e| {
+                // Leave the state at the start of the step so a smaller retry is legal.
+                pave.restore(&before);
+                ModelError::discard(e.to_string())
+            })
+        });
+        self.field = field;
+        result?;
+        self.write_outputs(values)
+    }
+}
+
+fmi_export::export_fmu!(PavementFmu);
