@@ -150,7 +150,7 @@ pub const VARIABLES: &[Variable] = &[
     real(
         8,
         "belt_membrane_lat",
-        1e6,
+        1e5,
         "N/m",
         1e-6,
         1e10,
@@ -204,7 +204,7 @@ pub const VARIABLES: &[Variable] = &[
     real(
         14,
         "found_radial",
-        0.6e5,
+        0.0,
         "N/m2",
         0.0,
         1e9,
@@ -249,7 +249,7 @@ pub const VARIABLES: &[Variable] = &[
     real(
         19,
         "found_lateral_coupling",
-        0.0,
+        1.0,
         "1",
         -2.0,
         2.0,
@@ -372,7 +372,7 @@ pub const VARIABLES: &[Variable] = &[
     real(
         34,
         "contact_window",
-        0.55,
+        0.45,
         "rad",
         0.05,
         1.5708,
