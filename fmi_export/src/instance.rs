@@ -130,6 +130,8 @@ pub struct Snapshot<M: FmuModel> {
     dirty: bool,
     /// Lazy outputs are up to date with the state.
     lazy_fresh: bool,
+    /// Inputs were set since the last step: direct-feedthrough outputs are stale.
+    inputs_changed: bool,
 }
 
 // Clone by hand so that `clone_from` reaches the model's `clone_from`: a model can
@@ -145,6 +147,7 @@ impl<M: FmuModel> Clone for Snapshot<M> {
             model: self.model.clone(),
             dirty: self.dirty,
             lazy_fresh: self.lazy_fresh,
+            inputs_changed: self.inputs_changed,
         }
     }
 
@@ -156,6 +159,7 @@ impl<M: FmuModel> Clone for Snapshot<M> {
         self.model.clone_from(&source.model);
         self.dirty = source.dirty;
         self.lazy_fresh = source.lazy_fresh;
+        self.inputs_changed = source.inputs_changed;
     }
 }
 
@@ -238,6 +242,7 @@ impl<M: FmuModel> Instance<M> {
                 model: None,
                 dirty: true,
                 lazy_fresh: false,
+                inputs_changed: false,
             },
             pre_step_floats: Vec::new(),
         })
@@ -448,6 +453,7 @@ impl<M: FmuModel> Instance<M> {
             return Err(Failure::Error("model not initialized".into()));
         };
         self.state.lazy_fresh = false;
+        self.state.inputs_changed = false;
         match model.do_step(&mut self.state.values, now, step, &log) {
             Ok(()) => {
                 self.state.time = now + step;
@@ -573,6 +579,7 @@ impl<M: FmuModel> Instance<M> {
             model: None,
             dirty: true,
             lazy_fresh: false,
+            inputs_changed: false,
         };
         Ok(())
     }
@@ -708,6 +715,16 @@ impl<M: FmuModel> Instance<M> {
         if self.state.phase == Phase::Initialization && self.state.dirty {
             self.ensure_model()?;
         }
+        if self.state.inputs_changed
+            && matches!(self.state.phase, Phase::Step | Phase::Event)
+            && let Some(model) = self.state.model.as_mut()
+        {
+            model
+                .refresh_outputs(&mut self.state.values)
+                .map_err(model_failure)?;
+            self.state.inputs_changed = false;
+            self.state.lazy_fresh = false;
+        }
         if !self.state.lazy_fresh
             && self.reads_lazy(vrs)
             && let Some(model) = self.state.model.as_mut()
@@ -807,11 +824,12 @@ impl<M: FmuModel> Instance<M> {
     }
 
     fn mark_dirty(&mut self) {
-        if matches!(
-            self.state.phase,
-            Phase::Instantiated | Phase::Configuration | Phase::Initialization
-        ) {
-            self.state.dirty = true;
+        match self.state.phase {
+            Phase::Instantiated | Phase::Configuration | Phase::Initialization => {
+                self.state.dirty = true
+            }
+            Phase::Step | Phase::Event => self.state.inputs_changed = true,
+            Phase::Terminated | Phase::Error => {}
         }
     }
 

@@ -91,6 +91,15 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
         log: &dyn Log,
     ) -> Result<(), ModelError>;
 
+    /// Recomputes the outputs that depend directly on inputs, after the importer set
+    /// new inputs at the current communication point and before it reads outputs (FMI
+    /// direct feedthrough). The state must not change. Default: outputs stay those
+    /// computed at the end of the last step (right for models without feedthrough, and
+    /// for those whose algebraic outputs need a solve they do only in a step).
+    fn refresh_outputs(&mut self, _values: &mut Values) -> Result<(), ModelError> {
+        Ok(())
+    }
+
     /// Computes the outputs marked `lazy` in the table. Called before a get that
     /// reads one of them, at most once per step, so costly outputs (statistics,
     /// previews) cost nothing in scenes that never read them.

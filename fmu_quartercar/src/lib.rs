@@ -278,6 +278,19 @@ impl FmuModel for QuarterCarFmu {
         Ok(())
     }
 
+    /// Direct feedthrough: with an external tire the load F, Fd and the wheel
+    /// acceleration follow the hub force at once; with road inputs, Fd and q do.
+    fn refresh_outputs(&mut self, values: &mut Values) -> Result<(), ModelError> {
+        struct Quiet;
+        impl Log for Quiet {
+            fn info(&self, _: &str) {}
+            fn warning(&self, _: &str) {}
+        }
+        self.read_inputs(values);
+        self.write_outputs(values, &Quiet);
+        Ok(())
+    }
+
     fn refresh_lazy(&mut self, values: &mut Values) -> Result<(), ModelError> {
         let x = self.car.outputs().x;
         let dx = self.road_ahead_dx;

@@ -297,3 +297,22 @@ fn variable_step_sizes_give_the_same_trajectory() {
         assert!((p - q).abs() <= 1e-9 * p.abs().max(s), "{p} vs {q}");
     }
 }
+
+#[test]
+fn outputs_follow_a_new_input_before_the_next_step() {
+    // Direct feedthrough: with an external tire the road load F is the hub force.
+    let f = lib();
+    let i = f.instantiate("feedthrough", token());
+    assert_eq!(i.set_i32(&[Vr::TireMode as u32], &[1]), OK);
+    assert_eq!(i.init(), OK);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+    assert_eq!(i.set_f64(&[Vr::HubForceZ as u32], &[5000.0]), OK);
+    let (load, acc_before) = (i.f64s(&[Vr::F as u32])[0], i.f64s(&[Vr::Z1Ddot as u32])[0]);
+    assert_eq!(load, 5000.0);
+    assert!(
+        acc_before > 0.0,
+        "more hub force accelerates the wheel up at once"
+    );
+    // The state did not move: the next step starts where the last one ended.
+    assert_eq!(i.step(1e-3, 1e-3), OK);
+}
