@@ -104,6 +104,8 @@ pub struct Pavement {
     force: Vec<Vector3<f64>>,
     torque: Vec<Vector3<f64>>,
     x_w: f64,
+    /// Specimen length and width [m].
+    footprint: [f64; 2],
 }
 
 impl Pavement {
@@ -161,6 +163,7 @@ impl Pavement {
             force: Vec::new(),
             torque: Vec::new(),
             x_w: f64::NAN,
+            footprint: [s.length, s.width],
         })
     }
 
@@ -197,8 +200,9 @@ impl Pavement {
     }
 
     /// Sets the load for the next interval: the node forces (N, on the pavement) of the
-    /// grid at wheel position `x_w`, held constant over the interval. Replaces any
-    /// earlier load. Total force and moment are conserved to round-off.
+    /// grid at wheel position `x_w` (specimen frame), held constant over the interval.
+    /// Replaces any earlier load. The force and moment of the nodes over the specimen
+    /// are conserved to round-off; nodes beyond its footprint are not applied.
     pub fn set_field(&mut self, x_w: f64, fx: &[f64], fy: &[f64], fz: &[f64]) {
         let n = self.grid.len();
         assert!(
@@ -221,9 +225,18 @@ impl Pavement {
                 .fold(0.0, f64::max);
         let list: Vec<u32> = (0..self.surface.len() as u32).collect();
         self.map.build(&self.nodes, &self.centres, &list, h);
+        // Nodes beyond the specimen's footprint press on the road around it, which is
+        // not modelled: their force is not applied (see `applied_force`).
+        let [lx, ly] = self.footprint;
         self.node_forces.clear();
-        self.node_forces
-            .extend((0..n).map(|k| Vector3::new(fx[k], fy[k], fz[k])));
+        self.node_forces.extend((0..n).map(|k| {
+            let r = self.nodes[k];
+            if r.x < 0.0 || r.x > lx || r.y < 0.0 || r.y > ly {
+                Vector3::zeros()
+            } else {
+                Vector3::new(fx[k], fy[k], fz[k])
+            }
+        }));
         self.force.clear();
         self.force.resize(self.surface.len(), Vector3::zeros());
         self.torque.clear();
