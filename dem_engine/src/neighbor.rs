@@ -418,7 +418,8 @@ fn nb(c: usize, d: i64, dim: usize, periodic: bool) -> Option<usize> {
     }
 }
 
-/// Split rows (balanced by pair count + row count) and wall pairs among `threads` chunks.
+/// Split rows (balanced by pair count + row count) among `threads` chunks; each chunk also
+/// gets the wall pairs of its own spheres.
 pub fn make_chunks<H>(nl: &mut NeighborList<H>, threads: usize) {
     let t = threads.max(1);
     let n = nl.row_start.len() - 1;
@@ -434,12 +435,18 @@ pub fn make_chunks<H>(nl: &mut NeighborList<H>, threads: usize) {
         if c == t - 1 {
             row = n;
         }
-        let nw = nl.walls.len();
+        // wall pairs (sorted by particle) go with the chunk that owns their sphere
+        let w0 = nl.walls.partition_point(|wp| (wp.p as usize) < row0);
+        let w1 = if c == t - 1 {
+            nl.walls.len()
+        } else {
+            nl.walls.partition_point(|wp| (wp.p as usize) < row)
+        };
         nl.chunks.push(Chunk {
             row0,
             row1: row,
-            w0: nw * c / t,
-            w1: nw * (c + 1) / t,
+            w0,
+            w1,
         });
     }
 }

@@ -180,14 +180,14 @@ pub struct ContactForce {
 
 #[derive(Debug, Default, Clone)]
 struct ForceBuf {
-    f: Vec<V3>,
-    t: Vec<V3>,
     wall: Vec<V3>,
     contacts: usize,
     list: Vec<(u32, u32)>,
     open: Vec<u32>,
     geo: Vec<(PairGeom, f64, f64)>,
     pf: Vec<PairForce>,
+    /// contributions of this chunk's contacts to spheres of other chunks: (sphere, F, T)
+    spill: Vec<(u32, V3, V3)>,
 }
 
 const GEO0: (PairGeom, f64, f64) = (
@@ -869,10 +869,14 @@ impl<M: ContactModel> Simulation<M> {
         }
         self.bufs.resize_with(threads, ForceBuf::default);
         for b in self.bufs.iter_mut() {
-            b.f.resize(n, V3::zeros());
-            b.t.resize(n, V3::zeros());
             b.wall.resize(nw, V3::zeros());
         }
+        // each chunk writes the forces of its own rows directly into the particle arrays
+        // (disjoint slices); contributions to spheres of other chunks go to its spill list
+        let mut force = std::mem::take(&mut self.state.particles.force);
+        let mut torque = std::mem::take(&mut self.state.particles.torque);
+        force.resize(n, V3::zeros());
+        torque.resize(n, V3::zeros());
         {
             let st = &mut self.state;
             let nl = &mut st.neighbors;
@@ -889,61 +893,23 @@ impl<M: ContactModel> Simulation<M> {
                 ext_torque: self.ext_any.1,
             };
             let chunks = &nl.chunks;
+            let (hist, whist, bufs) = (&mut nl.hist, &mut nl.walls, &mut self.bufs);
             match &self.pool {
                 Some(pool) => pool.install(|| {
-                    run_chunks(
-                        &ctx,
-                        true,
-                        chunks,
-                        &mut nl.hist,
-                        &mut nl.walls,
-                        &mut self.bufs,
-                    )
+                    run_chunks(&ctx, chunks, hist, whist, bufs, &mut force, &mut torque)
                 }),
-                None => run_chunks(
-                    &ctx,
-                    true,
-                    chunks,
-                    &mut nl.hist,
-                    &mut nl.walls,
-                    &mut self.bufs,
-                ),
+                None => run_chunks(&ctx, chunks, hist, whist, bufs, &mut force, &mut torque),
             }
         }
-        // reduction in fixed buffer order (buffer 0 already holds external forces and gravity)
-        let p = &mut self.state.particles;
-        if self.bufs.len() == 1 {
-            std::mem::swap(&mut p.force, &mut self.bufs[0].f);
-            std::mem::swap(&mut p.torque, &mut self.bufs[0].t);
-        } else {
-            let bufs = &self.bufs;
-            let red = |(i, (f, t)): (usize, (&mut V3, &mut V3))| {
-                let mut fs = bufs[0].f[i];
-                let mut ts = bufs[0].t[i];
-                for bf in &bufs[1..] {
-                    fs += bf.f[i];
-                    ts += bf.t[i];
-                }
-                *f = fs;
-                *t = ts;
-            };
-            match &self.pool {
-                Some(pool) => pool.install(|| {
-                    p.force
-                        .par_iter_mut()
-                        .zip(p.torque.par_iter_mut())
-                        .enumerate()
-                        .with_min_len(4096)
-                        .for_each(red)
-                }),
-                None => p
-                    .force
-                    .iter_mut()
-                    .zip(p.torque.iter_mut())
-                    .enumerate()
-                    .for_each(red),
+        // cross-chunk contributions, in fixed chunk order (deterministic)
+        for b in &self.bufs {
+            for &(j, f, t) in &b.spill {
+                force[j as usize] += f;
+                torque[j as usize] += t;
             }
         }
+        self.state.particles.force = force;
+        self.state.particles.torque = torque;
         self.counters.contacts = self.bufs.iter().map(|b| b.contacts).sum();
         for (w, wall) in self.state.walls.iter_mut().enumerate() {
             wall.force = self
@@ -1148,28 +1114,33 @@ struct Ctx<'a, M: ContactModel> {
     ext_torque: bool,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_chunks<M: ContactModel>(
     ctx: &Ctx<'_, M>,
-    first: bool,
     chunks: &[Chunk],
     hist: &mut [M::History],
     whist: &mut [WallPair<M::History>],
     bufs: &mut [ForceBuf],
+    force: &mut [V3],
+    torque: &mut [V3],
 ) {
     if chunks.len() == 1 {
-        process_chunk(ctx, first, &chunks[0], hist, whist, &mut bufs[0]);
+        process_chunk(ctx, &chunks[0], hist, whist, &mut bufs[0], force, torque);
         return;
     }
     let mid = chunks.len() / 2;
     let split_p = (ctx.row_start[chunks[mid].row0] - ctx.row_start[chunks[0].row0]) as usize;
     let split_w = chunks[mid].w0 - chunks[0].w0;
+    let split_r = chunks[mid].row0 - chunks[0].row0;
     let (ha, hb) = hist.split_at_mut(split_p);
     let (wa, wb) = whist.split_at_mut(split_w);
     let (ba, bb) = bufs.split_at_mut(mid);
     let (ca, cb) = chunks.split_at(mid);
+    let (fa, fb) = force.split_at_mut(split_r);
+    let (ta, tb) = torque.split_at_mut(split_r);
     rayon::join(
-        || run_chunks(ctx, first, ca, ha, wa, ba),
-        || run_chunks(ctx, false, cb, hb, wb, bb),
+        || run_chunks(ctx, ca, ha, wa, ba, fa, ta),
+        || run_chunks(ctx, cb, hb, wb, bb, fb, tb),
     );
 }
 
@@ -1313,36 +1284,45 @@ fn contact_sphere_plane<M: ContactModel>(
     Some((f, g.normal.cross(&ft) * li))
 }
 
+#[allow(clippy::too_many_arguments)]
 fn process_chunk<M: ContactModel>(
     ctx: &Ctx<'_, M>,
-    first: bool,
     c: &Chunk,
     hist: &mut [M::History],
     whist: &mut [WallPair<M::History>],
     buf: &mut ForceBuf,
+    fo: &mut [V3],
+    to: &mut [V3],
 ) {
     let p = ctx.p;
-    if first {
-        // the first chunk's buffer starts from the external forces and gravity
-        let g = ctx.gravity;
-        if ctx.ext_force {
-            for (((bf, ef), m), b) in buf.f.iter_mut().zip(&p.ext_force).zip(&p.mass).zip(&p.body) {
-                *bf = if *b == NO_BODY { *ef + g * *m } else { *ef };
-            }
-        } else {
-            for ((bf, m), b) in buf.f.iter_mut().zip(&p.mass).zip(&p.body) {
-                *bf = if *b == NO_BODY { g * *m } else { V3::zeros() };
-            }
-        }
-        if ctx.ext_torque {
-            buf.t.copy_from_slice(&p.ext_torque);
-        } else {
-            buf.t.iter_mut().for_each(|v| *v = V3::zeros());
+    let (r0c, r1c) = (c.row0, c.row1);
+    // own rows start from gravity and the external loads
+    let g = ctx.gravity;
+    let rows = r0c..r1c;
+    if ctx.ext_force {
+        for (((bf, ef), m), b) in fo
+            .iter_mut()
+            .zip(&p.ext_force[rows.clone()])
+            .zip(&p.mass[rows.clone()])
+            .zip(&p.body[rows.clone()])
+        {
+            *bf = if *b == NO_BODY { *ef + g * *m } else { *ef };
         }
     } else {
-        buf.f.iter_mut().for_each(|v| *v = V3::zeros());
-        buf.t.iter_mut().for_each(|v| *v = V3::zeros());
+        for ((bf, m), b) in fo
+            .iter_mut()
+            .zip(&p.mass[rows.clone()])
+            .zip(&p.body[rows.clone()])
+        {
+            *bf = if *b == NO_BODY { g * *m } else { V3::zeros() };
+        }
     }
+    if ctx.ext_torque {
+        to.copy_from_slice(&p.ext_torque[rows]);
+    } else {
+        to.iter_mut().for_each(|v| *v = V3::zeros());
+    }
+    buf.spill.clear();
     buf.wall.iter_mut().for_each(|v| *v = V3::zeros());
     let base = ctx.row_start[c.row0] as usize;
     let npairs = ctx.row_start[c.row1] as usize - base;
@@ -1355,13 +1335,12 @@ fn process_chunk<M: ContactModel>(
         buf.list.resize(npairs.min(4096), (0, 0));
     }
     let ForceBuf {
-        f,
-        t,
         wall,
         list,
         open,
         geo,
         pf: pf_buf,
+        spill,
         ..
     } = buf;
     let mut contacts = 0usize;
@@ -1445,10 +1424,14 @@ fn process_chunk<M: ContactModel>(
             let (geo, li, lj) = g;
             let fc = pf.ft - geo.normal * pf.fn_;
             let tq = geo.normal.cross(&pf.ft);
-            f[i] += fc;
-            t[i] += tq * *li;
-            f[j] -= fc;
-            t[j] += tq * *lj;
+            fo[i - r0c] += fc;
+            to[i - r0c] += tq * *li;
+            if j >= r0c && j < r1c {
+                fo[j - r0c] -= fc;
+                to[j - r0c] += tq * *lj;
+            } else {
+                spill.push((j as u32, -fc, tq * *lj));
+            }
         }
         contacts += m;
         r0 = r1;
@@ -1463,8 +1446,9 @@ fn process_chunk<M: ContactModel>(
             &mut wp.h,
             ctx.dt,
         ) {
-            f[i] += fc;
-            t[i] += tc;
+            // wall pairs of a chunk belong to its own rows (see `make_chunks`)
+            fo[i - r0c] += fc;
+            to[i - r0c] += tc;
             wall[wp.w as usize] -= fc;
         }
     }
