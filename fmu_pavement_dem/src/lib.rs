@@ -68,6 +68,25 @@ pub enum Vr {
     AppliedFz = 61,
     Particles = 62,
     Dt = 63,
+    Contacts = 70,
+    MeanNormalForce = 71,
+    MaxNormalForce = 72,
+    StrongContactShare = 73,
+    StrongForceShare = 74,
+    MasticMasticContacts = 75,
+    MasticCoarseContacts = 76,
+    CoarseCoarseContacts = 77,
+    MasticMasticMean = 78,
+    MasticCoarseMean = 79,
+    CoarseCoarseMean = 80,
+    NormalForceHistogram = 81,
+    TopVRmsX = 82,
+    TopVRmsY = 83,
+    TopVRmsZ = 84,
+    TopVMax = 85,
+    TopWRmsX = 86,
+    TopWRmsY = 87,
+    TopWRmsZ = 88,
 }
 
 impl From<Vr> for u32 {
@@ -442,6 +461,137 @@ pub const VARIABLES: &[Variable] = &[
     .unit("N"),
     Variable::int_output(Vr::Particles as u32, "particles", "Number of particles"),
     Variable::output(Vr::Dt as u32, "dt", "DEM time step").unit("s"),
+    // Statistics: computed only when read (lazy), from the current contact forces.
+    Variable::int_output(
+        Vr::Contacts as u32,
+        "contacts",
+        "Particle-particle contacts",
+    )
+    .lazy(),
+    Variable::output(
+        Vr::MeanNormalForce as u32,
+        "mean_normal_force",
+        "Mean contact normal force",
+    )
+    .unit("N")
+    .lazy(),
+    Variable::output(
+        Vr::MaxNormalForce as u32,
+        "max_normal_force",
+        "Largest contact normal force",
+    )
+    .unit("N")
+    .lazy(),
+    Variable::output(
+        Vr::StrongContactShare as u32,
+        "strong_contact_share",
+        "Share of contacts with normal force above the mean (strong network)",
+    )
+    .unit("1")
+    .lazy(),
+    Variable::output(
+        Vr::StrongForceShare as u32,
+        "strong_force_share",
+        "Share of the total normal force carried by the strong network",
+    )
+    .unit("1")
+    .lazy(),
+    Variable::int_output(
+        Vr::MasticMasticContacts as u32,
+        "mastic_mastic_contacts",
+        "Contacts between two mastic particles",
+    )
+    .lazy(),
+    Variable::int_output(
+        Vr::MasticCoarseContacts as u32,
+        "mastic_coarse_contacts",
+        "Contacts between mastic and coarse aggregate",
+    )
+    .lazy(),
+    Variable::int_output(
+        Vr::CoarseCoarseContacts as u32,
+        "coarse_coarse_contacts",
+        "Contacts between two coarse aggregates",
+    )
+    .lazy(),
+    Variable::output(
+        Vr::MasticMasticMean as u32,
+        "mastic_mastic_mean_force",
+        "Mean normal force, mastic-mastic",
+    )
+    .unit("N")
+    .lazy(),
+    Variable::output(
+        Vr::MasticCoarseMean as u32,
+        "mastic_coarse_mean_force",
+        "Mean normal force, mastic-coarse",
+    )
+    .unit("N")
+    .lazy(),
+    Variable::output(
+        Vr::CoarseCoarseMean as u32,
+        "coarse_coarse_mean_force",
+        "Mean normal force, coarse-coarse",
+    )
+    .unit("N")
+    .lazy(),
+    Variable::output(
+        Vr::NormalForceHistogram as u32,
+        "normal_force_histogram",
+        "Contacts per decade of normal force, [1e-4*10^k, 1e-4*10^(k+1)) N",
+    )
+    .unit("1")
+    .array(pavement::stats::HISTOGRAM_DECADES)
+    .lazy(),
+    Variable::output(
+        Vr::TopVRmsX as u32,
+        "top_v_rms_x",
+        "RMS particle velocity of the top layer, x",
+    )
+    .unit("m/s")
+    .lazy(),
+    Variable::output(
+        Vr::TopVRmsY as u32,
+        "top_v_rms_y",
+        "RMS particle velocity of the top layer, y",
+    )
+    .unit("m/s")
+    .lazy(),
+    Variable::output(
+        Vr::TopVRmsZ as u32,
+        "top_v_rms_z",
+        "RMS particle velocity of the top layer, z",
+    )
+    .unit("m/s")
+    .lazy(),
+    Variable::output(
+        Vr::TopVMax as u32,
+        "top_v_max",
+        "Largest particle speed of the top layer",
+    )
+    .unit("m/s")
+    .lazy(),
+    Variable::output(
+        Vr::TopWRmsX as u32,
+        "top_w_rms_x",
+        "RMS rotation rate of the top layer, x",
+    )
+    .unit("rad/s")
+    .lazy(),
+    Variable::output(
+        Vr::TopWRmsY as u32,
+        "top_w_rms_y",
+        "RMS rotation rate of the top layer, y",
+    )
+    .unit("rad/s")
+    .lazy(),
+    Variable::output(
+        Vr::TopWRmsZ as u32,
+        "top_w_rms_z",
+        "RMS rotation rate of the top layer, z",
+    )
+    .unit("rad/s")
+    .lazy(),
 ];
 
 /// Everything needed to rebuild the model (and the FMU state's identity).
@@ -749,6 +899,47 @@ impl FmuModel for PavementFmu {
         self.field = field;
         result?;
         self.write_outputs(values)
+    }
+
+    fn refresh_lazy(&mut self, values: &mut Values) -> Result<(), ModelError> {
+        let pave = self.live()?;
+        let c = pave.contact_stats();
+        let top = pave.motion_stats(1)[0];
+        let phase = |a: usize, b: usize| c.by_phase[a][b];
+        for (vr, n) in [
+            (Vr::Contacts, c.all.count),
+            (Vr::MasticMasticContacts, phase(0, 0).count),
+            (Vr::MasticCoarseContacts, phase(0, 1).count),
+            (Vr::CoarseCoarseContacts, phase(1, 1).count),
+        ] {
+            values.set_int(vr, n as i64);
+        }
+        for (vr, x) in [
+            (Vr::MeanNormalForce, c.all.mean()),
+            (Vr::MaxNormalForce, c.all.max),
+            (Vr::StrongContactShare, c.strong_share),
+            (Vr::StrongForceShare, c.strong_force_share),
+            (Vr::MasticMasticMean, phase(0, 0).mean()),
+            (Vr::MasticCoarseMean, phase(0, 1).mean()),
+            (Vr::CoarseCoarseMean, phase(1, 1).mean()),
+            (Vr::TopVRmsX, top.v_rms[0]),
+            (Vr::TopVRmsY, top.v_rms[1]),
+            (Vr::TopVRmsZ, top.v_rms[2]),
+            (Vr::TopVMax, top.v_max),
+            (Vr::TopWRmsX, top.w_rms[0]),
+            (Vr::TopWRmsY, top.w_rms[1]),
+            (Vr::TopWRmsZ, top.w_rms[2]),
+        ] {
+            values.set_f64(vr, x);
+        }
+        for (h, n) in values
+            .f64s_mut(Vr::NormalForceHistogram)
+            .iter_mut()
+            .zip(c.histogram)
+        {
+            *h = n as f64;
+        }
+        Ok(())
     }
 }
 

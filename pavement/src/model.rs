@@ -313,6 +313,17 @@ impl Pavement {
         self.sim.state.particles.position(self.tracked) - self.initial[self.tracked as usize]
     }
 
+    /// Contact statistics of the current state (computed on demand).
+    pub fn contact_stats(&self) -> crate::stats::ContactStats {
+        let p = &self.sim.state.particles;
+        crate::stats::contact_stats(&self.sim.contact_forces(), |g| p.tag[p.idx(g)])
+    }
+
+    /// Per-layer motion statistics (computed on demand).
+    pub fn motion_stats(&self, layers: usize) -> Vec<crate::stats::MotionStats> {
+        crate::stats::motion_stats(&self.sim.state.particles, layers)
+    }
+
     /// Total weight of the specimen [N].
     pub fn weight(&self) -> f64 {
         let p = &self.sim.state.particles;

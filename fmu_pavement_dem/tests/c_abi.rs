@@ -1,0 +1,130 @@
+//! The built `libfmu_pavement_dem.so` through its C ABI on a small lattice specimen:
+//! a standalone plate load lands whole on the specimen and reaches the bottom,
+//! statistics are computed when read, rollback and serialization replay identically,
+//! and bad parameters or inputs are refused by name.
+
+use fmi_export::FmuModel;
+use fmi_export::testing::{ERROR, Fmi3, Instance, OK, cdylib_next_to_test};
+use fmu_pavement_dem::{PavementFmu, Vr};
+
+fn lib() -> Fmi3 {
+    Fmi3::load(&cdylib_next_to_test("fmu_pavement_dem"))
+}
+
+fn small<'a>(f: &'a Fmi3, name: &str) -> Instance<'a> {
+    let i = f.instantiate(name, PavementFmu::INFO.instantiation_token);
+    assert_eq!(
+        i.configure(&[(Vr::GridNx as u32, 9), (Vr::GridNy as u32, 9)]),
+        OK
+    );
+    assert_eq!(
+        i.set_i32(&[Vr::SpecimenKind as u32, Vr::LoadMode as u32], &[0, 1]),
+        OK
+    );
+    let vrs = [
+        Vr::Length,
+        Vr::Width,
+        Vr::Thickness,
+        Vr::RMin,
+        Vr::RMax,
+        Vr::LoadPressure,
+        Vr::LoadLength,
+        Vr::LoadWidth,
+        Vr::LoadX0,
+        Vr::LocalDamping,
+    ];
+    let vals = [0.06, 0.06, 0.02, 0.005, 0.005, 1e5, 0.03, 0.03, 0.03, 0.7];
+    let vrs: Vec<u32> = vrs.iter().map(|&v| v as u32).collect();
+    assert_eq!(i.set_f64(&vrs, &vals), OK);
+    i
+}
+
+#[test]
+fn plate_load_reaches_the_bottom_and_statistics_are_read_on_demand() {
+    let f = lib();
+    let i = small(&f, "plate");
+    assert_eq!(i.init(), OK);
+    let applied = i.f64s(&[Vr::AppliedFz as u32])[0];
+    assert!(
+        (applied + 1e5 * 0.03 * 0.03).abs() < 1e-9,
+        "applied {applied} N"
+    );
+    for k in 0..40 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    let out = i.f64s(&[
+        Vr::BottomFz as u32,
+        Vr::TrackedUz as u32,
+        Vr::MeanNormalForce as u32,
+        Vr::StrongContactShare as u32,
+    ]);
+    let weight =
+        9.81 * 2400.0 * (6.0 * 6.0 * 2.0) * 4.0 / 3.0 * std::f64::consts::PI * 0.005f64.powi(3);
+    assert!(
+        (out[0] / (applied - weight) - 1.0).abs() < 0.1,
+        "bottom {} N vs load + weight {} N",
+        out[0],
+        applied - weight
+    );
+    assert!(out[1] < 0.0, "the loaded surface moves down");
+    assert!(
+        out[2] > 0.0 && out[3] > 0.0 && out[3] < 1.0,
+        "statistics {out:?}"
+    );
+    let (status, contacts) = i.get_i32(&[Vr::Contacts as u32], 1);
+    assert_eq!(status, OK);
+    assert!(contacts[0] > 100, "{} contacts", contacts[0]);
+}
+
+#[test]
+fn rollback_and_serialization_replay_identically() {
+    let f = lib();
+    let a = small(&f, "roll");
+    assert_eq!(a.init(), OK);
+    assert_eq!(a.step(0.0, 2e-3), OK);
+    let state = a.get_state();
+    assert_eq!(a.step(2e-3, 2e-3), OK);
+    let outs = [
+        Vr::BottomFz as u32,
+        Vr::TrackedUz as u32,
+        Vr::TrackedUx as u32,
+    ];
+    let first = a.f64s(&outs);
+    assert_eq!(a.set_state(&state), OK);
+    assert_eq!(a.step(2e-3, 2e-3), OK);
+    assert_eq!(a.f64s(&outs), first);
+    let bytes = a.serialize(&state);
+    let b = f.instantiate("fresh", PavementFmu::INFO.instantiation_token);
+    let (status, restored) = b.deserialize(&bytes);
+    assert_eq!(status, OK);
+    assert_eq!(b.set_state(&restored), OK);
+    assert_eq!(b.step(2e-3, 2e-3), OK);
+    assert_eq!(b.f64s(&outs), first);
+    assert_eq!(a.free_state(state), OK);
+}
+
+#[test]
+fn bad_parameters_and_inputs_are_refused_by_name() {
+    let f = lib();
+    let i = f.instantiate("thick", PavementFmu::INFO.instantiation_token);
+    assert_eq!(i.set_f64(&[Vr::Thickness as u32], &[-0.04]), ERROR);
+    assert!(i.logged(&["'thickness'"]));
+
+    // The default 41-node grid at 5 mm (0.2 m) does not fit across a 6 cm specimen.
+    let i = f.instantiate("grid", PavementFmu::INFO.instantiation_token);
+    assert_eq!(i.set_i32(&[Vr::SpecimenKind as u32], &[0]), OK);
+    let vrs: Vec<u32> = [Vr::Length, Vr::Width, Vr::Thickness, Vr::RMin, Vr::RMax]
+        .iter()
+        .map(|&v| v as u32)
+        .collect();
+    assert_eq!(i.set_f64(&vrs, &[0.06, 0.06, 0.02, 0.005, 0.005]), OK);
+    assert_eq!(i.init(), ERROR);
+    assert!(i.logged(&["contact grid", "does not fit"]));
+
+    let i = small(&f, "nan");
+    assert_eq!(i.init(), OK);
+    let mut fz = vec![0.0; 81];
+    fz[40] = f64::NAN;
+    assert_eq!(i.set_f64(&[Vr::Fz as u32], &fz), ERROR);
+    assert!(i.logged(&["'Fz[41]'", "not finite"]));
+}
