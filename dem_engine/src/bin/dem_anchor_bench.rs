@@ -439,6 +439,7 @@ fn main() {
         e.translational + e.rotational,
         sim.counters.contacts
     );
+    sim.counters.pairs = sim.state.neighbors.partner.len();
     println!("{}", sim.counters);
     let (omin, omed, omean) = stats(&ours);
     println!(
