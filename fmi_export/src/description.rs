@@ -117,6 +117,7 @@ fn start_attr(v: &Variable) -> String {
         Start::Float(x) => fmt_f64(x),
         Start::Int(i) => i.to_string(),
         Start::Bool(b) => b.to_string(),
+        Start::Str(s) => xml_escape(s),
     };
     format!(" start=\"{one}\"")
 }
@@ -211,7 +212,13 @@ pub fn fmi3_model_description(info: &ModelInfo, vars: &[Variable]) -> String {
         }
         let _ = write!(attrs, " description=\"{}\"", xml_escape(v.description));
         attrs.push_str(&common_attrs(v));
-        if v.writes_start() && v.is_array() {
+        let string_start = match v.start {
+            Start::Str(x) if v.writes_start() => Some(xml_escape(x)),
+            _ => None,
+        };
+        if string_start.is_some() {
+            // FMI 3 writes a String's start as a child element.
+        } else if v.writes_start() && v.is_array() {
             // FMI 3 arrays need one start value per element.
             let one = start_attr(v);
             let one = one
@@ -225,6 +232,13 @@ pub fn fmi3_model_description(info: &ModelInfo, vars: &[Variable]) -> String {
             attrs.push_str(&start_attr(v));
         }
         match v.dim {
+            Dim::Scalar if string_start.is_some() => {
+                let start = string_start.unwrap_or_default();
+                let _ = writeln!(
+                    s,
+                    "    <{ty} {attrs}>\n      <Start value=\"{start}\"/>\n    </{ty}>"
+                );
+            }
             Dim::Scalar => {
                 let _ = writeln!(s, "    <{ty} {attrs}/>");
             }
@@ -384,6 +398,7 @@ pub fn markdown_table(info: &ModelInfo, vars: &[Variable]) -> String {
             Start::Float(x) => fmt_f64(x),
             Start::Int(i) => i.to_string(),
             Start::Bool(b) => b.to_string(),
+            Start::Str(s) => format!("\"{s}\""),
         };
         let range = match (v.min, v.max) {
             (None, None) => String::new(),
@@ -440,6 +455,7 @@ pub fn html_page(info: &ModelInfo, vars: &[Variable]) -> String {
             Start::Float(x) => fmt_f64(x),
             Start::Int(i) => i.to_string(),
             Start::Bool(b) => b.to_string(),
+            Start::Str(s) => format!("\"{s}\""),
         };
         let _ = writeln!(
             s,

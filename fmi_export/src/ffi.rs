@@ -181,6 +181,21 @@ pub fn u64_to_i64(values: &[u64]) -> CallResult<Vec<i64>> {
         .collect()
 }
 
+/// UTF-8 strings from an array of C strings, refusing NULL and invalid UTF-8.
+///
+/// # Safety
+/// Every non-NULL pointer must point to a NUL-terminated string.
+pub unsafe fn c_strings<'a>(ptrs: &[*const c_char]) -> CallResult<Vec<&'a str>> {
+    ptrs.iter()
+        .enumerate()
+        // SAFETY: forwarded contract.
+        .map(|(k, &p)| {
+            unsafe { c_str(p) }
+                .ok_or_else(|| Failure::Error(format!("string value {k} is NULL or not UTF-8")))
+        })
+        .collect()
+}
+
 /// A slice from a C array, refusing NULL when elements are expected.
 ///
 /// # Safety

@@ -236,16 +236,6 @@ pub unsafe fn unsupported<M: FmuModel>(c: *mut c_void, call: &str, why: &str) ->
     }
 }
 
-/// `fmi2GetString` / `fmi2SetString`: this FMU has no string variables.
-pub unsafe fn strings<M: FmuModel>(
-    c: *mut c_void,
-    call: &str,
-    vrs: *const u32,
-    nvr: usize,
-) -> c_int {
-    unsafe { crate::fmi3::no_such_type::<M>(c, call, "String", vrs, nvr) }
-}
-
 /// `fmi2DoStep`.
 pub unsafe fn do_step<M: FmuModel>(c: *mut c_void, t: f64, h: f64, _no_set_prior: c_int) -> c_int {
     unsafe { guard::<M>(c, "fmi2DoStep", |inst| inst.do_step(t, h)) as c_int }

@@ -187,6 +187,8 @@ pub struct Instance<M: FmuModel> {
     state: Snapshot<M>,
     /// Float values before the current step (restored when a step fails).
     pre_step_floats: Vec<f64>,
+    /// C copies of the strings handed out by the last string get (valid until the next).
+    string_cache: Vec<std::ffi::CString>,
 }
 
 impl<M: FmuModel> std::fmt::Debug for Instance<M> {
@@ -245,6 +247,7 @@ impl<M: FmuModel> Instance<M> {
                 inputs_changed: false,
             },
             pre_step_floats: Vec::new(),
+            string_cache: Vec::new(),
         })
     }
 
@@ -805,7 +808,7 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// Copies checked `input` into the store (after `walk` validated every reference).
-    fn store<T: Copy>(
+    fn store<T: Clone>(
         &mut self,
         vrs: &[u32],
         types: &[VarType],
@@ -816,7 +819,7 @@ impl<M: FmuModel> Instance<M> {
         for &vr in vrs {
             let (_, r) = self.resolve(vr, types)?;
             let len = r.len();
-            storage(&mut self.state.values)[r].copy_from_slice(&input[index..index + len]);
+            storage(&mut self.state.values)[r].clone_from_slice(&input[index..index + len]);
             index += len;
         }
         self.mark_dirty();
@@ -892,6 +895,35 @@ impl<M: FmuModel> Instance<M> {
             self.check_settable(var)
         })?;
         self.store(vrs, &[VarType::Boolean], input, Values::bools_mut)
+    }
+
+    /// Get string values: pointers to copies owned by the instance, valid until the
+    /// next string get.
+    pub fn get_str(&mut self, vrs: &[u32], out: &mut [*const std::ffi::c_char]) -> CallResult {
+        self.before_get(vrs)?;
+        let mut cache = std::mem::take(&mut self.string_cache);
+        cache.clear();
+        let strings = self.state.values.strings();
+        let result = self.walk(vrs, &[VarType::String], out.len(), |_, r, _| {
+            for s in &strings[r] {
+                cache.push(crate::ffi::to_c_string(s));
+            }
+            Ok(())
+        });
+        for (o, c) in out.iter_mut().zip(&cache) {
+            *o = c.as_ptr();
+        }
+        self.string_cache = cache;
+        result
+    }
+
+    /// Set string values.
+    pub fn set_str(&mut self, vrs: &[u32], input: &[&str]) -> CallResult {
+        self.walk(vrs, &[VarType::String], input.len(), |var, _, _| {
+            self.check_settable(var)
+        })?;
+        let owned: Vec<String> = input.iter().map(|s| s.to_string()).collect();
+        self.store(vrs, &[VarType::String], &owned, Values::strings_mut)
     }
 
     /// `fmi*GetFMUState`: a full copy of the instance's state.

@@ -102,8 +102,12 @@ macro_rules! export_fmu {
                 fmi3GetFloat32 "Float32", fmi3SetFloat32 "Float32", fmi3GetInt8 "Int8", fmi3SetInt8 "Int8",
                 fmi3GetUInt8 "UInt8", fmi3SetUInt8 "UInt8", fmi3GetInt16 "Int16", fmi3SetInt16 "Int16",
                 fmi3GetUInt16 "UInt16", fmi3SetUInt16 "UInt16", fmi3GetUInt32 "UInt32", fmi3SetUInt32 "UInt32",
-                fmi3GetInt64 "Int64", fmi3SetInt64 "Int64", fmi3GetString "String", fmi3SetString "String"
+                fmi3GetInt64 "Int64", fmi3SetInt64 "Int64"
             );
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetString(i: *mut c_void, vr: U32, nvr: usize, v: *mut *const c_char, nv: usize) -> i32 { unsafe { get::<M, _>(i, "fmi3GetString", vr, nvr, v, nv, |s, r, o| s.get_str(r, o)) as i32 } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetString(i: *mut c_void, vr: U32, nvr: usize, v: *const *const c_char, nv: usize) -> i32 { unsafe { set::<M, _>(i, "fmi3SetString", vr, nvr, v, nv, |s, r, x| s.set_str(r, &$crate::ffi::c_strings(x)?)) as i32 } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetBinary(i: *mut c_void, vr: U32, nvr: usize, _s: *mut usize, _v: *mut *const u8, _nv: usize) -> i32 { unsafe { f3::no_such_type::<M>(i, "fmi3GetBinary", "Binary", vr, nvr) } }
             #[unsafe(no_mangle)]
@@ -219,9 +223,9 @@ macro_rules! export_fmu {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetBoolean(c: *mut c_void, vr: U32, n: usize, v: *const c_int) -> c_int { unsafe { set::<M, _>(c, "fmi2SetBoolean", vr, n, v, n, |s, r, x| s.set_bool(r, &x.iter().map(|&b| b != 0).collect::<Vec<_>>())) as c_int } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(c: *mut c_void, vr: U32, n: usize, _v: *mut *const c_char) -> c_int { unsafe { f2::strings::<M>(c, "fmi2GetString", vr, n) } }
+            pub unsafe extern "C" fn fmi2GetString(c: *mut c_void, vr: U32, n: usize, v: *mut *const c_char) -> c_int { unsafe { get::<M, _>(c, "fmi2GetString", vr, n, v, n, |s, r, o| s.get_str(r, o)) as c_int } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(c: *mut c_void, vr: U32, n: usize, _v: *const *const c_char) -> c_int { unsafe { f2::strings::<M>(c, "fmi2SetString", vr, n) } }
+            pub unsafe extern "C" fn fmi2SetString(c: *mut c_void, vr: U32, n: usize, v: *const *const c_char) -> c_int { unsafe { set::<M, _>(c, "fmi2SetString", vr, n, v, n, |s, r, x| s.set_str(r, &$crate::ffi::c_strings(x)?)) as c_int } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, s: *mut *mut c_void) -> c_int { unsafe { f3::get_fmu_state::<M>("fmi2GetFMUstate", c, s) } }
             #[unsafe(no_mangle)]

@@ -83,6 +83,8 @@ pub struct Fmi3 {
     get_u64: unsafe extern "C" fn(Inst, *const u32, usize, *mut u64, usize) -> i32,
     set_u64: unsafe extern "C" fn(Inst, *const u32, usize, *const u64, usize) -> i32,
     set_bool: unsafe extern "C" fn(Inst, *const u32, usize, *const u8, usize) -> i32,
+    get_str: unsafe extern "C" fn(Inst, *const u32, usize, *mut *const c_char, usize) -> i32,
+    set_str: unsafe extern "C" fn(Inst, *const u32, usize, *const *const c_char, usize) -> i32,
     do_step: unsafe extern "C" fn(
         Inst,
         f64,
@@ -129,6 +131,8 @@ impl Fmi3 {
             get_u64: sym(&lib, "fmi3GetUInt64"),
             set_u64: sym(&lib, "fmi3SetUInt64"),
             set_bool: sym(&lib, "fmi3SetBoolean"),
+            get_str: sym(&lib, "fmi3GetString"),
+            set_str: sym(&lib, "fmi3SetString"),
             do_step: sym(&lib, "fmi3DoStep"),
             get_state: sym(&lib, "fmi3GetFMUState"),
             set_state: sym(&lib, "fmi3SetFMUState"),
@@ -342,6 +346,42 @@ impl Instance<'_> {
                 bytes.len(),
             )
         }
+    }
+    /// `fmi3SetString`.
+    pub fn set_str(&self, vrs: &[u32], values: &[&str]) -> i32 {
+        let owned: Vec<CString> = values
+            .iter()
+            .map(|s| CString::new(*s).unwrap_or_default())
+            .collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: buffers of the announced sizes, strings alive for the call.
+        unsafe { (self.api.set_str)(self.raw, vrs.as_ptr(), vrs.len(), ptrs.as_ptr(), ptrs.len()) }
+    }
+    /// `fmi3GetString` of `vrs.len()` scalars.
+    pub fn get_str(&self, vrs: &[u32]) -> (i32, Vec<String>) {
+        let mut ptrs = vec![std::ptr::null::<c_char>(); vrs.len()];
+        // SAFETY: buffers of the announced sizes; the FMU keeps the strings alive.
+        let s = unsafe {
+            (self.api.get_str)(
+                self.raw,
+                vrs.as_ptr(),
+                vrs.len(),
+                ptrs.as_mut_ptr(),
+                ptrs.len(),
+            )
+        };
+        let out = ptrs
+            .iter()
+            // SAFETY: non-NULL pointers from the FMU are NUL-terminated.
+            .map(|&p| {
+                if p.is_null() {
+                    String::new()
+                } else {
+                    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+                }
+            })
+            .collect();
+        (s, out)
     }
     /// `fmi3GetFMUState` into a new state.
     pub fn get_state(&self) -> FmuState {

@@ -34,6 +34,7 @@ pub struct Values {
     floats: Vec<f64>,
     ints: Vec<i64>,
     bools: Vec<bool>,
+    strings: Vec<String>,
 }
 
 impl Values {
@@ -51,6 +52,7 @@ impl Values {
             floats: Vec::new(),
             ints: Vec::new(),
             bools: Vec::new(),
+            strings: Vec::new(),
         };
         values.layout(vars, None);
         values
@@ -89,6 +91,7 @@ impl Values {
         self.floats.clear();
         self.ints.clear();
         self.bools.clear();
+        self.strings.clear();
         for (row, (v, &len)) in vars.iter().zip(&sizes).enumerate() {
             let kept = old.and_then(|o| {
                 let s = *o.slots.get(row)?;
@@ -125,6 +128,17 @@ impl Values {
                             .extend_from_slice(&o.bools[s.offset..s.offset + len]),
                         (None, Start::Bool(x)) => self.bools.resize(off + len, x),
                         (None, _) => self.bools.resize(off + len, false),
+                    }
+                    off
+                }
+                VarType::String => {
+                    let off = self.strings.len();
+                    match (kept, v.start) {
+                        (Some((o, s)), _) => self
+                            .strings
+                            .extend_from_slice(&o.strings[s.offset..s.offset + len]),
+                        (None, Start::Str(x)) => self.strings.resize(off + len, x.to_string()),
+                        (None, _) => self.strings.resize(off + len, String::new()),
                     }
                     off
                 }
@@ -240,6 +254,17 @@ impl Values {
         self.bools[off] = x;
     }
 
+    /// Scalar string value.
+    pub fn str(&self, vr: impl Into<u32>) -> &str {
+        &self.strings[self.slot_of(vr.into()).offset]
+    }
+
+    /// Sets a scalar string value.
+    pub fn set_str(&mut self, vr: impl Into<u32>, x: &str) {
+        let off = self.slot_of(vr.into()).offset;
+        self.strings[off] = x.to_string();
+    }
+
     /// Number of elements of a variable.
     #[inline]
     pub fn len(&self, vr: impl Into<u32>) -> usize {
@@ -269,6 +294,12 @@ impl Values {
     }
     pub(crate) fn bools(&self) -> &[bool] {
         &self.bools
+    }
+    pub(crate) fn strings_mut(&mut self) -> &mut [String] {
+        &mut self.strings
+    }
+    pub(crate) fn strings(&self) -> &[String] {
+        &self.strings
     }
 }
 

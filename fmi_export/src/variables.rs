@@ -16,6 +16,8 @@ pub enum VarType {
     UInt64,
     /// `Boolean` / `Boolean`.
     Boolean,
+    /// `String` / `String` (scalars only: file paths, names).
+    String,
 }
 
 impl VarType {
@@ -26,6 +28,7 @@ impl VarType {
             VarType::Int32 => "Int32",
             VarType::UInt64 => "UInt64",
             VarType::Boolean => "Boolean",
+            VarType::String => "String",
         }
     }
 
@@ -35,6 +38,7 @@ impl VarType {
             VarType::Float64 => "Real",
             VarType::Int32 | VarType::UInt64 => "Integer",
             VarType::Boolean => "Boolean",
+            VarType::String => "String",
         }
     }
 }
@@ -110,6 +114,8 @@ pub enum Start {
     Int(i64),
     /// For `Boolean`.
     Bool(bool),
+    /// For `String`.
+    Str(&'static str),
 }
 
 /// Size of a one-dimensional array variable.
@@ -266,6 +272,24 @@ impl Variable {
             Causality::Parameter,
             Variability::Fixed,
             Start::Bool(start),
+            description,
+        )
+    }
+
+    /// A fixed `String` parameter (a file or folder path, a name).
+    pub const fn string_parameter(
+        vr: u32,
+        name: &'static str,
+        start: &'static str,
+        description: &'static str,
+    ) -> Self {
+        Self::base(
+            vr,
+            name,
+            VarType::String,
+            Causality::Parameter,
+            Variability::Fixed,
+            Start::Str(start),
             description,
         )
     }
@@ -489,6 +513,7 @@ pub fn check_table(vars: &[Variable]) -> Result<(), TableError> {
                 | (VarType::Int32, Start::Int(_))
                 | (VarType::UInt64, Start::Int(_))
                 | (VarType::Boolean, Start::Bool(_))
+                | (VarType::String, Start::Str(_))
         );
         if !start_ok {
             return Err(TableError::StartType(v.name));

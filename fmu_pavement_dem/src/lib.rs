@@ -8,8 +8,8 @@
 //! the force on the bottom boundary (seed 000 Fig. 10), the tracked surface particle's
 //! displacement (Fig. 12), the load actually applied.
 //!
-//! Specimens are generated once per description and cached in
-//! `$TIREPAVE_SPECIMEN_CACHE` (default: the system temporary folder).
+//! Specimens are generated once per description and cached in the folder
+//! `specimen_cache` (empty: `$TIREPAVE_SPECIMEN_CACHE`, else the system temporary folder).
 
 use fmi_export::{FmuModel, Log, ModelError, ModelInfo, Values, Variable};
 use pavement::model::{Grid, Pavement, PavementParams};
@@ -29,6 +29,7 @@ pub enum Vr {
     RMax = 6,
     Density = 7,
     Seed = 8,
+    SpecimenCache = 9,
     Km = 10,
     Cm = 11,
     Kk = 12,
@@ -178,6 +179,12 @@ pub const VARIABLES: &[Variable] = &[
     ),
     Variable::int_parameter(Vr::Seed as u32, "seed", 1, "Seed of the specimen generator")
         .range(0.0, 2147483647.0),
+    Variable::string_parameter(
+        Vr::SpecimenCache as u32,
+        "specimen_cache",
+        "",
+        "Folder of the specimen cache (empty: $TIREPAVE_SPECIMEN_CACHE, else the system temporary folder)",
+    ),
     p(
         Vr::Km,
         "Km",
@@ -606,6 +613,7 @@ struct Config {
     local_damping: f64,
     grid: (usize, usize, f64, f64, f64),
     specimen_x0: f64,
+    cache_dir: String,
 }
 
 type DemState =
@@ -637,9 +645,13 @@ impl PavementFmu {
     }
 
     fn build(config: &Config) -> Result<Pavement, ModelError> {
-        let dir = std::env::var_os("TIREPAVE_SPECIMEN_CACHE")
-            .map(std::path::PathBuf::from)
-            .unwrap_or_else(|| std::env::temp_dir().join("tirepave-specimens"));
+        let dir = if config.cache_dir.is_empty() {
+            std::env::var_os("TIREPAVE_SPECIMEN_CACHE")
+                .map(std::path::PathBuf::from)
+                .unwrap_or_else(|| std::env::temp_dir().join("tirepave-specimens"))
+        } else {
+            std::path::PathBuf::from(&config.cache_dir)
+        };
         let (specimen, _) = Specimen::load_or_generate(&config.spec, &dir)
             .map_err(|e| ModelError::error(e.to_string()))?;
         let [km, cm, kk, ck] = config.burgers;
@@ -844,6 +856,7 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
         local_damping: values.f64(Vr::LocalDamping),
         grid: (nx, ny, dx, dy, y),
         specimen_x0: values.f64(Vr::SpecimenX0),
+        cache_dir: values.str(Vr::SpecimenCache).to_string(),
         spec,
     })
 }

@@ -77,6 +77,23 @@ fn plate_load_reaches_the_bottom_and_statistics_are_read_on_demand() {
 }
 
 #[test]
+fn the_specimen_cache_folder_is_a_string_parameter() {
+    let f = lib();
+    let dir = std::env::temp_dir().join(format!("fmu-pave-cache-{}", std::process::id()));
+    let dir_s = dir.to_string_lossy().into_owned();
+    let i = small(&f, "cache");
+    assert_eq!(i.set_str(&[Vr::SpecimenCache as u32], &[&dir_s]), OK);
+    assert_eq!(
+        i.get_str(&[Vr::SpecimenCache as u32]),
+        (OK, vec![dir_s.clone()])
+    );
+    assert_eq!(i.init(), OK);
+    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert_eq!(files.len(), 1, "one cached specimen in {dir_s}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn rollback_and_serialization_replay_identically() {
     let f = lib();
     let a = small(&f, "roll");

@@ -158,7 +158,7 @@ fn every_value_reference_is_handled() {
             fmi_export::VarType::Float64 => i.get_f64(&[v.vr], n).0,
             fmi_export::VarType::Int32 => i.get_i32(&[v.vr], n).0,
             fmi_export::VarType::UInt64 => i.get_u64(&[v.vr], n).0,
-            fmi_export::VarType::Boolean => OK,
+            fmi_export::VarType::Boolean | fmi_export::VarType::String => OK,
         };
         assert_eq!(status, OK, "get of '{}' (vr {})", v.name, v.vr);
     }

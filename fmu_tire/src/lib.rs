@@ -717,6 +717,7 @@ pub fn params_from_values(values: &Values) -> Result<Params, ModelError> {
             VarType::Float64 => serde_json::Value::from(values.f64(v.vr)),
             VarType::Int32 | VarType::UInt64 => serde_json::Value::from(values.int(v.vr)),
             VarType::Boolean => serde_json::Value::from(values.bool(v.vr)),
+            VarType::String => serde_json::Value::from(values.str(v.vr)),
         };
         map.insert(v.name.to_string(), value);
     }
