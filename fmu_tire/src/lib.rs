@@ -375,7 +375,7 @@ pub const VARIABLES: &[Variable] = &[
         0.45,
         "rad",
         0.05,
-        1.5708,
+        std::f64::consts::FRAC_PI_2,
         "Half-angle of the contact-search window",
     ),
     Variable::structural(
@@ -658,11 +658,12 @@ impl Clone for TireFmu {
     fn clone_from(&mut self, source: &Self) {
         let state = source.current_state().clone();
         let same_model = self.params == source.params;
-        if same_model && let Some(tire) = self.tire.as_mut() {
-            if tire.set_state(state.clone()).is_ok() {
-                self.state = None;
-                return;
-            }
+        if same_model
+            && let Some(tire) = self.tire.as_mut()
+            && tire.set_state(state.clone()).is_ok()
+        {
+            self.state = None;
+            return;
         }
         self.params = source.params.clone();
         self.state = Some(state);
