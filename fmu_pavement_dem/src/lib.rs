@@ -250,11 +250,11 @@ pub const VARIABLES: &[Variable] = &[
     p(
         Vr::LocalDamping,
         "local_damping",
-        0.0,
+        0.7,
         "1",
         0.0,
         0.99,
-        "PFC local damping (0.7 quasi-static, 0 dynamic)",
+        "PFC local damping (0.7, PFC's quasi-static value; undamped Burgers packings gain energy under a moving load)",
     ),
     Variable::structural(
         NX,

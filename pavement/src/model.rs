@@ -67,8 +67,10 @@ pub struct PavementParams {
     pub threads: usize,
     /// Include gravity. Default true.
     pub gravity: bool,
-    /// PFC local damping α (0.7 for quasi-static loading; 0 = none, the Burgers
-    /// dashpots alone dissipate). Default 0.
+    /// PFC local damping α. Default 0.7 (PFC's quasi-static value). Without it the
+    /// cohesionless Burgers packing gains energy under a moving 0.7 MPa patch (top
+    /// particles reached 45 m/s in a 30 m/s pass); with it the pass leaves a
+    /// permanent surface settlement of 0.08 mm.
     pub local_damping: f64,
 }
 
@@ -80,7 +82,7 @@ impl Default for PavementParams {
             dt_safety: 0.15,
             threads: 1,
             gravity: true,
-            local_damping: 0.0,
+            local_damping: 0.7,
         }
     }
 }
