@@ -26,6 +26,7 @@ pub mod ffi;
 pub mod fmi2;
 pub mod fmi3;
 pub mod instance;
+pub mod live;
 pub mod model;
 #[cfg(feature = "testing")]
 pub mod testing;
@@ -33,6 +34,7 @@ pub mod values;
 pub mod variables;
 
 pub use instance::{Failure, Instance, Phase, Status, Version};
+pub use live::{Kernel, Live};
 pub use model::{FmuModel, Log, ModelError, ModelInfo};
 pub use values::Values;
 pub use variables::{Causality, Dim, Start, VarType, Variability, Variable};

@@ -603,7 +603,7 @@ pub const VARIABLES: &[Variable] = &[
 
 /// Everything needed to rebuild the model (and the FMU state's identity).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct Config {
+pub struct Config {
     spec: SpecimenSpec,
     burgers: [f64; 4],
     nu: f64,
@@ -619,31 +619,14 @@ struct Config {
 type DemState =
     dem_engine::State<<dem_engine::contact::Burgers as dem_engine::contact::ContactModel>::History>;
 
-/// The FMU model. As for the tire, a snapshot holds only the DEM `State`; restoring
-/// it puts the state into the live model (no specimen rebuild on rollback).
+/// How the DEM pavement is built and its state moved (see [`fmi_export::Live`]).
 #[derive(Debug)]
-pub struct PavementFmu {
-    config: Config,
-    live: Option<Box<Pavement>>,
-    pending: Option<DemState>,
-    field: [Vec<f64>; 3],
-}
+pub struct PavementKernel;
 
-#[derive(Serialize, Deserialize)]
-struct Saved {
-    config: Config,
-    state: DemState,
-}
-
-impl PavementFmu {
-    fn state(&self) -> DemState {
-        match (&self.live, &self.pending) {
-            (_, Some(s)) => s.clone(),
-            (Some(p), None) => p.save(),
-            (None, None) => unreachable!("a PavementFmu holds a model or a state"),
-        }
-    }
-
+impl fmi_export::Kernel for PavementKernel {
+    type Config = Config;
+    type State = DemState;
+    type Model = Pavement;
     fn build(config: &Config) -> Result<Pavement, ModelError> {
         let dir = if config.cache_dir.is_empty() {
             std::env::var_os("TIREPAVE_SPECIMEN_CACHE")
@@ -674,22 +657,46 @@ impl PavementFmu {
         Pavement::new(&specimen, params, grid).map_err(|e| ModelError::error(e.to_string()))
     }
 
-    fn live(&mut self) -> Result<&mut Pavement, ModelError> {
-        if self.live.is_none() {
-            let mut p = Self::build(&self.config)?;
-            if let Some(s) = self.pending.take() {
-                p.restore(&s);
-            }
-            self.live = Some(Box::new(p));
+    fn state(p: &Pavement) -> DemState {
+        p.save()
+    }
+    fn restore(p: &mut Pavement, s: &DemState) -> Result<(), ModelError> {
+        p.restore(s);
+        Ok(())
+    }
+}
+
+/// The FMU model: a snapshot holds only the DEM `State`, and restoring one puts it into
+/// the live model (no specimen rebuild on rollback).
+#[derive(Debug, Serialize, Deserialize)]
+pub struct PavementFmu {
+    model: fmi_export::Live<PavementKernel>,
+    /// Scratch: the node forces of the current interval.
+    #[serde(skip)]
+    field: [Vec<f64>; 3],
+}
+
+// By hand: a derived `clone_from` would replace the live model instead of restoring into it.
+impl Clone for PavementFmu {
+    fn clone(&self) -> Self {
+        PavementFmu {
+            model: self.model.clone(),
+            field: Default::default(),
         }
-        self.live
-            .as_deref_mut()
-            .ok_or_else(|| ModelError::error("pavement model could not be built"))
+    }
+    fn clone_from(&mut self, source: &Self) {
+        self.model.clone_from(&source.model);
+    }
+}
+
+impl PavementFmu {
+    fn live(&mut self) -> Result<&mut Pavement, ModelError> {
+        self.model.get()
     }
 
     /// The load for the interval starting at `time`: the input field, or a generated one.
     fn load(&mut self, values: &Values, time: f64) -> f64 {
-        let (nx, ny, dx, dy, _) = self.config.grid;
+        let (nx, ny, dx, dy, _) = self.model.config().grid;
         let n = nx * ny;
         for f in &mut self.field {
             f.resize(n, 0.0);
@@ -699,7 +706,7 @@ impl PavementFmu {
                 for (k, vr) in [Vr::Fx, Vr::Fy, Vr::Fz].into_iter().enumerate() {
                     self.field[k].copy_from_slice(values.f64s(vr));
                 }
-                values.f64(Vr::Xw) - self.config.specimen_x0
+                values.f64(Vr::Xw) - self.model.config().specimen_x0
             }
             mode => {
                 // A uniform pressure on a rectangle centred on the grid: node forces are
@@ -761,53 +768,6 @@ impl PavementFmu {
         }
         values.set_int(Vr::Particles, n as i64);
         Ok(())
-    }
-}
-
-impl Clone for PavementFmu {
-    fn clone(&self) -> Self {
-        PavementFmu {
-            config: self.config.clone(),
-            live: None,
-            pending: Some(self.state()),
-            field: Default::default(),
-        }
-    }
-
-    fn clone_from(&mut self, source: &Self) {
-        let state = source.state();
-        if self.config == source.config
-            && let Some(p) = self.live.as_mut()
-        {
-            p.restore(&state);
-            self.pending = None;
-            return;
-        }
-        self.config = source.config.clone();
-        self.live = None;
-        self.pending = Some(state);
-    }
-}
-
-impl Serialize for PavementFmu {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        Saved {
-            config: self.config.clone(),
-            state: self.state(),
-        }
-        .serialize(s)
-    }
-}
-
-impl<'de> Deserialize<'de> for PavementFmu {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let saved = Saved::deserialize(d)?;
-        Ok(PavementFmu {
-            config: saved.config,
-            live: None,
-            pending: Some(saved.state),
-            field: Default::default(),
-        })
     }
 }
 
@@ -878,9 +838,7 @@ impl FmuModel for PavementFmu {
         _log: &dyn Log,
     ) -> Result<Self, ModelError> {
         let mut m = PavementFmu {
-            config: config_from(values)?,
-            live: None,
-            pending: None,
+            model: fmi_export::Live::new(config_from(values)?),
             field: Default::default(),
         };
         let x = m.load(values, start_time);

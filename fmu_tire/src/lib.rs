@@ -630,65 +630,41 @@ pub const VARIABLES: &[Variable] = &[
     ),
 ];
 
-/// The FMU model. A snapshot (`clone`) carries only the kernel's `State`; restoring it
-/// (`clone_from`) sets that state on the live tire, so rollback never rebuilds the
-/// FE model or its factorization.
+/// How the FE tire is built and its state moved (see [`fmi_export::Live`]).
 #[derive(Debug)]
+pub struct TireKernel;
+
+impl fmi_export::Kernel for TireKernel {
+    type Config = Params;
+    type State = State;
+    type Model = Tire;
+    fn build(params: &Params) -> Result<Tire, ModelError> {
+        Tire::new(params.clone()).map_err(kernel_error)
+    }
+    fn state(tire: &Tire) -> State {
+        tire.state().clone()
+    }
+    fn restore(tire: &mut Tire, state: &State) -> Result<(), ModelError> {
+        tire.set_state(state.clone()).map_err(kernel_error)
+    }
+}
+
+/// The FMU model: a snapshot carries only the kernel's `State`, and restoring one puts
+/// it into the live tire, so rollback never rebuilds the FE model or its factorization.
+#[derive(Debug, Serialize, Deserialize)]
 pub struct TireFmu {
-    params: Params,
-    state: Option<State>,
-    tire: Option<Box<Tire>>,
+    tire: fmi_export::Live<TireKernel>,
 }
 
-#[derive(Serialize, Deserialize)]
-struct Saved {
-    params: Params,
-    state: State,
-}
-
+// By hand: a derived `clone_from` would replace the live tire instead of restoring into it.
 impl Clone for TireFmu {
     fn clone(&self) -> Self {
         TireFmu {
-            params: self.params.clone(),
-            state: Some(self.current_state().clone()),
-            tire: None,
+            tire: self.tire.clone(),
         }
     }
-
     fn clone_from(&mut self, source: &Self) {
-        let state = source.current_state().clone();
-        let same_model = self.params == source.params;
-        if same_model
-            && let Some(tire) = self.tire.as_mut()
-            && tire.set_state(state.clone()).is_ok()
-        {
-            self.state = None;
-            return;
-        }
-        self.params = source.params.clone();
-        self.state = Some(state);
-        self.tire = None;
-    }
-}
-
-impl Serialize for TireFmu {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        Saved {
-            params: self.params.clone(),
-            state: self.current_state().clone(),
-        }
-        .serialize(s)
-    }
-}
-
-impl<'de> Deserialize<'de> for TireFmu {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let saved = Saved::deserialize(d)?;
-        Ok(TireFmu {
-            params: saved.params,
-            state: Some(saved.state),
-            tire: None,
-        })
+        self.tire.clone_from(&source.tire);
     }
 }
 
@@ -729,29 +705,6 @@ pub fn params_from_values(values: &Values) -> Result<Params, ModelError> {
 }
 
 impl TireFmu {
-    fn current_state(&self) -> &State {
-        match (&self.tire, &self.state) {
-            (Some(t), None) => t.state(),
-            (_, Some(s)) => s,
-            (None, None) => unreachable!("a TireFmu always holds a tire or a state"),
-        }
-    }
-
-    /// The live tire, built (and given the pending state) on first use.
-    fn tire(&mut self) -> Result<&mut Tire, ModelError> {
-        if self.tire.is_none() {
-            let mut tire = Tire::new(self.params.clone()).map_err(kernel_error)?;
-            if let Some(state) = self.state.take() {
-                tire.set_state(state).map_err(kernel_error)?;
-            }
-            self.tire = Some(Box::new(tire));
-        }
-        match self.tire.as_deref_mut() {
-            Some(t) => Ok(t),
-            None => Err(ModelError::error("tire could not be built")),
-        }
-    }
-
     fn write_outputs(tire: &Tire, values: &mut Values) {
         let o = tire.outputs();
         values.f64s_mut(Vr::Fx).copy_from_slice(&o.field.fx);
@@ -815,13 +768,10 @@ impl FmuModel for TireFmu {
         _start_time: f64,
         _log: &dyn Log,
     ) -> Result<Self, ModelError> {
-        let params = params_from_values(values)?;
         let mut m = TireFmu {
-            params,
-            state: None,
-            tire: None,
+            tire: fmi_export::Live::new(params_from_values(values)?),
         };
-        let tire = m.tire()?;
+        let tire = m.tire.get()?;
         tire.initialize(&inputs(values)).map_err(kernel_error)?;
         Self::write_outputs(tire, values);
         Ok(m)
@@ -834,7 +784,7 @@ impl FmuModel for TireFmu {
         step: f64,
         _log: &dyn Log,
     ) -> Result<(), ModelError> {
-        let tire = self.tire()?;
+        let tire = self.tire.get()?;
         tire.advance(step, &inputs(values)).map_err(kernel_error)?;
         Self::write_outputs(tire, values);
         Ok(())
