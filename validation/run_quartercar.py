@@ -1,7 +1,8 @@
 """Main job until the coupled scene lands: the quarter-car FMU on an ISO 8608
 class-B road at 20 m/s, run through fmpy. Writes a CSV (with units in the header),
-a PNG plot and a short summary with the measured RMS values beside the
-frequency-response prediction printed by the Rust kernel's own analysis.
+a PNG plot and a short summary with the measured RMS body acceleration beside the
+frequency-response prediction sqrt(int |H(n)|^2 Gd(n) dn), computed here in numpy
+independently of the Rust code (the ratio is statistical: ~10 % over 9 s of road).
 
 Usage: python validation/run_quartercar.py --fmu dist/fmi3/fmu_quartercar.fmu --out results
 """
@@ -17,6 +18,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from fmpy import read_model_description, simulate_fmu  # noqa: E402
+
+
+def predicted_body_rms(v, road_class, n_min=0.011, n_max=2.83, m1=40.5, m2=345.0, ks=17e3, cs=1.5e3,
+                       kt=192e3, ct=850.0):
+    """sqrt(int |omega^2 Z2/Q|^2 Gd(n) dn) for the 2-DOF quarter car (seed 001 defaults)."""
+    n = np.linspace(n_min, n_max, 20001)
+    w = 2 * np.pi * n * v
+    s, t = ks + 1j * w * cs, kt + 1j * w * ct
+    a11, a12, a22 = -w ** 2 * m1 + s + t, -s, -w ** 2 * m2 + s
+    z2 = -a12 * t / (a11 * a22 - a12 ** 2)
+    gd = 16e-6 * 4.0 ** (road_class - 1) * (n / 0.1) ** -2.0
+    return float(np.sqrt(np.trapezoid(np.abs(w ** 2 * z2) ** 2 * gd, n)))
 
 
 def main():
@@ -53,6 +66,7 @@ def main():
         "step_s": args.step,
         "wall_time_s": wall,
         "rms_body_acceleration_m_s2": float(np.sqrt(np.mean(res["z2_ddot"][settle] ** 2))),
+        "predicted_rms_body_acceleration_m_s2": predicted_body_rms(args.speed, args.road_class),
         "rms_dynamic_load_N": float(np.sqrt(np.mean(res["Fd"][settle] ** 2))),
         "max_load_N": float(np.max(res["F"])),
         "min_load_N": float(np.min(res["F"])),
