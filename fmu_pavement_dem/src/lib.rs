@@ -30,6 +30,8 @@ pub enum Vr {
     Density = 7,
     Seed = 8,
     SpecimenCache = 9,
+    VtkDir = 26,
+    VtkInterval = 27,
     Km = 10,
     Cm = 11,
     Kk = 12,
@@ -179,6 +181,21 @@ pub const VARIABLES: &[Variable] = &[
     ),
     Variable::int_parameter(Vr::Seed as u32, "seed", 1, "Seed of the specimen generator")
         .range(0.0, 2147483647.0),
+    Variable::string_parameter(
+        Vr::VtkDir as u32,
+        "vtk_dir",
+        "",
+        "Folder for ParaView frames of particles and contacts (empty: none)",
+    ),
+    p(
+        Vr::VtkInterval,
+        "vtk_interval",
+        1e-3,
+        "s",
+        1e-7,
+        1e6,
+        "Time between ParaView frames",
+    ),
     Variable::string_parameter(
         Vr::SpecimenCache as u32,
         "specimen_cache",
@@ -674,6 +691,9 @@ pub struct PavementFmu {
     /// Scratch: the node forces of the current interval.
     #[serde(skip)]
     field: [Vec<f64>; 3],
+    /// ParaView output (not part of the FMU state: frames are files).
+    #[serde(skip)]
+    vtk: Option<(pavement::vtk::VtkSeries, f64, f64)>,
 }
 
 // By hand: a derived `clone_from` would replace the live model instead of restoring into it.
@@ -682,6 +702,7 @@ impl Clone for PavementFmu {
         PavementFmu {
             model: self.model.clone(),
             field: Default::default(),
+            vtk: None,
         }
     }
     fn clone_from(&mut self, source: &Self) {
@@ -692,6 +713,24 @@ impl Clone for PavementFmu {
 impl PavementFmu {
     fn live(&mut self) -> Result<&mut Pavement, ModelError> {
         self.model.get()
+    }
+
+    /// Writes a ParaView frame when its time has come (frames at start + k·interval).
+    fn write_frame(&mut self, now: f64) -> Result<(), ModelError> {
+        let Some((mut series, mut next, interval)) = self.vtk.take() else {
+            return Ok(());
+        };
+        let result = if now >= next - 1e-9 * interval {
+            while next <= now + 1e-9 * interval {
+                next += interval;
+            }
+            self.live()
+                .and_then(|p| p.write_vtk(&mut series).map_err(ModelError::error))
+        } else {
+            Ok(())
+        };
+        self.vtk = Some((series, next, interval));
+        result
     }
 
     /// The load for the interval starting at `time`: the input field, or a generated one.
@@ -837,14 +876,25 @@ impl FmuModel for PavementFmu {
         start_time: f64,
         _log: &dyn Log,
     ) -> Result<Self, ModelError> {
+        let vtk = match values.str(Vr::VtkDir) {
+            "" => None,
+            dir => Some((
+                pavement::vtk::VtkSeries::new(std::path::Path::new(dir))
+                    .map_err(ModelError::error)?,
+                start_time,
+                values.f64(Vr::VtkInterval),
+            )),
+        };
         let mut m = PavementFmu {
             model: fmi_export::Live::new(config_from(values)?),
             field: Default::default(),
+            vtk,
         };
         let x = m.load(values, start_time);
         let field = std::mem::take(&mut m.field);
         m.live()?.set_field(x, &field[0], &field[1], &field[2]);
         m.field = field;
+        m.write_frame(start_time)?;
         m.write_outputs(values)?;
         Ok(m)
     }
@@ -869,6 +919,7 @@ impl FmuModel for PavementFmu {
         });
         self.field = field;
         result?;
+        self.write_frame(time + step)?;
         self.write_outputs(values)
     }
 

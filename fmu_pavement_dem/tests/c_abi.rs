@@ -77,6 +77,28 @@ fn plate_load_reaches_the_bottom_and_statistics_are_read_on_demand() {
 }
 
 #[test]
+fn paraview_frames_are_written_at_the_interval() {
+    let f = lib();
+    let dir = std::env::temp_dir().join(format!("fmu-pave-vtk-{}", std::process::id()));
+    let dir_s = dir.to_string_lossy().into_owned();
+    let i = small(&f, "vtk");
+    assert_eq!(i.set_str(&[Vr::VtkDir as u32], &[&dir_s]), OK);
+    assert_eq!(i.set_f64(&[Vr::VtkInterval as u32], &[2e-3]), OK);
+    assert_eq!(i.init(), OK);
+    for k in 0..10 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap();
+    assert_eq!(
+        pvd.matches("<DataSet").count(),
+        6,
+        "frames at 0, 2, 4, 6, 8, 10 ms"
+    );
+    assert!(dir.join("contacts_00005.vtk").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn the_specimen_cache_folder_is_a_string_parameter() {
     let f = lib();
     let dir = std::env::temp_dir().join(format!("fmu-pave-cache-{}", std::process::id()));

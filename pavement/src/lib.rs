@@ -5,12 +5,14 @@
 //!   displacements back to the nodes by the transposed (consistent) interpolation;
 //! - [`specimen`]: seeded specimen generators with an on-disk cache;
 //! - [`model`]: the specimen in its mould with Burgers contacts, loaded by the grid;
-//! - [`stats`]: contact-force statistics by phase, strong/weak network, per-layer motion.
+//! - [`stats`]: contact-force statistics by phase, strong/weak network, per-layer motion;
+//! - [`vtk`]: ParaView frames of particles and contacts with `.pvd` time series.
 #![forbid(unsafe_code)]
 
 pub mod mapping;
 pub mod model;
 pub mod specimen;
 pub mod stats;
+pub mod vtk;
 
 pub use mapping::{SurfaceMap, surface_particles};

@@ -326,6 +326,17 @@ impl Pavement {
         crate::stats::motion_stats(&self.sim.state.particles, layers)
     }
 
+    /// Writes a ParaView frame of the current particles and contacts.
+    pub fn write_vtk(&self, series: &mut crate::vtk::VtkSeries) -> Result<(), String> {
+        let t = self.sim.state.time;
+        series.write(
+            t,
+            &self.sim.state.particles,
+            &self.initial,
+            &self.sim.contact_forces(),
+        )
+    }
+
     /// Total weight of the specimen [N].
     pub fn weight(&self) -> f64 {
         let p = &self.sim.state.particles;
