@@ -6,7 +6,9 @@ use std::ffi::{c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::ffi::{Handle, c_str, guard, panic_message, slice, slice_mut, to_c_string, write_out};
-use crate::instance::{Failure, HostLogger, Instance, NoLogger, Snapshot, Status, Version};
+use crate::instance::{
+    CallResult, Failure, HostLogger, Instance, NoLogger, Snapshot, Status, Version,
+};
 use crate::model::FmuModel;
 
 /// `fmi3LogMessageCallback`.
@@ -293,6 +295,16 @@ pub unsafe fn get_fmu_state<M: FmuModel>(
     }
 }
 
+/// The snapshot behind an `FMUState` argument, refusing NULL.
+///
+/// # Safety
+/// `state` must be NULL or a snapshot made by this library for model `M`.
+unsafe fn snapshot_ref<'a, M: FmuModel>(state: *mut c_void) -> CallResult<&'a Snapshot<M>> {
+    // SAFETY: NULL or a live snapshot by the caller's contract.
+    unsafe { state.cast::<Snapshot<M>>().as_ref() }
+        .ok_or_else(|| Failure::Error("argument 'FMUState' is NULL".into()))
+}
+
 /// `fmi3SetFMUState`.
 pub unsafe fn set_fmu_state<M: FmuModel>(
     call: &str,
@@ -301,11 +313,8 @@ pub unsafe fn set_fmu_state<M: FmuModel>(
 ) -> i32 {
     unsafe {
         guard::<M>(instance, call, |inst| {
-            let snapshot = state.cast::<Snapshot<M>>();
-            if snapshot.is_null() {
-                return Err(Failure::Error("argument 'FMUState' is NULL".into()));
-            }
-            inst.set_state(&*snapshot);
+            let snapshot = snapshot_ref::<M>(state)?;
+            inst.set_state(snapshot);
             Ok(())
         }) as i32
     }
@@ -338,11 +347,8 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
 ) -> i32 {
     unsafe {
         guard::<M>(instance, call, |_| {
-            let snapshot = state.cast::<Snapshot<M>>();
-            if snapshot.is_null() {
-                return Err(Failure::Error("argument 'FMUState' is NULL".into()));
-            }
-            let bytes = Instance::<M>::serialize_state(&*snapshot)?;
+            let snapshot = snapshot_ref::<M>(state)?;
+            let bytes = Instance::<M>::serialize_state(snapshot)?;
             write_out(size, bytes.len(), "size")
         }) as i32
     }
@@ -358,11 +364,8 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(
 ) -> i32 {
     unsafe {
         guard::<M>(instance, call, |_| {
-            let snapshot = state.cast::<Snapshot<M>>();
-            if snapshot.is_null() {
-                return Err(Failure::Error("argument 'FMUState' is NULL".into()));
-            }
-            let bytes = Instance::<M>::serialize_state(&*snapshot)?;
+            let snapshot = snapshot_ref::<M>(state)?;
+            let bytes = Instance::<M>::serialize_state(snapshot)?;
             if bytes.len() != size {
                 return Err(Failure::Error(format!(
                     "size = {size} but the serialized state has {} bytes (call fmi3SerializedFMUStateSize)",
