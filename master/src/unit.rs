@@ -93,6 +93,67 @@ impl Unit for FmuUnit {
     }
 }
 
+/// In-process point-contact tire spring (an algebraic unit, for split quarter-car
+/// tests): inputs 1 = wheel displacement z1, 2 = wheel velocity ż1 (from static
+/// equilibrium, up); output 3 = hub force Fz = M g − kt (z1 − q) − ct ż1 on a road at
+/// height q.
+#[derive(Debug, Clone)]
+pub struct TireSpring {
+    /// Static load M g [N].
+    pub static_load: f64,
+    /// Tire stiffness kt [N/m].
+    pub kt: f64,
+    /// Tire damping ct [N·s/m].
+    pub ct: f64,
+    /// Road height q [m].
+    pub road: f64,
+    /// Current inputs (z1, ż1).
+    pub z: [f64; 2],
+}
+
+impl Unit for TireSpring {
+    fn name(&self) -> &str {
+        "tire"
+    }
+    fn enter_initialization(&mut self, _: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
+        Ok(())
+    }
+    fn exit_initialization(&mut self) -> Result<()> {
+        Ok(())
+    }
+    fn set_real(&mut self, refs: &[u32], vals: &[f64]) -> Result<()> {
+        for (r, v) in refs.iter().zip(vals) {
+            match r {
+                1 | 2 => self.z[(*r - 1) as usize] = *v,
+                _ => return Err(crate::Error::Usage(format!("tire spring has no input {r}"))),
+            }
+        }
+        Ok(())
+    }
+    fn get_real(&mut self, _: &[u32], out: &mut [f64]) -> Result<()> {
+        out[0] = self.static_load - self.kt * (self.z[0] - self.road) - self.ct * self.z[1];
+        Ok(())
+    }
+    fn set_input_derivatives(&mut self, _: &[u32], _: i32, _: &[f64]) -> Result<()> {
+        Err(crate::Error::Usage("no interpolation".into()))
+    }
+    fn do_step(&mut self, _: f64, _: f64) -> Result<StepOutcome> {
+        Ok(StepOutcome::Done)
+    }
+    fn can_save_state(&self) -> bool {
+        true
+    }
+    fn save_state(&mut self, _: usize) -> Result<()> {
+        Ok(())
+    }
+    fn restore_state(&mut self, _: usize) -> Result<()> {
+        Ok(())
+    }
+    fn terminate(&mut self) -> Result<()> {
+        Ok(())
+    }
+}
+
 /// In-process oscillator mass (same equations and references as the C test fixture):
 /// `m x'' = -k x - kc (x - x_in) + F_in`, integrated exactly for inputs that are
 /// polynomials of degree ≤ 2 within a step.

@@ -6,7 +6,7 @@
 use master::Result;
 use master::coupling::{Algorithm, Connection, Master, Settings, Signal, System, VecObserver};
 use master::ffi::StepOutcome;
-use master::unit::Unit;
+use master::unit::{TireSpring, Unit};
 use quartercar::{Params, QuarterCar, RoadSpec, TireMode};
 
 /// Chassis + wheel, hub force in (ref 1, N, total upward on the wheel); outputs
@@ -69,52 +69,6 @@ impl Unit for Chassis {
     }
 }
 
-/// Tire spring on a flat road: inputs 1 = z1, 2 = ż1; output 3 = Fz = M g − kt z1 − ct ż1.
-struct TireSpring {
-    p: Params,
-    z: [f64; 2],
-}
-
-impl Unit for TireSpring {
-    fn name(&self) -> &str {
-        "tire"
-    }
-    fn enter_initialization(&mut self, _: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
-        Ok(())
-    }
-    fn exit_initialization(&mut self) -> Result<()> {
-        Ok(())
-    }
-    fn set_real(&mut self, refs: &[u32], vals: &[f64]) -> Result<()> {
-        for (r, v) in refs.iter().zip(vals) {
-            self.z[(*r - 1) as usize] = *v;
-        }
-        Ok(())
-    }
-    fn get_real(&mut self, _refs: &[u32], out: &mut [f64]) -> Result<()> {
-        out[0] = self.p.static_load() - self.p.kt * self.z[0] - self.p.ct * self.z[1];
-        Ok(())
-    }
-    fn set_input_derivatives(&mut self, _: &[u32], _: i32, _: &[f64]) -> Result<()> {
-        Err(master::Error::Usage("no interpolation".into()))
-    }
-    fn do_step(&mut self, _t: f64, _h: f64) -> Result<StepOutcome> {
-        Ok(StepOutcome::Done)
-    }
-    fn can_save_state(&self) -> bool {
-        true
-    }
-    fn save_state(&mut self, _: usize) -> Result<()> {
-        Ok(())
-    }
-    fn restore_state(&mut self, _: usize) -> Result<()> {
-        Ok(())
-    }
-    fn terminate(&mut self) -> Result<()> {
-        Ok(())
-    }
-}
-
 const Z1_0: f64 = 0.01;
 
 fn system() -> System {
@@ -134,7 +88,13 @@ fn system() -> System {
                 qc,
                 saved: Vec::new(),
             }),
-            Box::new(TireSpring { p, z: [Z1_0, 0.0] }),
+            Box::new(TireSpring {
+                static_load: p.static_load(),
+                kt: p.kt,
+                ct: p.ct,
+                road: 0.0,
+                z: [Z1_0, 0.0],
+            }),
         ],
         signals: vec![
             sig("z1", 0, 2),

@@ -5,14 +5,12 @@
 use std::ffi::{CStr, c_char, c_int};
 use std::path::{Path, PathBuf};
 
-use master::Result;
 use master::archive::TempDir;
 use master::coupling::{Algorithm, Connection, Master, Settings, Signal, System, VecObserver};
-use master::ffi::StepOutcome;
 use master::fixture;
 use master::fmu::{Fmu, ParamValue, set_parameter};
 use master::md::FmiVersion;
-use master::unit::Unit;
+use master::unit::TireSpring;
 use quartercar::{Params, QuarterCar, RoadSpec, TireMode};
 
 const Q0: f64 = 0.01; // road raised by 1 cm at t = 0
@@ -47,52 +45,6 @@ fn package(dir: &Path, version: FmiVersion) -> PathBuf {
     path
 }
 
-/// Tire spring on a road at height Q0: inputs 1 = z1, 2 = ż1; output 3 = Fz.
-struct TireSpring {
-    p: Params,
-    z: [f64; 2],
-}
-
-impl Unit for TireSpring {
-    fn name(&self) -> &str {
-        "tire"
-    }
-    fn enter_initialization(&mut self, _: f64, _: Option<f64>, _: Option<f64>) -> Result<()> {
-        Ok(())
-    }
-    fn exit_initialization(&mut self) -> Result<()> {
-        Ok(())
-    }
-    fn set_real(&mut self, refs: &[u32], vals: &[f64]) -> Result<()> {
-        for (r, v) in refs.iter().zip(vals) {
-            self.z[(*r - 1) as usize] = *v;
-        }
-        Ok(())
-    }
-    fn get_real(&mut self, _: &[u32], out: &mut [f64]) -> Result<()> {
-        out[0] = self.p.static_load() - self.p.kt * (self.z[0] - Q0) - self.p.ct * self.z[1];
-        Ok(())
-    }
-    fn set_input_derivatives(&mut self, _: &[u32], _: i32, _: &[f64]) -> Result<()> {
-        Err(master::Error::Usage("no interpolation".into()))
-    }
-    fn do_step(&mut self, _: f64, _: f64) -> Result<StepOutcome> {
-        Ok(StepOutcome::Done)
-    }
-    fn can_save_state(&self) -> bool {
-        true
-    }
-    fn save_state(&mut self, _: usize) -> Result<()> {
-        Ok(())
-    }
-    fn restore_state(&mut self, _: usize) -> Result<()> {
-        Ok(())
-    }
-    fn terminate(&mut self) -> Result<()> {
-        Ok(())
-    }
-}
-
 fn run(fmu: &Fmu, h: f64, p: usize) -> VecObserver {
     let mut car = fmu.unit("car", false).unwrap();
     for (name, val) in [
@@ -112,9 +64,15 @@ fn run(fmu: &Fmu, h: f64, p: usize) -> VecObserver {
     let sys = System {
         units: vec![
             Box::new(car),
-            Box::new(TireSpring {
-                p: Params::default(),
-                z: [0.0; 2],
+            Box::new({
+                let p = Params::default();
+                TireSpring {
+                    static_load: p.static_load(),
+                    kt: p.kt,
+                    ct: p.ct,
+                    road: Q0,
+                    z: [0.0; 2],
+                }
             }),
         ],
         signals: vec![
