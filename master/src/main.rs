@@ -68,6 +68,10 @@ enum Cmd {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Parameter or input start value replacing the scene's: comp.var=value
+        /// (repeatable).
+        #[arg(long = "set", value_name = "COMP.VAR=VALUE")]
+        set: Vec<String>,
     },
     /// Validate a scene without running it.
     Check {
@@ -201,7 +205,16 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
             fmu_log,
             threads,
             quiet,
+            set,
         } => {
+            let params = set
+                .iter()
+                .map(|kv| {
+                    kv.split_once('=')
+                        .map(|(k, v)| (k.trim().to_string(), v.to_string()))
+                        .ok_or_else(|| anyhow::anyhow!("--set {kv}: expected comp.var=value"))
+                })
+                .collect::<Result<Vec<_>>>()?;
             let iteration = iteration
                 .map(|s| parse_iteration(&s))
                 .transpose()
@@ -224,6 +237,7 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
                 record,
                 fmu_log,
                 threads,
+                params,
             };
             let mut s = Scene::load(&scene)?;
             let (sys, settings) = s.build(&ov)?;

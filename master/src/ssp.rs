@@ -1018,6 +1018,45 @@ impl Scene {
         })
     }
 
+    /// Replaces (or adds) component parameters from `--set comp.var=value` pairs.
+    fn apply_param_overrides(
+        &mut self,
+        loaded: &[Fmu],
+        comp_fmu: &[usize],
+        params: &[(String, String)],
+    ) -> Result<()> {
+        for (key, text) in params {
+            let usage = |m: String| Error::Usage(format!("--set {key}={text}: {m}"));
+            let (comp, var) = key
+                .split_once('.')
+                .ok_or_else(|| usage("expected component.variable=value".into()))?;
+            let ci = self
+                .component_index(comp)
+                .ok_or_else(|| usage(format!("no component '{comp}' in the scene")))?;
+            let md = &loaded[comp_fmu[ci]].md;
+            let v = md
+                .variable(var)
+                .ok_or_else(|| usage(format!("'{comp}' has no variable '{var}'")))?;
+            if !crate::fmu::is_settable(v) {
+                return Err(usage(format!(
+                    "'{var}' has causality {:?} and cannot be set",
+                    v.causality
+                )));
+            }
+            let value = param_from_text(v.ty, text).map_err(usage)?;
+            let assign = ParamAssign {
+                name: var.to_string(),
+                value,
+                file: PathBuf::from("<command line --set>"),
+                line: 0,
+            };
+            let c = &mut self.components[ci];
+            c.params.retain(|p| p.name != var);
+            c.params.push(assign);
+        }
+        Ok(())
+    }
+
     /// Checks, loads the referenced FMUs' binaries, instantiates every component, sets
     /// parameters and returns the [`System`] plus merged settings.
     pub fn build(&mut self, overrides: &Overrides) -> Result<(System, Settings)> {
@@ -1034,6 +1073,7 @@ impl Scene {
         for f in fmus {
             loaded.push(Fmu::load(&f.path)?);
         }
+        self.apply_param_overrides(&loaded, &comp_fmu, &overrides.params)?;
         let mut units: Vec<Box<dyn Unit>> = Vec::new();
         for (ci, c) in self.components.iter().enumerate() {
             let fmu = &loaded[comp_fmu[ci]];
@@ -1270,6 +1310,31 @@ pub struct Overrides {
     pub fmu_log: bool,
     /// `--threads`.
     pub threads: Option<usize>,
+    /// `--set comp.var=value`: parameter (or input start) values that replace the
+    /// scene's, applied after its bindings; the text is parsed as the variable's type.
+    pub params: Vec<(String, String)>,
+}
+
+/// Parses `text` as a value for a variable of type `ty` (`--set`).
+fn param_from_text(ty: VarType, text: &str) -> std::result::Result<ParamValue, String> {
+    let t = text.trim();
+    match ty {
+        VarType::Real => t
+            .parse::<f64>()
+            .map(ParamValue::Real)
+            .map_err(|_| format!("'{t}' is not a number")),
+        VarType::Integer | VarType::UInt64 => t
+            .parse::<i64>()
+            .map(ParamValue::Integer)
+            .map_err(|_| format!("'{t}' is not an integer")),
+        VarType::Boolean => match t {
+            "true" | "1" => Ok(ParamValue::Boolean(true)),
+            "false" | "0" => Ok(ParamValue::Boolean(false)),
+            _ => Err(format!("'{t}' is not true or false")),
+        },
+        VarType::String => Ok(ParamValue::String(text.to_string())),
+        VarType::Other => Err("the variable's type cannot be set".into()),
+    }
 }
 
 /// A connection resolved against the FMUs.

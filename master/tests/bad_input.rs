@@ -375,4 +375,35 @@ fn cli_run_check_info_and_failure_exit_codes() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown component 'nobody'"));
+
+    // --set replaces a scene parameter: the good scene now fails at t = 0.05
+    let o = Command::new(exe)
+        .args(["run", "--quiet", "--set", "mass1.fail_time=0.05", "--out"])
+        .arg(d.path().join("out_set"))
+        .arg(d.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("fmi2DoStep returned Error"), "{err}");
+    // bad --set values are named
+    for (set, want) in [
+        ("nobody.x=1", "no component 'nobody'"),
+        (
+            "mass1.no_such_var=1",
+            "'mass1' has no variable 'no_such_var'",
+        ),
+        ("mass1.fail_time=abc", "'abc' is not a number"),
+        ("mass1.fail_time", "expected comp.var=value"),
+    ] {
+        let o = Command::new(exe)
+            .args(["run", "--quiet", "--set", set, "--out"])
+            .arg(d.path().join("out_bad_set"))
+            .arg(d.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{set}: {err}");
+        assert!(err.contains(want), "{set}: {err}");
+    }
 }
