@@ -91,6 +91,7 @@ fn system(n: usize, len: usize) -> System {
                 refs: vec![(k * len) as u32],
                 len,
                 unit_name: String::new(),
+                integer: false,
             });
             connections.push(Connection {
                 signal: signals.len() - 1,

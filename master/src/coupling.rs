@@ -162,6 +162,8 @@ pub struct Signal {
     pub len: usize,
     /// Physical unit string (for result headers).
     pub unit_name: String,
+    /// An Integer output read as real values (recorded only, never connected).
+    pub integer: bool,
 }
 
 /// A connection from a signal to inputs of a unit: `input = factor * signal + offset`.
@@ -529,7 +531,14 @@ impl Master {
             let s = self.signals_of[u][k];
             let mut buf = std::mem::take(&mut self.vals[s]);
             let refs = std::mem::take(&mut self.sys.signals[s].refs);
-            let r = self.timed(u, |unit| unit.get_real(&refs, &mut buf));
+            let integer = self.sys.signals[s].integer;
+            let r = self.timed(u, |unit| {
+                if integer {
+                    unit.get_integer_as_real(&refs, &mut buf)
+                } else {
+                    unit.get_real(&refs, &mut buf)
+                }
+            });
             self.sys.signals[s].refs = refs;
             self.vals[s] = buf;
             r?;

@@ -1116,6 +1116,7 @@ impl Scene {
                               refs: Vec<u32>,
                               len: usize,
                               unit: String,
+                              integer: bool,
                               signals: &mut Vec<Signal>|
          -> usize {
             *sig_index.entry((ci, name.to_string())).or_insert_with(|| {
@@ -1125,6 +1126,7 @@ impl Scene {
                     refs,
                     len,
                     unit_name: unit,
+                    integer,
                 });
                 signals.len() - 1
             })
@@ -1137,6 +1139,7 @@ impl Scene {
                 pc.from_refs.clone(),
                 pc.len,
                 pc.from_unit.clone(),
+                false,
                 &mut signals,
             );
             conns.push(Connection {
@@ -1158,12 +1161,10 @@ impl Scene {
                 for (ci, _) in self.components.iter().enumerate() {
                     let fmu = &loaded[comp_fmu[ci]];
                     let mut seen = HashSet::new();
-                    for v in fmu
-                        .md
-                        .variables
-                        .iter()
-                        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Real)
-                    {
+                    for v in fmu.md.variables.iter().filter(|v| {
+                        v.causality == Causality::Output
+                            && matches!(v.ty, VarType::Real | VarType::Integer)
+                    }) {
                         let base = v.name.split('[').next().unwrap_or(&v.name).to_string();
                         if !seen.insert(base.clone()) {
                             continue;
@@ -1175,6 +1176,7 @@ impl Scene {
                                 refs,
                                 len,
                                 v.unit.clone().unwrap_or_default(),
+                                v.ty == VarType::Integer,
                                 &mut signals,
                             );
                         }
@@ -1196,9 +1198,9 @@ impl Scene {
                                 "record: component '{comp}' has no variable '{var}'"
                             ))
                         })?;
-                    if v.ty != VarType::Real {
+                    if !matches!(v.ty, VarType::Real | VarType::Integer) {
                         return Err(Error::Usage(format!(
-                            "record: '{n}' is not a Real variable"
+                            "record: '{n}' is not a Real or Integer variable"
                         )));
                     }
                     add_signal(
@@ -1207,6 +1209,7 @@ impl Scene {
                         refs,
                         len,
                         v.unit.clone().unwrap_or_default(),
+                        v.ty == VarType::Integer,
                         &mut signals,
                     );
                 }

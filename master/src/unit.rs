@@ -18,6 +18,13 @@ pub trait Unit: Send {
     fn set_real(&mut self, refs: &[u32], vals: &[f64]) -> Result<()>;
     /// Gets real values.
     fn get_real(&mut self, refs: &[u32], out: &mut [f64]) -> Result<()>;
+    /// Reads Integer outputs converted to f64 (for recording counts).
+    fn get_integer_as_real(&mut self, refs: &[u32], _out: &mut [f64]) -> Result<()> {
+        Err(crate::error::Error::Usage(format!(
+            "unit '{}' has no Integer outputs (references {refs:?})",
+            self.name()
+        )))
+    }
     /// Whether inputs may vary within a step as a polynomial given by derivatives.
     fn can_interpolate_inputs(&self) -> bool {
         false
@@ -66,6 +73,14 @@ impl Unit for FmuUnit {
     }
     fn get_real(&mut self, refs: &[u32], out: &mut [f64]) -> Result<()> {
         self.inst.get_real(refs, out)
+    }
+    fn get_integer_as_real(&mut self, refs: &[u32], out: &mut [f64]) -> Result<()> {
+        let mut ints = vec![0i32; out.len()];
+        self.inst.get_int(refs, &mut ints)?;
+        for (o, i) in out.iter_mut().zip(&ints) {
+            *o = f64::from(*i);
+        }
+        Ok(())
     }
     fn can_interpolate_inputs(&self) -> bool {
         self.interpolate

@@ -15,6 +15,7 @@ fn sig(name: &str, unit: usize, r: u32) -> Signal {
         refs: vec![r],
         len: 1,
         unit_name: String::new(),
+        integer: false,
     }
 }
 

@@ -81,6 +81,7 @@ fn system() -> System {
         refs: vec![r],
         len: 1,
         unit_name: String::new(),
+        integer: false,
     };
     System {
         units: vec![

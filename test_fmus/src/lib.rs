@@ -46,6 +46,7 @@ pub enum Vr {
     Field = 14,
     /// Force field input.
     FIn3 = 17,
+    Steps = 18,
 }
 
 impl From<Vr> for u32 {
@@ -108,6 +109,7 @@ pub const VARIABLES: &[Variable] = &[
     Variable::output(Vr::Field as u32, "field", "Fc split as (0.2, 0.3, 0.5)")
         .unit("N")
         .array(3),
+    Variable::int_output(Vr::Steps as u32, "steps", "doStep calls completed"),
 ];
 
 /// The model state.
@@ -115,6 +117,7 @@ pub const VARIABLES: &[Variable] = &[
 pub struct Mass {
     x: f64,
     v: f64,
+    steps: i64,
 }
 
 fn write_outputs(m: &Mass, values: &mut Values) {
@@ -122,6 +125,7 @@ fn write_outputs(m: &Mass, values: &mut Values) {
     values.set_f64(Vr::X, m.x);
     values.set_f64(Vr::V, m.v);
     values.set_f64(Vr::Fc, fc);
+    values.set_int(Vr::Steps, m.steps);
     for (o, w) in values.f64s_mut(Vr::Field).iter_mut().zip([0.2, 0.3, 0.5]) {
         *o = fc * w;
     }
@@ -142,6 +146,7 @@ impl FmuModel for Mass {
         let m = Mass {
             x: values.f64(Vr::X0),
             v: values.f64(Vr::V0),
+            steps: 0,
         };
         write_outputs(&m, values);
         Ok(m)
@@ -177,6 +182,7 @@ impl FmuModel for Mass {
         } else {
             (x + v * h + 0.5 * a0 * h * h, v + a0 * h)
         };
+        self.steps += 1;
         write_outputs(self, values);
         Ok(())
     }

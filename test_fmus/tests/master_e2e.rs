@@ -114,6 +114,12 @@ fn fmi_export_fmus_match_the_c_fixture_in_both_versions() {
             .fold(0.0, f64::max);
         eprintln!("tf_mass {version:?} field={field}: max |x1 - C fixture| = {dmax:.2e}");
         assert!(dmax < 1e-12, "{version:?} field={field}: {dmax}");
+        // Integer outputs are recorded (as numbers): doStep count 0, 1, ..., 100
+        let steps = series(&o, &n, "mass1.steps");
+        assert!(
+            steps.iter().enumerate().all(|(k, &s)| s == k as f64) && steps.len() == 101,
+            "{version:?}: {steps:?}"
+        );
     }
 }
 

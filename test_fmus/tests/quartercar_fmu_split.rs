@@ -60,6 +60,7 @@ fn run(fmu: &Fmu, h: f64, p: usize) -> VecObserver {
         refs: vec![r],
         len: 1,
         unit_name: String::new(),
+        integer: false,
     };
     let sys = System {
         units: vec![
