@@ -253,15 +253,25 @@ fn main() -> Result<()> {
             venv()?;
         }
         Cmd::Run { out } => {
-            package(Some("fmu_quartercar"))?;
+            package(None)?;
+            run(cargo().args(["build", "--release", "-p", "master", "--bin", "master"]))?;
             let python = venv()?;
-            run(Command::new(python)
+            // the coupled scene (seed 000 reproduction), then the quarter car alone (fmpy)
+            run(Command::new(&python)
+                .current_dir(root())
+                .arg("validation/coupled/seed000.py")
+                .arg("--master")
+                .arg(target_dir().join("release/master"))
+                .arg("--progress")
+                .arg("--out")
+                .arg(&out))?;
+            run(Command::new(&python)
                 .current_dir(root())
                 .arg("validation/run_quartercar.py")
                 .arg("--fmu")
                 .arg(root().join("dist/fmi3/fmu_quartercar.fmu"))
                 .arg("--out")
-                .arg(&out))?;
+                .arg(out.join("quartercar")))?;
         }
         Cmd::BenchAbi => {
             run(cargo().args([

@@ -1,0 +1,119 @@
+"""Running coupled scenes through the Rust master and reading what it writes.
+
+Shared by the main job (seed000.py), the run-time-vs-error benchmark and the stability
+stress test. Every run is one `master run` process; a run that fails is reported with the
+master's own message (the results it wrote up to the failure stay readable).
+"""
+
+import csv
+import json
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "master"))
+from read_fields import read_fields  # noqa: E402
+
+# Hub height [m] at which the FEM tire (defaults: 185/65R15, 2.2 bar) carries 5 kN in
+# steady free rolling on a rigid road, measured with the tire FMU alone (hub held, 0.03 s,
+# mean hub_fz): 10 m/s 4984 N at 0.2794, 20 m/s 4947 N, 30 m/s 4878 N; slope ~1.93e5 N/m.
+# The quarter car starts at equilibrium at this height, so there is no drop transient.
+HUB_HEIGHT_5KN = {10.0: 0.2794, 20.0: 0.2793, 30.0: 0.2790}
+
+
+def hub_height(speed):
+    """Interpolated 5 kN rolling hub height for a speed in 10..30 m/s (clamped outside)."""
+    v = sorted(HUB_HEIGHT_5KN)
+    return float(np.interp(speed, v, [HUB_HEIGHT_5KN[k] for k in v]))
+
+
+@dataclass
+class Run:
+    """One finished (or failed) master run."""
+
+    out: Path
+    ok: bool
+    wall: float
+    message: str = ""
+    summary: dict = field(default_factory=dict)
+    _cols: dict = field(default_factory=dict)
+
+    def col(self, name):
+        """A recorded scalar series by `comp.var` name (without the unit)."""
+        if not self._cols:
+            self._cols = read_results(self.out / "results.csv")
+        return self._cols[name]
+
+    def has(self, name):
+        if not self._cols:
+            self._cols = read_results(self.out / "results.csv")
+        return name in self._cols
+
+    def fields(self):
+        return read_fields(self.out / "fields.bin")
+
+
+def read_results(path):
+    """results.csv -> {name: np.array}; the header is `time [s],comp.var [unit],...`."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    names = [h.rsplit(" [", 1)[0] for h in rows[0]]
+    data = np.array([[float(x) for x in r] for r in rows[1:]]) if len(rows) > 1 else np.zeros((0, len(names)))
+    return {n: data[:, k] for k, n in enumerate(names)}
+
+
+def run_master(master, scene, out, sets=(), args=(), quiet=True, timeout=3600):
+    """Runs `master run scene --out out --set k=v ... args`; returns a Run."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = [str(master), "run", str(scene), "--out", str(out)]
+    for k, v in sets:
+        cmd += ["--set", f"{k}={v}"]
+    cmd += [str(a) for a in args]
+    if quiet:
+        cmd.append("--quiet")
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=timeout)
+    wall = time.perf_counter() - t0
+    msg = "\n".join(line for line in p.stderr.splitlines() if not line.startswith("warning: input"))
+    summary = {}
+    if (out / "summary.json").is_file():
+        summary = json.loads((out / "summary.json").read_text())
+    return Run(out=out, ok=p.returncode == 0, wall=wall, message=msg.strip(), summary=summary)
+
+
+def seed000_sets(speed, braking, extra=()):
+    """--set pairs for the seed 000 pass at `speed` [m/s], free rolling or full braking."""
+    h = hub_height(speed)
+    s = [
+        ("car.v", speed),
+        ("tire.speed", speed),
+        ("car.hub_height_static", h),
+        ("tire.hub_z", h),
+    ]
+    if braking:
+        s += [("tire.drive_mode", 1), ("tire.slip", -1.0)]
+    return s + list(extra)
+
+
+def seed000_stop_time(speed):
+    """The wheel starts at x = 0, the specimen spans 0.15..0.45 m; stop at x = 0.6 m."""
+    return 0.6 / speed
+
+
+def rel_l2(a, b):
+    """Relative L2 difference |a - b| / |b| of two equally sampled histories."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    n = min(len(a), len(b))
+    den = np.linalg.norm(b[:n])
+    return float(np.linalg.norm(a[:n] - b[:n]) / den) if den > 0 else float("nan")
+
+
+def resample(t, y, t_ref):
+    """y(t) linearly interpolated at t_ref (runs with different macro steps)."""
+    return np.interp(t_ref, t, y)

@@ -1,0 +1,319 @@
+"""The main job: seed 000 reproduced by co-simulation (issue 7, scene 1).
+
+A quarter car carrying 5 kN on the FEM tire rolls once over the DEM wearing layer
+(scenes/seed000_pass), two-way coupled through the Rust master, at 10, 20 and 30 m/s,
+free rolling and full braking (k = -1). Writes, under --out:
+
+  <case>/results.csv, fields.bin, summary.json   the master's results per run
+  vtk/pavement/*.vtk + pavement.pvd              particles and contacts (30 m/s free rolling)
+  vtk/contact_field/*.vtk + contact_field.pvd    the tire's contact-force field on the grid
+  fig10_bottom_force.png ... fig17_braking_displacement.png
+  report.md, summary.json                        tables beside the paper's statements
+
+Usage: python validation/coupled/seed000.py --master target/release/master --out results
+Frames: ours x rolling, y lateral, z up; the paper's longitudinal axis is its y.
+"""
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import scenelib as sl  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+LMGC90_S_PER_PARTICLE_STEP = 3.2e-3  # seed 000, section 3 (its reported cost)
+LMGC90_STEP = 5e-5  # seed 000's (implicit) time step [s]
+SPECIMEN_X0, SPECIMEN_LENGTH = 0.15, 0.3  # road position of the layer (the scene)
+
+
+def case_name(speed, braking):
+    return f"v{speed:g}_{'brake' if braking else 'free'}"
+
+
+def run_cases(master, scene, out, speeds, modes, vtk_case, progress):
+    runs = {}
+    cases = [(v, b) for b in modes for v in speeds]
+    for k, (v, braking) in enumerate(cases, 1):
+        name = case_name(v, braking)
+        extra = []
+        args = ["--stop-time", sl.seed000_stop_time(v)]
+        if name == vtk_case:
+            extra = [("pavement.vtk_dir", str((out / "vtk" / "pavement").resolve())),
+                     ("pavement.vtk_interval", 0.001)]
+        print(f"[{k}/{len(cases)}] {name}: {v:g} m/s, {'full braking' if braking else 'free rolling'}, "
+              f"t = 0 .. {sl.seed000_stop_time(v):.4g} s", flush=True)
+        if name == vtk_case:
+            # the field histories for the contact-field VTK series
+            base = (scene / "SystemStructure.ssd").read_text()
+            rec = base.split('record="', 1)[1].split('"', 1)[0]
+            args += ["--record", rec + " tire.Fz tire.Fx pavement.surface_uz"]
+        r = sl.run_master(master, scene, out / name, sl.seed000_sets(v, braking, extra), args,
+                          quiet=not progress)
+        status = "ok" if r.ok else "FAILED"
+        print(f"      {status} in {r.wall:.1f} s" + ("" if r.ok else f": {r.message}"), flush=True)
+        runs[name] = r
+    return runs
+
+
+def write_field_vtk(run, out_dir, every=5):
+    """The tire's contact-force field as a series of ParaView STRUCTURED_POINTS frames."""
+    t, f = run.fields()
+    if "tire.Fz" not in f:
+        return 0
+    xw_t, xw = run.col("time"), run.col("tire.x_w")
+    nx, ny, dx, dy = 81, 41, 0.005, 0.005
+    out_dir.mkdir(parents=True, exist_ok=True)
+    frames = []
+    for k in range(0, len(t), every):
+        x_w = float(np.interp(t[k], xw_t, xw))
+        path = out_dir / f"field_{k:05d}.vtk"
+        with open(path, "w") as fh:
+            fh.write("# vtk DataFile Version 3.0\ncontact-force field on the tire grid\nASCII\n")
+            fh.write(f"DATASET STRUCTURED_POINTS\nDIMENSIONS {nx} {ny} 1\n")
+            fh.write(f"ORIGIN {x_w - (nx - 1) / 2 * dx:.6f} {-(ny - 1) / 2 * dy:.6f} 0\n")
+            fh.write(f"SPACING {dx} {dy} 1\nPOINT_DATA {nx * ny}\n")
+            for name in ("tire.Fz", "tire.Fx", "pavement.surface_uz"):
+                if name in f:
+                    fh.write(f"SCALARS {name.replace('.', '_')} double 1\nLOOKUP_TABLE default\n")
+                    fh.write("\n".join(f"{x:.6e}" for x in f[name][k]) + "\n")
+        frames.append((t[k], path.name))
+    with open(out_dir / "contact_field.pvd", "w") as fh:
+        fh.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n<Collection>\n')
+        for tk, n in frames:
+            fh.write(f'  <DataSet timestep="{tk:.6g}" file="{n}"/>\n')
+        fh.write("</Collection>\n</VTKFile>\n")
+    return len(frames)
+
+
+def metrics(run, speed):
+    """The numbers the paper's statements are about, from one run."""
+    t = run.col("time")
+    fz = -run.col("pavement.bottom_fz")  # load carried by the bottom boundary, > 0
+    fx = run.col("pavement.bottom_fx")
+    x_w = run.col("tire.x_w")
+    on = (x_w > SPECIMEN_X0) & (x_w < SPECIMEN_X0 + SPECIMEN_LENGTH)
+    kpk = int(np.argmax(fz))
+    uz = run.col("pavement.tracked_uz")
+    ux = run.col("pavement.tracked_ux")
+    m = {
+        "speed": speed,
+        "peak_bottom_fz": float(fz[kpk]),
+        "t_peak_bottom_fz": float(t[kpk]),
+        "x_w_at_peak": float(x_w[kpk]),
+        "peak_abs_bottom_fx": float(np.max(np.abs(fx))),
+        "mean_hub_fz_on_layer": float(np.mean(run.col("tire.hub_fz")[on])) if on.any() else float("nan"),
+        "peak_tracked_uz": float(np.min(uz)),
+        "permanent_uz": float(uz[-1]),
+        "peak_abs_tracked_ux": float(np.max(np.abs(ux))),
+        "permanent_ux": float(ux[-1]),
+        "peak_strong_contact_share": float(np.max(run.col("pavement.strong_contact_share"))),
+        "peak_top_v_max": float(np.max(run.col("pavement.top_v_max"))),
+        "wall_s": run.wall,
+        "wall_pavement_s": run.summary.get("wall_time_s", {}).get("units", {}).get("pavement", float("nan")),
+        "wall_tire_s": run.summary.get("wall_time_s", {}).get("units", {}).get("tire", float("nan")),
+        "wall_master_s": run.summary.get("wall_time_s", {}).get("master", float("nan")),
+    }
+    if run.has("pavement.particles") and run.has("pavement.dt"):
+        n = float(run.col("pavement.particles")[-1])
+        dem_steps = t[-1] / float(run.col("pavement.dt")[-1])
+        m["particles"] = int(n)
+        m["dem_steps"] = int(round(dem_steps))
+        m["s_per_particle_step"] = m["wall_pavement_s"] / (n * dem_steps)
+        m["dem_dt"] = float(run.col("pavement.dt")[-1])
+    return m
+
+
+def plots(runs, speeds, out):
+    def get(v, b):
+        return runs.get(case_name(v, b))
+
+    figs = []
+    # Fig. 10: bottom boundary force (a) components at the top speed, (b) Fz per speed
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    r = get(max(speeds), False)
+    if r and r.ok:
+        for c, lab in (("bottom_fx", "Fx (rolling)"), ("bottom_fy", "Fy (lateral)"), ("bottom_fz", "Fz")):
+            ax[0].plot(r.col("time") * 1e3, -r.col("pavement." + c), label=lab)
+        ax[0].set(title=f"(a) bottom boundary force, {max(speeds):g} m/s free rolling",
+                  xlabel="t [ms]", ylabel="force on the layer's bottom [N]")
+        ax[0].legend()
+    for v in speeds:
+        r = get(v, False)
+        if r and r.ok:
+            xw = r.col("tire.x_w")
+            ax[1].plot((xw - SPECIMEN_X0) / SPECIMEN_LENGTH, -r.col("pavement.bottom_fz"), label=f"{v:g} m/s")
+    ax[1].set(title="(b) bottom Fz vs wheel position", xlabel="(x_w - x_0) / L [-]", ylabel="Fz [N]")
+    ax[1].legend()
+    fig.tight_layout()
+    fig.savefig(out / "fig10_bottom_force.png", dpi=120)
+    figs.append("fig10_bottom_force.png")
+    plt.close(fig)
+
+    # Fig. 11: strong network share over time
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for v in speeds:
+        r = get(v, False)
+        if r and r.ok:
+            ax.plot(r.col("time") * 1e3, r.col("pavement.strong_contact_share"), label=f"contacts, {v:g} m/s")
+            ax.plot(r.col("time") * 1e3, r.col("pavement.strong_force_share"), "--", label=f"force, {v:g} m/s")
+    ax.set(title="strong network (f_n > <f_n>) share", xlabel="t [ms]", ylabel="share [-]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig11_strong_network.png", dpi=120)
+    figs.append("fig11_strong_network.png")
+    plt.close(fig)
+
+    # Fig. 12: tracked particle displacement per speed, permanent displacement vs speed
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    perm = []
+    for v in speeds:
+        r = get(v, False)
+        if r and r.ok:
+            xw = r.col("tire.x_w")
+            ax[0].plot((xw - SPECIMEN_X0) / SPECIMEN_LENGTH, r.col("pavement.tracked_uz") * 1e3, label=f"{v:g} m/s")
+            perm.append((v, -r.col("pavement.tracked_uz")[-1] * 1e3))
+    ax[0].set(title="(a) tracked surface particle, vertical", xlabel="(x_w - x_0) / L [-]", ylabel="u_z [mm]")
+    ax[0].legend()
+    if perm:
+        ax[1].plot(*zip(*perm), "o-")
+    ax[1].set(title="(b) permanent displacement after the pass", xlabel="speed [m/s]", ylabel="-u_z,end [mm]")
+    fig.tight_layout()
+    fig.savefig(out / "fig12_tracked_displacement.png", dpi=120)
+    figs.append("fig12_tracked_displacement.png")
+    plt.close(fig)
+
+    # Fig. 13 / 17: free rolling vs full braking at the top speed
+    v = max(speeds)
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for b, ls in ((False, "-"), (True, "--")):
+        r = get(v, b)
+        if r and r.ok:
+            lab = "braking" if b else "free"
+            ax[0].plot(r.col("time") * 1e3, -r.col("pavement.bottom_fx"), ls, label=f"Fx, {lab}")
+            ax[0].plot(r.col("time") * 1e3, -r.col("pavement.bottom_fz"), ls, label=f"Fz, {lab}")
+            ax[1].plot(r.col("time") * 1e3, r.col("pavement.tracked_ux") * 1e3, ls, label=f"u_x, {lab}")
+            ax[1].plot(r.col("time") * 1e3, r.col("pavement.tracked_uz") * 1e3, ls, label=f"u_z, {lab}")
+    ax[0].set(title=f"bottom boundary force, {v:g} m/s (Fig. 13)", xlabel="t [ms]", ylabel="[N]")
+    ax[1].set(title=f"tracked particle, {v:g} m/s (Fig. 17)", xlabel="t [ms]", ylabel="[mm]")
+    ax[0].legend(fontsize=8)
+    ax[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "fig13_17_braking.png", dpi=120)
+    figs.append("fig13_17_braking.png")
+    plt.close(fig)
+    return figs
+
+
+def statements(m, speeds):
+    """The paper's statements, each with our numbers and whether they agree."""
+    rows = []
+    free = [m[case_name(v, False)] for v in speeds if case_name(v, False) in m]
+    if len(free) >= 2:
+        pk = [x["peak_bottom_fz"] for x in free]
+        spread = (max(pk) - min(pk)) / np.mean(pk)
+        rows.append(("Fig. 10b: peak bottom Fz about independent of speed",
+                     ", ".join(f"{x['speed']:g} m/s: {x['peak_bottom_fz']:.0f} N" for x in free)
+                     + f" (spread {spread * 100:.1f} %)", spread < 0.10))
+        perm = [-x["permanent_uz"] for x in free]
+        mono = all(perm[i] > perm[i + 1] for i in range(len(perm) - 1))
+        rows.append(("Fig. 12d: slower speed -> larger permanent displacement",
+                     ", ".join(f"{x['speed']:g} m/s: {-x['permanent_uz'] * 1e3:.4f} mm" for x in free), mono))
+        peak_mid = all(abs((x["x_w_at_peak"] - SPECIMEN_X0) / SPECIMEN_LENGTH - 0.5) < 0.2 for x in free)
+        rows.append(("Fig. 10a: bottom force peaks in the middle of the loading time",
+                     ", ".join(f"{x['speed']:g} m/s at (x_w-x0)/L = {(x['x_w_at_peak'] - SPECIMEN_X0) / SPECIMEN_LENGTH:.2f}"
+                               for x in free), peak_mid))
+    v = max(speeds)
+    f, b = m.get(case_name(v, False)), m.get(case_name(v, True))
+    if f and b:
+        rows.append(("Fig. 13: braking adds a large longitudinal bottom force",
+                     f"max |Fx| free {f['peak_abs_bottom_fx']:.0f} N, braking {b['peak_abs_bottom_fx']:.0f} N",
+                     b["peak_abs_bottom_fx"] > 2 * f["peak_abs_bottom_fx"]))
+        rows.append(("Fig. 17: braking -> longitudinal displacement and permanent longitudinal component",
+                     f"max |u_x| free {f['peak_abs_tracked_ux'] * 1e3:.4f} mm, braking {b['peak_abs_tracked_ux'] * 1e3:.4f} mm; "
+                     f"end u_x free {f['permanent_ux'] * 1e3:.4f}, braking {b['permanent_ux'] * 1e3:.4f} mm",
+                     abs(b["permanent_ux"]) > abs(f["permanent_ux"]) and b["peak_abs_tracked_ux"] > f["peak_abs_tracked_ux"]))
+    return rows
+
+
+def report(out, runs, m, rows, figs, speeds, vtk_frames):
+    lines = ["# Seed 000 reproduced by co-simulation", "",
+             f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {platform.node()} "
+             f"({platform.processor() or platform.machine()}).", "",
+             "Scene `scenes/seed000_pass`: quarter car (5 kN static wheel load) + FEM tire (185/65R15, 2.2 bar, "
+             "mu = 0.8) + DEM wearing layer 0.3 x 0.3 x 0.04 m (Burgers contacts, seed 000 Table 1), two-way "
+             "coupled by the master (Jacobi, macro step 1e-4 s). Our x is the rolling direction (the paper's y).", "",
+             "## The paper's statements beside ours", "", "| statement (seed 000) | ours | agrees |", "|---|---|---|"]
+    for s, ours, ok in rows:
+        lines.append(f"| {s} | {ours} | {'yes' if ok else 'no'} |")
+    lines += ["", "## Runs", "",
+              "| case | status | wall [s] | pavement [s] | tire [s] | master [s] | peak bottom Fz [N] | "
+              "mean hub Fz on layer [N] | peak u_z [mm] | permanent u_z [mm] | max particle speed [m/s] | s per particle-step | vs LMGC90 |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, r in runs.items():
+        if name in m:
+            x = m[name]
+            sps = x.get("s_per_particle_step")
+            lines.append(
+                f"| {name} | ok | {x['wall_s']:.1f} | {x['wall_pavement_s']:.1f} | {x['wall_tire_s']:.1f} | "
+                f"{x['wall_master_s']:.3f} | {x['peak_bottom_fz']:.0f} | {x['mean_hub_fz_on_layer']:.0f} | "
+                f"{x['peak_tracked_uz'] * 1e3:.4f} | {x['permanent_uz'] * 1e3:.4f} | {x['peak_top_v_max']:.3g} | "
+                + (f"{sps:.3g} | {LMGC90_S_PER_PARTICLE_STEP / sps:.0f}x per step, "
+                   f"{LMGC90_S_PER_PARTICLE_STEP / LMGC90_STEP / (sps / x['dem_dt']):.0f}x per simulated s |"
+                   if sps else "- | - |"))
+        else:
+            lines.append(f"| {name} | failed: {r.message.splitlines()[-1] if r.message else '?'} |"
+                         + " |" * 11)
+    lines += ["", "LMGC90's cost in seed 000: 3.2e-3 s per particle per step (implicit contact dynamics, "
+              "5e-5 s step); ours is an explicit step of a few microseconds, so the table gives the ratio per "
+              "particle-step and per particle and simulated second.", "", "## Figures", ""]
+    lines += [f"![{f}]({f})" for f in figs]
+    lines += ["", f"ParaView: `vtk/pavement/pavement.pvd` (particles, contacts) and "
+              f"`vtk/contact_field/contact_field.pvd` ({vtk_frames} frames of the tire's contact-force field).", ""]
+    (out / "report.md").write_text("\n".join(lines))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--master", required=True, help="the master binary")
+    ap.add_argument("--scene", default=str(ROOT / "scenes" / "seed000_pass"))
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--speeds", type=float, nargs="+", default=[10.0, 20.0, 30.0])
+    ap.add_argument("--modes", nargs="+", default=["free", "brake"], choices=["free", "brake"])
+    ap.add_argument("--progress", action="store_true", help="show the master's progress bar")
+    a = ap.parse_args()
+    out = Path(a.out) / "seed000"
+    out.mkdir(parents=True, exist_ok=True)
+    modes = [m == "brake" for m in a.modes]
+    vtk_case = case_name(max(a.speeds), False)
+    t0 = time.perf_counter()
+    runs = run_cases(Path(a.master), Path(a.scene), out, a.speeds, modes, vtk_case, a.progress)
+    m = {n: metrics(r, float(n.split("_")[0][1:])) for n, r in runs.items() if r.ok}
+    vtk_frames = write_field_vtk(runs[vtk_case], out / "vtk" / "contact_field") if vtk_case in m else 0
+    figs = plots(runs, a.speeds, out)
+    rows = statements(m, a.speeds)
+    report(out, runs, m, rows, figs, a.speeds, vtk_frames)
+    (out / "summary.json").write_text(json.dumps(
+        {"cases": m, "failed": {n: r.message for n, r in runs.items() if not r.ok},
+         "statements": [{"statement": s, "ours": o, "agrees": bool(k)} for s, o, k in rows],
+         "wall_s": time.perf_counter() - t0}, indent=2))
+    print(f"report: {out / 'report.md'}  ({time.perf_counter() - t0:.0f} s)")
+    for s, o, k in rows:
+        print(f"  [{'agrees' if k else 'differs'}] {s}: {o}")
+    failed = [n for n, r in runs.items() if not r.ok]
+    if failed:
+        print(f"failed runs: {', '.join(failed)} (messages in report.md)", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
