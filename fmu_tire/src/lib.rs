@@ -752,6 +752,13 @@ fn inputs(values: &Values) -> Inputs<'_> {
     }
 }
 
+/// Forwards the kernel's log messages (contact-window growth) to the host as warnings.
+fn forward_messages(tire: &mut Tire, log: &dyn Log) {
+    for m in tire.take_messages() {
+        log.warning(&m);
+    }
+}
+
 impl FmuModel for TireFmu {
     const INFO: ModelInfo = ModelInfo {
         model_name: "fmu_tire",
@@ -766,13 +773,15 @@ impl FmuModel for TireFmu {
     fn initialize(
         values: &mut Values,
         _start_time: f64,
-        _log: &dyn Log,
+        log: &dyn Log,
     ) -> Result<Self, ModelError> {
         let mut m = TireFmu {
             tire: fmi_export::Live::new(params_from_values(values)?),
         };
         let tire = m.tire.get()?;
-        tire.initialize(&inputs(values)).map_err(kernel_error)?;
+        let r = tire.initialize(&inputs(values)).map(|_| ());
+        forward_messages(tire, log);
+        r.map_err(kernel_error)?;
         Self::write_outputs(tire, values);
         Ok(m)
     }
@@ -782,10 +791,12 @@ impl FmuModel for TireFmu {
         values: &mut Values,
         _time: f64,
         step: f64,
-        _log: &dyn Log,
+        log: &dyn Log,
     ) -> Result<(), ModelError> {
         let tire = self.tire.get()?;
-        tire.advance(step, &inputs(values)).map_err(kernel_error)?;
+        let r = tire.advance(step, &inputs(values)).map(|_| ());
+        forward_messages(tire, log);
+        r.map_err(kernel_error)?;
         Self::write_outputs(tire, values);
         Ok(())
     }

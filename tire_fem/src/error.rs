@@ -76,8 +76,8 @@ pub enum TireError {
     },
     /// Tread points in contact at the edge of the angular contact-search window.
     #[error(
-        "contact at the edge of the contact-search window (half-angle {window:.3} rad); \
-         increase `contact_window`"
+        "contact at the edge of the contact-search window (half-angle {window:.3} rad) although \
+         it spans the whole circumference"
     )]
     ContactWindowTooSmall {
         /// Half-angle of the window (rad).

@@ -383,6 +383,9 @@ pub struct Tire {
     has_field: bool,
     counters: Counters,
     static_k: Option<Envelope>,
+    window: WindowCtl,
+    /// Largest value of the surface displacement field (0 without a field) [m].
+    uz_max: f64,
 }
 
 impl Tire {
@@ -459,6 +462,12 @@ impl Tire {
             has_field: false,
             counters: Counters::default(),
             static_k: None,
+            window: WindowCtl {
+                floor: params.contact_window,
+                last: params.contact_window,
+                messages: Vec::new(),
+            },
+            uz_max: 0.0,
             params,
             model,
             grid,
@@ -546,6 +555,45 @@ impl Tire {
             g[1],
             g[2] + mb * st.hub_accel[1],
         ]
+    }
+
+    /// Half-angle of the contact-search window of the last search [rad]: the larger of
+    /// the floor (the `contact_window` parameter, grown by 30 % whenever contact
+    /// reached the edge of the window) and the angle required by the current
+    /// deflection and road input (see `required_window`).
+    pub fn contact_window(&self) -> f64 {
+        self.window.last
+    }
+
+    /// Log messages of the kernel since the last call (contact-window growth); the FMU
+    /// forwards them to the host logger.
+    pub fn take_messages(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.window.messages)
+    }
+
+    /// Smallest window half-angle [rad] that contains every tread point that can touch
+    /// the road: a tip at spatial angle α reaches down to
+    /// hub_z − (R0 + w_max) cos α, with w_max the largest outward radial belt
+    /// displacement of `u` (+ 1 mm for the tread-axis tilt and the motion within the
+    /// sub-step), and the road reaches up to q + max(u_z). Hence
+    /// α_req = acos((hub_z − q − max u_z)/(R0 + w_max + 1 mm)).
+    fn required_window(&self, u: &[f64], hub_z: f64, q: f64) -> f64 {
+        let rb = self.model.rb;
+        let mut wmax = 0.0f64;
+        for (a, x) in self.model.xref.iter().enumerate() {
+            let w = (x[0] * u[3 * a] + x[2] * u[3 * a + 2]) / rb;
+            wmax = wmax.max(w);
+        }
+        let road_top = q + if self.has_field { self.uz_max } else { 0.0 };
+        let reach = self.params.radius + wmax + 1e-3;
+        let c = (hub_z - road_top) / reach;
+        if c >= 1.0 {
+            0.0
+        } else if c <= -1.0 {
+            std::f64::consts::PI
+        } else {
+            c.acos()
+        }
     }
 
     /// Restores a saved state (rollback) and recomputes the outputs from it.
@@ -644,6 +692,7 @@ impl Tire {
         match inp.surface_uz {
             None => {
                 self.has_field = false;
+                self.uz_max = 0.0;
             }
             Some(f) => {
                 if f.len() != self.grid.len() {
@@ -673,6 +722,7 @@ impl Tire {
                 }
                 self.uz.copy_from_slice(f);
                 self.has_field = f.iter().any(|v| *v != 0.0);
+                self.uz_max = f.iter().copied().fold(0.0, f64::max);
             }
         }
         Ok(())
@@ -724,19 +774,37 @@ impl Tire {
         let n_inc = ((delta / 0.004).ceil() as usize).max(1);
         for inc in 1..=n_inc {
             self.state.hub_z = z_touch - delta * inc as f64 / n_inc as f64;
-            self.static_solve(omega)?;
+            // load increments: centrifugal load of the spin only (cheap Newton)
+            self.static_solve(omega, false)?;
         }
         debug_assert_eq!(self.state.u.len(), n);
         self.state.hub_z = inp.hub_z;
-        self.static_solve(omega)?;
+        // final equilibrium with the full steady-rolling inertia and damping
+        self.static_solve(omega, true)?;
+        self.set_steady_rolling_rates(omega);
         self.compute_outputs()?;
         self.state.initialized = true;
         Ok(&self.out)
     }
 
+    /// Belt velocities and accelerations of steady rolling at spin ω for the current
+    /// (static) deformation: a deformation pattern fixed in space moves through the
+    /// rim frame, w(φ, t) = W(φ + θ(t)), so in the polar components (radial, lateral,
+    /// tangential) u̇ = ω ∂u/∂φ and ü = ω² ∂²u/∂φ² (central differences over the
+    /// stations). Without this the static shape would be carried around with the rim
+    /// at the first step (a shock: the belt-translation damper alone would see
+    /// Ω e_y × ū ≈ 1 m/s, ≈ 6 kN of spurious hub F_x at 30 m/s).
+    fn set_steady_rolling_rates(&mut self, omega: f64) {
+        let rim = self.model.rim_dof;
+        let st = &mut self.state;
+        steady_rates(&self.model, &st.u, omega, &mut st.v, &mut st.a);
+        st.v[rim] = omega;
+        st.a[rim] = 0.0;
+    }
+
     /// Static equilibrium at the current hub position; tips stick from the committed
     /// state (new contacts at vertical projection), slip by return mapping.
-    fn static_solve(&mut self, omega: f64) -> Result<()> {
+    fn static_solve(&mut self, omega: f64, steady: bool) -> Result<()> {
         let rim = self.model.rim_dof;
         let n = self.model.ndof;
         if self.static_k.is_none() {
@@ -746,6 +814,8 @@ impl Tire {
         let mut ok = false;
         let mut last = f64::INFINITY;
         for _it in 0..80 {
+            let required =
+                self.required_window(&self.state.u, self.state.hub_z, self.state.road_height);
             kt.copy_from(&self.model.k);
             self.fc.iter_mut().for_each(|v| *v = 0.0);
             let hub = Hub {
@@ -761,7 +831,7 @@ impl Tire {
                 x_w: self.state.x_w,
             };
             let t0 = Instant::now();
-            let res = eval_contact(
+            let res = eval_contact_adaptive(
                 &self.model,
                 &self.params,
                 &self.state.u,
@@ -771,18 +841,67 @@ impl Tire {
                 &mut self.points,
                 &mut self.fc,
                 Some(&mut kt),
+                &mut self.window,
+                required,
+                self.state.time,
             );
             self.counters.t_contact += t0.elapsed().as_secs_f64();
             if let Err(e) = res {
                 self.static_k = Some(kt);
                 return Err(e);
             }
-            // centrifugal load of steady spin (explicit)
-            for (a, x) in self.model.xref.iter().enumerate() {
-                let m = self.model.mass[a];
-                let w2 = omega * omega * m;
-                self.fc[3 * a] += w2 * (x[0] + self.state.u[3 * a]);
-                self.fc[3 * a + 2] += w2 * (x[2] + self.state.u[3 * a + 2]);
+            // steady-rolling inertia and damping of the spin ω (explicit, lagged by one
+            // Newton iteration): the deformation is fixed in space, so the belt moves
+            // through it at u̇ = ω ∂u/∂φ, ü = ω² ∂²u/∂φ² — centrifugal, Coriolis, the
+            // acceleration along the flattened path and the damper forces of that
+            // motion; zero at ω = 0 (a true static equilibrium)
+            if omega != 0.0 && !steady {
+                // centrifugal load of the spin
+                for (a, x) in self.model.xref.iter().enumerate() {
+                    let w2 = omega * omega * self.model.mass[a];
+                    self.fc[3 * a] += w2 * (x[0] + self.state.u[3 * a]);
+                    self.fc[3 * a + 2] += w2 * (x[2] + self.state.u[3 * a + 2]);
+                }
+            }
+            if omega != 0.0 && steady {
+                steady_rates(
+                    &self.model,
+                    &self.state.u,
+                    omega,
+                    &mut self.vel,
+                    &mut self.acc,
+                );
+                self.vel[rim] = omega;
+                self.acc[rim] = 0.0;
+                inertia_forces(
+                    &self.model,
+                    &self.state.u,
+                    &self.vel,
+                    &self.acc,
+                    omega,
+                    0.0,
+                    [0.0; 3],
+                    &mut self.fc,
+                );
+                self.vel[rim] = 0.0;
+                self.model.mass_mul(&self.acc, &mut self.tmp);
+                for i in 0..n {
+                    self.fc[i] -= self.tmp[i];
+                }
+                self.model.damping_mul(&self.vel, &mut self.tmp);
+                for i in 0..n {
+                    self.fc[i] -= self.tmp[i];
+                }
+                let ch = self.params.belt_translation_damping;
+                if ch > 0.0 {
+                    let vc = cm_velocity(&self.model, &self.state.u, &self.vel, omega);
+                    let s = -ch / self.model.belt_mass;
+                    for (a, &m) in self.model.mass.iter().enumerate() {
+                        for c in 0..3 {
+                            self.fc[3 * a + c] += s * m * vc[c];
+                        }
+                    }
+                }
             }
             // residual r = f − K u
             self.model.k.mul_vec(&self.state.u, &mut self.tmp);
@@ -858,7 +977,9 @@ impl Tire {
             x_w: self.state.x_w,
         };
         self.fc.iter_mut().for_each(|v| *v = 0.0);
-        eval_contact(
+        let required =
+            self.required_window(&self.state.u, self.state.hub_z, self.state.road_height);
+        eval_contact_adaptive(
             &self.model,
             &self.params,
             &self.state.u,
@@ -868,6 +989,9 @@ impl Tire {
             &mut self.points,
             &mut self.fc,
             None,
+            &mut self.window,
+            required,
+            self.state.time,
         )?;
         Ok(())
     }
@@ -1077,6 +1201,8 @@ impl Tire {
         let mut converged = false;
         let mut dlast = f64::INFINITY;
         let mut iters = 0;
+        // window sized from the deflection at the start of the sub-step and the road input
+        let required = self.required_window(&self.state.u, end.hub_z, end.q);
         for it in 0..self.params.max_iterations {
             iters = it + 1;
             // kinematics of the iterate
@@ -1107,7 +1233,7 @@ impl Tire {
                 x_w: x_w_end,
             };
             let t0 = Instant::now();
-            let nevals = eval_contact(
+            let nevals = eval_contact_adaptive(
                 &self.model,
                 &self.params,
                 &self.x,
@@ -1117,6 +1243,9 @@ impl Tire {
                 &mut self.points,
                 &mut self.fc,
                 None,
+                &mut self.window,
+                required,
+                time,
             )?;
             let t1 = Instant::now();
             self.counters.t_contact += (t1 - t0).as_secs_f64();
@@ -1529,6 +1658,44 @@ fn cm_velocity(model: &Model, x: &[f64], vel: &[f64], omega: f64) -> [f64; 3] {
     [v[0] * im, v[1] * im, v[2] * im]
 }
 
+/// Steady-rolling rates of a deformation `u` at spin ω (see
+/// `Tire::set_steady_rolling_rates`): polar components (radial, lateral, tangential)
+/// u̇ = ω ∂u/∂φ, ü = ω² ∂²u/∂φ² by central differences over the stations. The rim
+/// entries are left untouched.
+fn steady_rates(model: &Model, u: &[f64], omega: f64, vel: &mut [f64], acc: &mut [f64]) {
+    let nc = model.nc as isize;
+    let nw = model.nw;
+    let dphi = model.dphi;
+    let polar = |i: isize, j: usize| -> [f64; 3] {
+        let iw = i.rem_euclid(nc) as usize;
+        let a = iw * nw + j;
+        let phi = iw as f64 * dphi;
+        let (er, et) = (crate::model::e_r(phi), crate::model::e_t(phi));
+        let v = &u[3 * a..3 * a + 3];
+        [
+            v[0] * er[0] + v[2] * er[2],
+            v[1],
+            v[0] * et[0] + v[2] * et[2],
+        ]
+    };
+    for i in 0..nc {
+        let phi = i as f64 * dphi;
+        let (er, et) = (crate::model::e_r(phi), crate::model::e_t(phi));
+        for j in 0..nw {
+            let (m, c, p) = (polar(i - 1, j), polar(i, j), polar(i + 1, j));
+            let d1: [f64; 3] = std::array::from_fn(|q| omega * (p[q] - m[q]) / (2.0 * dphi));
+            let d2: [f64; 3] =
+                std::array::from_fn(|q| omega * omega * (p[q] - 2.0 * c[q] + m[q]) / (dphi * dphi));
+            let a = i as usize * nw + j;
+            for (out, d) in [(&mut *vel, d1), (&mut *acc, d2)] {
+                out[3 * a] = d[0] * er[0] + d[2] * et[0];
+                out[3 * a + 1] = d[1];
+                out[3 * a + 2] = d[0] * er[2] + d[2] * et[2];
+            }
+        }
+    }
+}
+
 /// Belt-translation damper (sidewall/air hysteresis of the rigid-ring mode):
 /// F = −c_h v̄ on the belt centre of mass, distributed by mass, reacting on the rim.
 /// Only the frame term Ω e_y × ū of v̄ is applied here; the u̇ term is in the
@@ -1583,6 +1750,68 @@ fn inertia_forces(
     trim
 }
 
+/// Adaptive contact-search window: the floor (the `contact_window` parameter, grown
+/// whenever contact reaches the edge of the window) and the log messages that report
+/// each growth.
+#[derive(Debug, Clone)]
+struct WindowCtl {
+    floor: f64,
+    /// Half-angle used by the last search [rad].
+    last: f64,
+    messages: Vec<String>,
+}
+
+/// [`eval_contact`] over the window max(floor, `required`); when a tread point in
+/// contact lies in an edge element of the window, the window is grown by 30 % (up to
+/// the whole circumference), the growth is logged, and the search repeated. The edge
+/// elements are evaluated first, so a repeated search starts from clean outputs.
+#[allow(clippy::too_many_arguments)]
+fn eval_contact_adaptive(
+    model: &Model,
+    p: &Params,
+    u: &[f64],
+    hub: Hub,
+    road: &Road,
+    tips: &[Tip],
+    points: &mut Vec<ContactPoint>,
+    f: &mut [f64],
+    mut tangent: Option<&mut Envelope>,
+    ctl: &mut WindowCtl,
+    required: f64,
+    time: f64,
+) -> Result<usize> {
+    let pi = std::f64::consts::PI;
+    let mut w = ctl.floor.max(required).min(pi);
+    loop {
+        match eval_contact(
+            model,
+            p,
+            u,
+            hub,
+            road,
+            tips,
+            points,
+            f,
+            tangent.as_deref_mut(),
+            w,
+        ) {
+            Err(TireError::ContactWindowTooSmall { .. }) if w < pi => {
+                let new = (1.3 * w).min(pi);
+                ctl.messages.push(format!(
+                    "tire_fem: contact reached the edge of the contact-search window \
+                     (half-angle {w:.3} rad) at t = {time:.6} s; window grown to {new:.3} rad"
+                ));
+                ctl.floor = new;
+                w = new;
+            }
+            r => {
+                ctl.last = w;
+                return r;
+            }
+        }
+    }
+}
+
 /// Contact search over the angular window and brush forces. Adds generalised forces
 /// to `f` (belt DOFs and the rim row), fills `points` with the trial tip states, and
 /// optionally adds the stick tangent to `tangent`. Returns the number of tread points
@@ -1598,14 +1827,16 @@ fn eval_contact(
     points: &mut Vec<ContactPoint>,
     f: &mut [f64],
     mut tangent: Option<&mut Envelope>,
+    window: f64,
 ) -> Result<usize> {
     points.clear();
     let nc = model.nc as isize;
     let dphi = model.dphi;
     let theta = hub.theta;
-    let w = p.contact_window;
+    let w = window;
     let i_lo = ((-w - theta) / dphi).ceil() as isize;
-    let i_hi = ((w - theta) / dphi).floor() as isize;
+    // never more than the whole circumference (the two edge elements included)
+    let i_hi = (((w - theta) / dphi).floor() as isize).min(i_lo + nc - 2);
     let (s, c) = theta.sin_cos();
     let kn = p.tread_normal_stiffness;
     let ks = p.tread_shear_stiffness;
@@ -1614,7 +1845,10 @@ fn eval_contact(
     let ncols = model.n_cols;
     let rim = model.rim_dof;
     let mut evaluated = 0usize;
-    for e in (i_lo - 1)..=i_hi {
+    // the two edge elements first: contact there is reported before any force has been
+    // added, so the caller can grow the window and evaluate again
+    let order = [i_lo - 1, i_hi].into_iter().chain(i_lo..i_hi);
+    for e in order {
         let st = e.rem_euclid(nc) as usize;
         let edge = e == i_lo - 1 || e == i_hi;
         for sub in 0..nsub {
@@ -1825,6 +2059,91 @@ mod tests {
                 tire.out.slip
             );
         }
+    }
+
+    /// A window smaller than the patch is grown (and the growth logged) until no
+    /// contact lies in its edge elements; the result equals the search over the whole
+    /// circumference.
+    #[test]
+    fn contact_window_grows_to_cover_the_patch_and_logs_it() {
+        let p = Params::default();
+        let r0 = p.radius;
+        let mut tire = Tire::new(p).unwrap();
+        tire.initialize(&Inputs {
+            hub_z: r0 - 0.0319,
+            ..Inputs::default()
+        })
+        .unwrap();
+        let _ = tire.take_messages();
+        let reference: Vec<(u32, [f64; 3])> = {
+            tire.window.floor = std::f64::consts::PI;
+            tire.refresh_contact().unwrap();
+            tire.points.iter().map(|q| (q.k, q.f)).collect()
+        };
+        assert!(reference.len() > 100);
+        // too small a floor and no geometric sizing: the edge check must grow it
+        tire.window.floor = 0.1;
+        let hub = Hub {
+            x_w: tire.state.x_w,
+            z: tire.state.hub_z,
+            theta: tire.state.u[tire.model.rim_dof],
+        };
+        let road = Road {
+            q: 0.0,
+            uz: &tire.uz,
+            has_field: false,
+            grid: tire.grid,
+            x_w: tire.state.x_w,
+        };
+        tire.fc.iter_mut().for_each(|v| *v = 0.0);
+        eval_contact_adaptive(
+            &tire.model,
+            &tire.params,
+            &tire.state.u,
+            hub,
+            &road,
+            &tire.state.tips,
+            &mut tire.points,
+            &mut tire.fc,
+            None,
+            &mut tire.window,
+            0.0,
+            0.0,
+        )
+        .unwrap();
+        let msgs = std::mem::take(&mut tire.window.messages);
+        assert!(
+            !msgs.is_empty() && msgs[0].contains("window grown"),
+            "{msgs:?}"
+        );
+        assert!(tire.window.floor > 0.25, "grown to {}", tire.window.floor);
+        let mut got: Vec<(u32, [f64; 3])> = tire.points.iter().map(|q| (q.k, q.f)).collect();
+        let mut want = reference;
+        got.sort_by_key(|x| x.0);
+        want.sort_by_key(|x| x.0);
+        assert_eq!(got.len(), want.len());
+        for (a, b) in got.iter().zip(&want) {
+            assert_eq!(a.0, b.0);
+            for c in 0..3 {
+                assert!((a.1[c] - b.1[c]).abs() < 1e-9, "{a:?} vs {b:?}");
+            }
+        }
+        // and the geometric size alone covers the 5 kN patch without any growth
+        let req = tire.required_window(&tire.state.u, tire.state.hub_z, 0.0);
+        let max_angle = tire
+            .points
+            .iter()
+            .map(|q| {
+                let a = tire.model.tread[q.k as usize].phi + tire.state.u[tire.model.rim_dof];
+                ((a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI)
+                    .abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            req > max_angle,
+            "required {req} vs patch half-angle {max_angle}"
+        );
     }
 
     /// The Woodbury-updated solve inverts K_eff + a₁c_h U Uᵀ: check the residual with
