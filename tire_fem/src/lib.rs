@@ -19,6 +19,7 @@
 // Index loops over small fixed-size blocks read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod circulant;
 pub mod envelope;
 pub mod error;
 pub mod grid;

@@ -28,6 +28,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::circulant::Circulant;
 use crate::envelope::Envelope;
 use crate::error::{Result, TireError};
 use crate::grid::{ContactField, ContactGrid};
@@ -246,6 +247,8 @@ struct Factor {
     h: f64,
     prescribed: bool,
     mat: Envelope,
+    /// Block-circulant DFT solve of the same matrix (exact; `None` = envelope solve).
+    circ: Option<Circulant>,
     /// Woodbury data of the implicit belt-translation damper a₁c_h U Uᵀ
     /// (U_c = m/M on the c-components): Z = K⁻¹U and S = (I/(a₁c_h) + UᵀZ)⁻¹.
     woodbury: Option<Woodbury>,
@@ -256,7 +259,12 @@ type Woodbury = ([Vec<f64>; 3], [[f64; 3]; 3]);
 
 impl Factor {
     /// x = (K_eff + a₁ c_h U Uᵀ)⁻¹ b in place.
-    fn solve(&self, model: &Model, b: &mut [f64]) {
+    fn solve(&mut self, model: &Model, b: &mut [f64]) {
+        if let Some(c) = self.circ.as_mut() {
+            // the circulant blocks include the damper's rank-3 term
+            c.solve_in_place(b);
+            return;
+        }
         self.mat.solve_in_place(b);
         if let Some((z, s)) = &self.woodbury {
             let t = u_transpose(model, b);
@@ -384,6 +392,8 @@ pub struct Tire {
     counters: Counters,
     static_k: Option<Envelope>,
     window: WindowCtl,
+    /// Use the envelope Cholesky solve instead of the block-circulant DFT solve.
+    envelope_solver: bool,
     /// Largest value of the surface displacement field (0 without a field) [m].
     uz_max: f64,
 }
@@ -468,6 +478,7 @@ impl Tire {
                 messages: Vec::new(),
             },
             uz_max: 0.0,
+            envelope_solver: false,
             params,
             model,
             grid,
@@ -555,6 +566,21 @@ impl Tire {
             g[1],
             g[2] + mb * st.hub_accel[1],
         ]
+    }
+
+    /// Selects the linear solver of the time stepper: `true` = envelope (skyline)
+    /// Cholesky of the assembled matrix (the reference), `false` (default) = the exact
+    /// block-circulant DFT solve of [`crate::circulant`] (falls back to the envelope
+    /// if the matrix is not block-circulant). Both solve the same equations; results
+    /// agree to round-off. Cached factors are dropped.
+    pub fn use_envelope_solver(&mut self, yes: bool) {
+        self.envelope_solver = yes;
+        self.factors.clear();
+    }
+
+    /// `true` if the cached time-stepping factor uses the block-circulant solve.
+    pub fn uses_circulant_solver(&self) -> bool {
+        self.factors.iter().any(|f| f.circ.is_some())
     }
 
     /// Half-angle of the contact-search window of the last search [rad]: the larger of
@@ -1099,6 +1125,17 @@ impl Tire {
         if prescribed {
             mat.set_identity_row(self.model.rim_dof);
         }
+        let circ = if self.envelope_solver {
+            None
+        } else {
+            let ch = self.params.belt_translation_damping;
+            Circulant::new(
+                &self.model,
+                &mat,
+                prescribed,
+                (ch > 0.0).then_some(c[1] * ch),
+            )
+        };
         mat.factorize()
             .map_err(|(row, pivot)| TireError::Factorization {
                 row,
@@ -1138,6 +1175,7 @@ impl Tire {
             h,
             prescribed,
             mat,
+            circ,
             woodbury,
         });
         Ok(self.factors.len() - 1)
@@ -2146,44 +2184,50 @@ mod tests {
         );
     }
 
-    /// The Woodbury-updated solve inverts K_eff + a₁c_h U Uᵀ: check the residual with
-    /// an independent matrix-vector product.
+    /// Both solvers — the envelope Cholesky with the Woodbury update and the
+    /// block-circulant DFT solve with the rank-3 term in its order-0/1 blocks — invert
+    /// K_eff + a₁c_h U Uᵀ: check the residual with an independent matrix-vector
+    /// product (torque mode: rim row coupled).
     #[test]
-    fn woodbury_solve_inverts_the_damper_updated_matrix() {
-        let p = Params::default();
-        let mut tire = Tire::new(p.clone()).unwrap();
-        let h = 1e-4;
-        let fi = tire.factor_index(h, false).unwrap();
-        let c = newmark(h, p.newmark_dissipation);
-        let model = &tire.model;
-        let n = model.ndof;
-        let b: Vec<f64> = (0..n).map(|i| ((i * 37) % 101) as f64 - 50.0).collect();
-        let mut x = b.clone();
-        tire.factors[fi].solve(model, &mut x);
-        // A x = (K + a0 M + a1 C) x + a1 c_h U (Uᵀ x)
-        let mut ax = vec![0.0; n];
-        let mut t = vec![0.0; n];
-        model.k.mul_vec(&x, &mut ax);
-        model.mass_mul(&x, &mut t);
-        for i in 0..n {
-            ax[i] += c[0] * t[i];
-        }
-        model.damping_mul(&x, &mut t);
-        for i in 0..n {
-            ax[i] += c[1] * t[i];
-        }
-        let ux = u_transpose(model, &x);
-        let s = c[1] * p.belt_translation_damping / model.belt_mass;
-        for (a, &m) in model.mass.iter().enumerate() {
-            for comp in 0..3 {
-                ax[3 * a + comp] += s * m * ux[comp];
+    fn both_solvers_invert_the_damper_updated_matrix() {
+        for envelope in [true, false] {
+            let p = Params::default();
+            let mut tire = Tire::new(p.clone()).unwrap();
+            tire.use_envelope_solver(envelope);
+            let h = 1e-4;
+            let fi = tire.factor_index(h, false).unwrap();
+            let c = newmark(h, p.newmark_dissipation);
+            assert_eq!(tire.factors[fi].circ.is_some(), !envelope);
+            let n = tire.model.ndof;
+            let b: Vec<f64> = (0..n).map(|i| ((i * 37) % 101) as f64 - 50.0).collect();
+            let mut x = b.clone();
+            tire.factors[fi].solve(&tire.model, &mut x);
+            let model = &tire.model;
+            // A x = (K + a0 M + a1 C) x + a1 c_h U (Uᵀ x)
+            let mut ax = vec![0.0; n];
+            let mut t = vec![0.0; n];
+            model.k.mul_vec(&x, &mut ax);
+            model.mass_mul(&x, &mut t);
+            for i in 0..n {
+                ax[i] += c[0] * t[i];
             }
+            model.damping_mul(&x, &mut t);
+            for i in 0..n {
+                ax[i] += c[1] * t[i];
+            }
+            let ux = u_transpose(model, &x);
+            let s = c[1] * p.belt_translation_damping / model.belt_mass;
+            for (a, &m) in model.mass.iter().enumerate() {
+                for comp in 0..3 {
+                    ax[3 * a + comp] += s * m * ux[comp];
+                }
+            }
+            let err = ax
+                .iter()
+                .zip(&b)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-7 * 50.0, "envelope {envelope}: residual {err}");
         }
-        let err = ax
-            .iter()
-            .zip(&b)
-            .map(|(p, q)| (p - q).abs())
-            .fold(0.0, f64::max);
-        assert!(err < 1e-7 * 50.0, "residual {err}");
     }
 }

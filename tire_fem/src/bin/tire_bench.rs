@@ -16,22 +16,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or(1000);
     let dt = 1e-4;
     let speed = 30.0;
+    // (N_c, N_w, max_iterations, envelope solver)
     let meshes = [
-        (100usize, 7usize, 40usize),
-        (80, 5, 40),
-        (50, 5, 40),
-        (100, 7, 1),
-        (50, 5, 1),
+        (100usize, 7usize, 40usize, false),
+        (100, 7, 40, true),
+        (80, 5, 40, false),
+        (50, 5, 40, false),
+        (100, 7, 1, false),
+        (50, 5, 1, false),
     ];
     println!(
         "tire_fem benchmark: free rolling {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up"
     );
     println!(
-        "{:>9} {:>6} {:>9} {:>11} {:>12} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "{:>10} {:>6} {:>9} {:>11} {:>11} {:>12} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "mesh",
         "DOFs",
         "nnz_solve",
         "us/step",
+        "cpu_us/st",
         "ns/step/node",
         "RT factor",
         "it/sub",
@@ -41,7 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "map%",
         "other%"
     );
-    for (nc, nw, max_iterations) in meshes {
+    for (nc, nw, max_iterations, envelope) in meshes {
         let p = Params {
             n_circ: nc,
             n_lat: nw,
@@ -50,6 +53,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let r0 = p.radius;
         let mut tire = Tire::new(p)?;
+        tire.use_envelope_solver(envelope);
         let inp = Inputs {
             hub_z: r0 - 0.0319,
             speed,
@@ -60,12 +64,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             tire.advance(dt, &inp)?;
         }
         let c0 = *tire.counters();
+        let cpu0 = thread_cpu_seconds();
         let t = Instant::now();
         let mut fz = 0.0;
         for _ in 0..steps {
             fz = tire.advance(dt, &inp)?.hub_fz;
         }
         let el = t.elapsed().as_secs_f64();
+        let cpu = thread_cpu_seconds().map(|c1| c1 - cpu0.unwrap_or(c1));
         let c = *tire.counters();
         let nodes = nc * nw;
         let per_step = el / steps as f64;
@@ -76,17 +82,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let other = el - contact - solve - frame - map;
         let its = (c.iterations - c0.iterations) as f64 / (c.substeps - c0.substeps) as f64;
         println!(
-            "{:>9} {:>6} {:>9} {:>11.1} {:>12.1} {:>10.3} {:>8.2} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
-            if max_iterations == 1 {
-                format!("{nc}x{nw}f")
-            } else {
-                format!("{nc}x{nw}")
-            },
+            "{:>10} {:>6} {:>9} {:>11.1} {:>11.1} {:>12.1} {:>10.3} {:>8.2} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+            format!(
+                "{nc}x{nw}{}{}",
+                if max_iterations == 1 { "f" } else { "" },
+                if tire.uses_circulant_solver() {
+                    ""
+                } else {
+                    "e"
+                }
+            ),
             tire.model().ndof,
             tire.solve_entries(),
             per_step * 1e6,
+            cpu.map_or(f64::NAN, |c| c / steps as f64 * 1e6),
             per_step * 1e9 / nodes as f64,
-            dt / per_step,
+            dt / cpu.map_or(per_step, |c| c / steps as f64),
             its,
             100.0 * contact / el,
             100.0 * solve / el,
@@ -97,7 +108,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let _ = fz;
     }
     println!(
-        "RT factor = simulated time / wall time (> 1: faster than real time); suffix f = fast mode (max_iterations = 1)"
+        "RT factor = simulated time / CPU time of the thread (> 1: faster than real time); \
+         suffix f = fast mode (max_iterations = 1), e = envelope (skyline) solver instead of \
+         the block-circulant DFT solve; stage shares are of wall time"
     );
     Ok(())
+}
+
+/// CPU time of the calling thread [s] from /proc/thread-self/schedstat (Linux), so the
+/// figures do not depend on how many other processes share the cores.
+fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }

@@ -1,0 +1,751 @@
+//! Block-circulant solve of the effective Newmark matrix by a DFT along the
+//! circumference.
+//!
+//! The belt mesh is invariant under a shift by one station. In the polar components of
+//! each node (radial e_r(φᵢ), lateral e_y, tangential e_t(φᵢ)) the belt part of
+//! A = K + a₀M + a₁C is therefore block-circulant: A[i, i'] = B_{(i'−i) mod N_c} with
+//! blocks of size m = 3 N_w. The DFT along the stations, X_n = Σᵢ xᵢ ω^{−ni}
+//! (ω = e^{2πi/N_c}), turns it into N_c/2 + 1 independent Hermitian blocks
+//! Âₙ = Σ_d B_d ω^{nd} (the other half follows by conjugate symmetry of real data).
+//! The rim rotation couples only to the mean tangential displacement (the mass
+//! coupling m R_b e_t is the same at every station), i.e. to order n = 0: with
+//! X₀ = N_c w the order-0 system is the symmetric
+//! [Â₀ c; cᵀ M_θθ/N_c] [w; θ] = [B̂₀/N_c; b_θ/N_c].
+//! In slip mode (rim row replaced by the identity) θ = b_θ and the blocks decouple.
+//!
+//! Each block is factorised once (complex Cholesky L Lᴴ) together with the envelope
+//! factor; a solve is a rotation to polar components, one forward FFT of 3 N_w
+//! complex rows (real data of two stations packed into one complex row would halve
+//! it; not done), N_c/2 + 1 small triangular solves, one inverse FFT and the rotation
+//! back. The FFT is a mixed-radix Cooley–Tukey on whole rows (radices 4, 2, 3, 5 and
+//! any remaining prime by its direct DFT), so every N_c works; smooth N_c (the
+//! default 100 = 4·5·5) is fastest.
+//!
+//! The construction checks the circulant structure numerically against the assembled
+//! matrix (every station against station 0); [`Circulant::new`] returns `None` if it
+//! does not hold (the caller keeps the envelope solve).
+
+use crate::envelope::Envelope;
+use crate::model::{Model, e_r, e_t};
+
+/// Precomputed block-circulant factorisation of the belt part of an envelope matrix.
+#[derive(Debug, Clone)]
+pub struct Circulant {
+    nc: usize,
+    nw: usize,
+    m: usize,
+    /// (sin φᵢ, cos φᵢ) per station.
+    sc: Vec<(f64, f64)>,
+    /// e^{−2πi j/N} as (cos, sin·(−1)) for j < N.
+    tw: Vec<(f64, f64)>,
+    radices: Vec<usize>,
+    /// Radices of N/2 (even N: two real stations packed into one complex row).
+    half_radices: Vec<usize>,
+    /// Dense inverses of Sₙ = Dᴴ Âₙ D per order n = 0..=N/2 (D = diag(1, 1, i) per
+    /// node and i for the rim), row-major.
+    factors: Vec<Vec<f64>>,
+    /// Dimension of each block (m, or m + 1 for n = 0 with the rim).
+    dims: Vec<usize>,
+    /// Rim DOF coupled into the order-0 block (torque mode) or prescribed.
+    rim_coupled: bool,
+    rim: usize,
+    // scratch
+    re: Vec<f64>,
+    im: Vec<f64>,
+    re2: Vec<f64>,
+    im2: Vec<f64>,
+    tre: Vec<f64>,
+    tim: Vec<f64>,
+    yr: Vec<f64>,
+    yi: Vec<f64>,
+    zr: Vec<f64>,
+    zi: Vec<f64>,
+}
+
+fn radices_of(mut n: usize) -> Vec<usize> {
+    let mut r = Vec::new();
+    while n.is_multiple_of(4) {
+        r.push(4);
+        n /= 4;
+    }
+    for p in [2usize, 3, 5] {
+        while n.is_multiple_of(p) {
+            r.push(p);
+            n /= p;
+        }
+    }
+    let mut p = 7;
+    while n > 1 {
+        while n.is_multiple_of(p) {
+            r.push(p);
+            n /= p;
+        }
+        p += 2;
+    }
+    r
+}
+
+impl Circulant {
+    /// Builds the block factorisation of the belt part of `a` (unfactorised envelope in
+    /// Cartesian rim-frame components, DOF order of [`Model`]); `prescribed` = the rim
+    /// row is the identity (slip mode). Returns `None` if `a` is not block-circulant
+    /// to 1e-10 relative, or a block is not positive definite.
+    ///
+    /// `translation` = Some(s) adds the dense rank-3 term s U Uᵀ of the implicit
+    /// belt-translation damper (U_c = m/M on the Cartesian c-components of every node;
+    /// orders 0 and 1 only), so no Woodbury correction is needed.
+    pub fn new(
+        model: &Model,
+        a: &Envelope,
+        prescribed: bool,
+        translation: Option<f64>,
+    ) -> Option<Self> {
+        let nc = model.nc;
+        let nw = model.nw;
+        let m = 3 * nw;
+        let rim = model.rim_dof;
+        let dphi = model.dphi;
+        let sc: Vec<(f64, f64)> = (0..nc).map(|i| (i as f64 * dphi).sin_cos()).collect();
+        let tau = std::f64::consts::TAU;
+        let tw: Vec<(f64, f64)> = (0..nc)
+            .map(|j| {
+                let (s, c) = (tau * j as f64 / nc as f64).sin_cos();
+                (c, -s)
+            })
+            .collect();
+        // polar basis vectors (Cartesian) at station i: r, y, t
+        let basis = |i: usize| -> [[f64; 3]; 3] {
+            let phi = i as f64 * dphi;
+            [e_r(phi), [0.0, 1.0, 0.0], e_t(phi)]
+        };
+        // B_d for station i: polar block A[i, i + d]
+        let block = |i: usize, d: usize| -> Vec<f64> {
+            let i2 = (i + d) % nc;
+            let (ei, ed) = (basis(i), basis(i2));
+            let mut b = vec![0.0; m * m];
+            for j in 0..nw {
+                for j2 in 0..nw {
+                    let r0 = 3 * (i * nw + j);
+                    let c0 = 3 * (i2 * nw + j2);
+                    let mut cart = [[0.0; 3]; 3];
+                    let mut any = false;
+                    for (r, row) in cart.iter_mut().enumerate() {
+                        for (s, v) in row.iter_mut().enumerate() {
+                            *v = a.get(r0 + r, c0 + s);
+                            any |= *v != 0.0;
+                        }
+                    }
+                    if !any {
+                        continue;
+                    }
+                    for p in 0..3 {
+                        for q in 0..3 {
+                            let mut v = 0.0;
+                            for r in 0..3 {
+                                for s in 0..3 {
+                                    v += ei[p][r] * cart[r][s] * ed[q][s];
+                                }
+                            }
+                            b[(3 * j + p) * m + 3 * j2 + q] = v;
+                        }
+                    }
+                }
+            }
+            b
+        };
+        let scale = (0..rim).map(|i| a.get(i, i).abs()).fold(0.0, f64::max);
+        let mut blocks: Vec<(usize, Vec<f64>)> = Vec::new();
+        for d in 0..nc {
+            let b = block(0, d);
+            if b.iter().any(|v| v.abs() > 1e-300) {
+                blocks.push((d, b));
+            }
+        }
+        // circulant check: every station reproduces station 0's blocks
+        for i in 1..nc {
+            for (d, b0) in &blocks {
+                let bi = block(i, *d);
+                let err = b0
+                    .iter()
+                    .zip(&bi)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                if err > 1e-10 * scale {
+                    return None;
+                }
+            }
+        }
+        // rim column in polar components (same at every station) and M_θθ
+        let e0 = basis(0);
+        let mut cvec = vec![0.0; m];
+        for j in 0..nw {
+            for p in 0..3 {
+                cvec[3 * j + p] = (0..3).map(|r| e0[p][r] * a.get(3 * j + r, rim)).sum();
+            }
+        }
+        for i in 1..nc {
+            let ei = basis(i);
+            for j in 0..nw {
+                for p in 0..3 {
+                    let v: f64 = (0..3)
+                        .map(|r| ei[p][r] * a.get(3 * (i * nw + j) + r, rim))
+                        .sum();
+                    if (v - cvec[3 * j + p]).abs() > 1e-10 * scale.max(1.0) {
+                        return None;
+                    }
+                }
+            }
+        }
+        // dense rank-3 translation term: B_d += s (m_j m_j'/M²) E_p(φ₀)·E_q(φ_d)
+        if let Some(st) = translation {
+            let mb = model.belt_mass;
+            let mut present: Vec<bool> = vec![false; nc];
+            for (d, _) in &blocks {
+                present[*d] = true;
+            }
+            for (d, p) in present.iter().enumerate() {
+                if !p {
+                    blocks.push((d, vec![0.0; m * m]));
+                }
+            }
+            for (d, b) in blocks.iter_mut() {
+                let ed = basis(*d);
+                for j in 0..nw {
+                    for j2 in 0..nw {
+                        let w = st * model.mass[j] * model.mass[j2] / (mb * mb);
+                        for p in 0..3 {
+                            for q in 0..3 {
+                                let dotpq: f64 = (0..3).map(|r| e0[p][r] * ed[q][r]).sum();
+                                b[(3 * j + p) * m + 3 * j2 + q] += w * dotpq;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mtt = a.get(rim, rim);
+        let rim_coupled = !prescribed;
+        let nh = nc / 2 + 1;
+        let mut factors = Vec::with_capacity(nh);
+        let mut dims = Vec::with_capacity(nh);
+        for n in 0..nh {
+            let dim = if n == 0 && rim_coupled { m + 1 } else { m };
+            // dense Hermitian Âₙ (full storage), then Cholesky
+            let mut hr = vec![0.0; dim * dim];
+            let mut hi = vec![0.0; dim * dim];
+            for (d, b) in &blocks {
+                // ω^{nd} = conj(tw[(n d) mod N])
+                let (c, s) = tw[(n * d) % nc];
+                let (wr, wi) = (c, -s);
+                for r in 0..m {
+                    for q in 0..m {
+                        let v = b[r * m + q];
+                        hr[r * dim + q] += v * wr;
+                        hi[r * dim + q] += v * wi;
+                    }
+                }
+            }
+            if dim == m + 1 {
+                for r in 0..m {
+                    hr[r * dim + m] = cvec[r];
+                    hr[m * dim + r] = cvec[r];
+                }
+                hr[m * dim + m] = mtt / nc as f64;
+            }
+            // Sₙ = Dᴴ Âₙ D is real symmetric by the mirror symmetry of the ring
+            // (φ → −φ flips the tangential component): the radial/lateral–tangential
+            // couplings of Âₙ are purely imaginary, all others real
+            let tang = |r: usize| r == m || r % 3 == 2;
+            let mut sm = vec![0.0; dim * dim];
+            let mut smax = 0.0f64;
+            let mut imax = 0.0f64;
+            for r in 0..dim {
+                for q in 0..dim {
+                    // conj(d_r) d_q Â_rq with d = 1 or i
+                    let (ar, ai) = (hr[r * dim + q], hi[r * dim + q]);
+                    let (vr, vi) = match (tang(r), tang(q)) {
+                        (false, false) | (true, true) => (ar, ai),
+                        (false, true) => (-ai, ar),
+                        (true, false) => (ai, -ar),
+                    };
+                    sm[r * dim + q] = vr;
+                    smax = smax.max(vr.abs());
+                    imax = imax.max(vi.abs());
+                }
+            }
+            if imax > 1e-10 * smax {
+                return None;
+            }
+            // explicit inverse from the Cholesky factor: the solve becomes a symmetric
+            // mat-vec (independent axpys, no triangular dependency chain)
+            let l = cholesky_real(&sm, dim)?;
+            let mut inv = vec![0.0; dim * dim];
+            let mut e = vec![0.0; dim];
+            for q in 0..dim {
+                e.iter_mut().for_each(|v| *v = 0.0);
+                e[q] = 1.0;
+                chol_solve_real(&l, dim, &mut e);
+                inv[q * dim..(q + 1) * dim].copy_from_slice(&e);
+            }
+            factors.push(inv);
+            dims.push(dim);
+        }
+        Some(Self {
+            nc,
+            nw,
+            m,
+            sc,
+            tw,
+            radices: radices_of(nc),
+            half_radices: radices_of(nc / 2),
+            factors,
+            dims,
+            rim_coupled,
+            rim,
+            re: vec![0.0; nc * m],
+            im: vec![0.0; nc * m],
+            re2: vec![0.0; nc * m],
+            im2: vec![0.0; nc * m],
+            tre: vec![0.0; 16 * m],
+            tim: vec![0.0; 16 * m],
+            yr: vec![0.0; m + 1],
+            yi: vec![0.0; m + 1],
+            zr: vec![0.0; m + 1],
+            zi: vec![0.0; m + 1],
+        })
+    }
+
+    /// Solves A x = b in place (`b` holds x on return).
+    pub fn solve_in_place(&mut self, b: &mut [f64]) {
+        let (nc, nw, m) = (self.nc, self.nw, self.m);
+        let packed = nc % 2 == 0;
+        let nh = nc / 2;
+        // 1. polar components; even N: station 2k → re row k, 2k+1 → im row k
+        for i in 0..nc {
+            let (s, c) = self.sc[i];
+            let (row, dst) = if packed {
+                (
+                    i / 2,
+                    if i % 2 == 0 {
+                        &mut self.re
+                    } else {
+                        &mut self.im
+                    },
+                )
+            } else {
+                (i, &mut self.re)
+            };
+            for j in 0..nw {
+                let a = 3 * (i * nw + j);
+                let (bx, by, bz) = (b[a], b[a + 1], b[a + 2]);
+                let o = row * m + 3 * j;
+                // e_r = (−s, 0, −c), e_t = (−c, 0, s)
+                dst[o] = -s * bx - c * bz;
+                dst[o + 1] = by;
+                dst[o + 2] = -c * bx + s * bz;
+            }
+        }
+        if !packed {
+            self.im.iter_mut().for_each(|v| *v = 0.0);
+        }
+        // 2. forward DFT: spectrum rows n = 0..=N/2 in (re2, im2)
+        if packed {
+            self.fft(false, true);
+            // Zₙ in (re2, im2) rows 0..N/2 → Xₙ = Eₙ + W_N^n Oₙ into (re, im) rows 0..=N/2
+            for n in 0..=nh {
+                let (a, b2) = (n % nh, (nh - n) % nh);
+                let (wr, wi) = self.tw[n % nc];
+                for k in 0..m {
+                    let (zr, zi) = (self.re2[a * m + k], self.im2[a * m + k]);
+                    let (cr, ci) = (self.re2[b2 * m + k], -self.im2[b2 * m + k]);
+                    let (er, ei) = (0.5 * (zr + cr), 0.5 * (zi + ci));
+                    // O = −i (Z − conj Z')/2
+                    let (or, oi) = (0.5 * (zi - ci), -0.5 * (zr - cr));
+                    self.re[n * m + k] = er + wr * or - wi * oi;
+                    self.im[n * m + k] = ei + wr * oi + wi * or;
+                }
+            }
+        } else {
+            self.fft(false, false);
+            std::mem::swap(&mut self.re, &mut self.re2);
+            std::mem::swap(&mut self.im, &mut self.im2);
+        }
+        // 3. block solves on (re, im) rows n = 0..=N/2
+        let inv_n = 1.0 / nc as f64;
+        let mut theta = b[self.rim];
+        debug_assert_eq!(self.dims[0] > m, self.rim_coupled);
+        for n in 0..self.factors.len() {
+            let dim = self.dims[n];
+            let o = n * m;
+            let (yr, yi) = (&mut self.yr, &mut self.yi);
+            // y = Dᴴ x (t components and the rim times −i)
+            let sc = if dim > m { inv_n } else { 1.0 };
+            for k in 0..m {
+                let (xr, xi) = (self.re[o + k] * sc, self.im[o + k] * sc);
+                if k % 3 == 2 {
+                    yr[k] = xi;
+                    yi[k] = -xr;
+                } else {
+                    yr[k] = xr;
+                    yi[k] = xi;
+                }
+            }
+            if dim > m {
+                // [Â₀ c; cᵀ M/N][w; θ] = [B̂₀/N; b_θ/N], X₀ = N w
+                yr[m] = 0.0;
+                yi[m] = -theta * inv_n;
+            }
+            let inv = &self.factors[n];
+            let (zr, zi) = (&mut self.zr[..dim], &mut self.zi[..dim]);
+            zr.iter_mut().for_each(|v| *v = 0.0);
+            zi.iter_mut().for_each(|v| *v = 0.0);
+            for q in 0..dim {
+                let (a, bq) = (yr[q], yi[q]);
+                let row = &inv[q * dim..(q + 1) * dim];
+                for ((r_, i_), &w) in zr.iter_mut().zip(zi.iter_mut()).zip(row) {
+                    *r_ += a * w;
+                    *i_ += bq * w;
+                }
+            }
+            let (yr, yi) = (&*zr, &*zi);
+            let sc = if dim > m { nc as f64 } else { 1.0 };
+            for k in 0..m {
+                let (pr, pi) = if k % 3 == 2 {
+                    (-yi[k], yr[k])
+                } else {
+                    (yr[k], yi[k])
+                };
+                self.re[o + k] = pr * sc;
+                self.im[o + k] = pi * sc;
+            }
+            if dim > m {
+                theta = -yi[m];
+            }
+        }
+        // 4. inverse DFT and 5. back to Cartesian
+        let scale;
+        if packed {
+            // Zₙ = Eₙ + i Oₙ, Eₙ = (Xₙ + conj X_{N/2−n})/2, Oₙ = (Xₙ − conj X_{N/2−n}) W_N^{−n}/2
+            for n in 0..nh {
+                let bn = nh - n;
+                let (wr, wi) = self.tw[n];
+                let (wr, wi) = (wr, -wi);
+                for k in 0..m {
+                    let (xr, xi) = (self.re[n * m + k], self.im[n * m + k]);
+                    let (cr, ci) = (self.re[bn * m + k], -self.im[bn * m + k]);
+                    let (er, ei) = (0.5 * (xr + cr), 0.5 * (xi + ci));
+                    let (dr, di) = (0.5 * (xr - cr), 0.5 * (xi - ci));
+                    let (or, oi) = (dr * wr - di * wi, dr * wi + di * wr);
+                    // Z = E + i O
+                    self.tre[k] = er - oi;
+                    self.tim[k] = ei + or;
+                }
+                self.re2[n * m..(n + 1) * m].copy_from_slice(&self.tre[..m]);
+                self.im2[n * m..(n + 1) * m].copy_from_slice(&self.tim[..m]);
+            }
+            std::mem::swap(&mut self.re, &mut self.re2);
+            std::mem::swap(&mut self.im, &mut self.im2);
+            self.fft(true, true);
+            scale = 2.0 * inv_n;
+        } else {
+            for n in self.factors.len()..nc {
+                let src = (nc - n) * m;
+                let dst = n * m;
+                for k in 0..m {
+                    self.re[dst + k] = self.re[src + k];
+                    self.im[dst + k] = -self.im[src + k];
+                }
+            }
+            self.fft(true, false);
+            scale = inv_n;
+        }
+        for i in 0..nc {
+            let (s, c) = self.sc[i];
+            let (row, src) = if packed {
+                (i / 2, if i % 2 == 0 { &self.re2 } else { &self.im2 })
+            } else {
+                (i, &self.re2)
+            };
+            for j in 0..nw {
+                let a = 3 * (i * nw + j);
+                let o = row * m + 3 * j;
+                let (r, y, t) = (src[o] * scale, src[o + 1] * scale, src[o + 2] * scale);
+                b[a] = -s * r - c * t;
+                b[a + 1] = y;
+                b[a + 2] = -c * r + s * t;
+            }
+        }
+        b[self.rim] = theta;
+    }
+
+    /// DFT of the rows of (re, im) into (re2, im2); `inverse` uses e^{+2πi…}
+    /// (unscaled); `half` = length N/2 (packed real data).
+    fn fft(&mut self, inverse: bool, half: bool) {
+        let nc = self.nc;
+        let Self {
+            re,
+            im,
+            re2,
+            im2,
+            tre,
+            tim,
+            tw,
+            radices,
+            half_radices,
+            m,
+            ..
+        } = self;
+        let (n, stride, rad) = if half {
+            (nc / 2, 2, &*half_radices)
+        } else {
+            (nc, 1, &*radices)
+        };
+        let mut ctx = Fft {
+            m: *m,
+            n_total: n,
+            tw_stride: stride,
+            tw,
+            inverse,
+            tre,
+            tim,
+        };
+        ctx.rec(n, 1, 0, re, im, re2, im2, 0, rad);
+    }
+}
+
+struct Fft<'a> {
+    m: usize,
+    n_total: usize,
+    tw_stride: usize,
+    tw: &'a [(f64, f64)],
+    inverse: bool,
+    tre: &'a mut Vec<f64>,
+    tim: &'a mut Vec<f64>,
+}
+
+impl Fft<'_> {
+    #[inline]
+    fn w(&self, j: usize) -> (f64, f64) {
+        let (c, s) = self.tw[(j % self.n_total) * self.tw_stride];
+        if self.inverse { (c, -s) } else { (c, s) }
+    }
+
+    /// Out-of-place DIT: DFT of length n of input rows in_off + k·stride into output
+    /// rows out_off..out_off + n.
+    #[allow(clippy::too_many_arguments)]
+    fn rec(
+        &mut self,
+        n: usize,
+        stride: usize,
+        in_off: usize,
+        ire: &[f64],
+        iim: &[f64],
+        ore: &mut [f64],
+        oim: &mut [f64],
+        out_off: usize,
+        radices: &[usize],
+    ) {
+        let m = self.m;
+        if n == 1 {
+            let (i, o) = (in_off * m, out_off * m);
+            ore[o..o + m].copy_from_slice(&ire[i..i + m]);
+            oim[o..o + m].copy_from_slice(&iim[i..i + m]);
+            return;
+        }
+        let p = radices[0];
+        let s = n / p;
+        for q in 0..p {
+            self.rec(
+                s,
+                stride * p,
+                in_off + q * stride,
+                ire,
+                iim,
+                ore,
+                oim,
+                out_off + q * s,
+                &radices[1..],
+            );
+        }
+        if self.tre.len() < p * m {
+            self.tre.resize(p * m, 0.0);
+            self.tim.resize(p * m, 0.0);
+        }
+        let step_n = self.n_total / n; // W_n^j = tw[j·N/n]
+        let step_p = self.n_total / p;
+        for k in 0..s {
+            // twiddled rows: t_q = W_n^{qk} Y_q[k]
+            for q in 0..p {
+                let src = (out_off + q * s + k) * m;
+                let (wr, wi) = self.w(q * k * step_n);
+                let (tr, ti) = (
+                    &mut self.tre[q * m..(q + 1) * m],
+                    &mut self.tim[q * m..(q + 1) * m],
+                );
+                let (yr, yi) = (&ore[src..src + m], &oim[src..src + m]);
+                for c in 0..m {
+                    tr[c] = wr * yr[c] - wi * yi[c];
+                    ti[c] = wr * yi[c] + wi * yr[c];
+                }
+            }
+            // p-point DFT of the twiddled rows
+            for t in 0..p {
+                let dst = (out_off + k + t * s) * m;
+                let (xr, xi) = (&mut ore[dst..dst + m], &mut oim[dst..dst + m]);
+                xr.copy_from_slice(&self.tre[..m]);
+                xi.copy_from_slice(&self.tim[..m]);
+                for q in 1..p {
+                    let (wr, wi) = self.w(((q * t) % p) * step_p);
+                    let (tr, ti) = (&self.tre[q * m..(q + 1) * m], &self.tim[q * m..(q + 1) * m]);
+                    for c in 0..m {
+                        xr[c] += wr * tr[c] - wi * ti[c];
+                        xi[c] += wr * ti[c] + wi * tr[c];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Cholesky L Lᵀ of a dense symmetric matrix (full row-major storage); returns the
+/// packed lower triangle (row i: columns 0..=i), or `None` if not positive definite.
+fn cholesky_real(a: &[f64], n: usize) -> Option<Vec<f64>> {
+    let mut l = vec![0.0; n * (n + 1) / 2];
+    let idx = |i: usize, j: usize| i * (i + 1) / 2 + j;
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= l[idx(i, k)] * l[idx(j, k)];
+            }
+            if i == j {
+                if !(s > 0.0 && s.is_finite()) {
+                    return None;
+                }
+                l[idx(i, i)] = s.sqrt();
+            } else {
+                l[idx(i, j)] = s / l[idx(j, j)];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// Solves L Lᵀ x = b in place for a packed factor.
+fn chol_solve_real(l: &[f64], n: usize, x: &mut [f64]) {
+    let mut p = 0;
+    for i in 0..n {
+        let row = &l[p..p + i];
+        let s: f64 = row.iter().zip(&x[..i]).map(|(a, b)| a * b).sum();
+        x[i] = (x[i] - s) / l[p + i];
+        p += i + 1;
+    }
+    for i in (0..n).rev() {
+        let p = i * (i + 1) / 2;
+        let xi = x[i] / l[p + i];
+        x[i] = xi;
+        for (xk, &a) in x[..i].iter_mut().zip(&l[p..p + i]) {
+            *xk -= a * xi;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    fn effective(model: &Model, prescribed: bool) -> Envelope {
+        let mut a = model.k.clone();
+        a.add_scaled(3.6e8, &model.m);
+        a.add_scaled(2.1e4, &model.c);
+        if prescribed {
+            a.set_identity_row(model.rim_dof);
+        }
+        a
+    }
+
+    /// The DFT block solve equals the envelope Cholesky solve to round-off, in torque
+    /// mode (rim coupled into order 0) and slip mode (rim prescribed), for the default
+    /// N_c = 100 = 4·5·5 and a prime N_c = 31 (direct-DFT radix).
+    #[test]
+    fn block_circulant_solve_equals_envelope_solve() {
+        for (nc, nw) in [(100usize, 7usize), (31, 3), (48, 4)] {
+            let p = Params {
+                n_circ: nc,
+                n_lat: nw,
+                contact_window: 0.9,
+                ..Params::default()
+            };
+            let model = Model::new(&p);
+            for prescribed in [false, true] {
+                let a = effective(&model, prescribed);
+                let mut circ = Circulant::new(&model, &a, prescribed, None).expect("circulant");
+                let mut f = a.clone();
+                f.factorize().unwrap();
+                let b: Vec<f64> = (0..model.ndof)
+                    .map(|i| ((i * 7919) % 1013) as f64 - 500.0)
+                    .collect();
+                let mut x1 = b.clone();
+                f.solve_in_place(&mut x1);
+                let mut x2 = b.clone();
+                circ.solve_in_place(&mut x2);
+                let xmax = x1.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                let err = x1
+                    .iter()
+                    .zip(&x2)
+                    .map(|(p, q)| (p - q).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    err < 1e-10 * xmax,
+                    "N_c {nc} prescribed {prescribed}: err {err} vs {xmax}"
+                );
+            }
+        }
+    }
+
+    /// `cargo test --release -p tire_fem --lib circulant_timing -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn circulant_timing() {
+        let model = Model::new(&Params::default());
+        let a = effective(&model, false);
+        let mut circ = Circulant::new(&model, &a, false, None).unwrap();
+        let mut f = a.clone();
+        f.factorize().unwrap();
+        let b: Vec<f64> = (0..model.ndof).map(|i| (i % 17) as f64).collect();
+        let mut x = b.clone();
+        let reps = 3000;
+        let t = std::time::Instant::now();
+        for _ in 0..reps {
+            x.copy_from_slice(&b);
+            f.solve_in_place(&mut x);
+        }
+        let te = t.elapsed().as_secs_f64() / reps as f64;
+        let t = std::time::Instant::now();
+        for _ in 0..reps {
+            x.copy_from_slice(&b);
+            circ.solve_in_place(&mut x);
+        }
+        let tc = t.elapsed().as_secs_f64() / reps as f64;
+        let t = std::time::Instant::now();
+        for _ in 0..reps {
+            circ.fft(false, true);
+        }
+        let tf = t.elapsed().as_secs_f64() / reps as f64;
+        println!(
+            "envelope {:.1} us, circulant {:.1} us (one FFT {:.1} us)",
+            te * 1e6,
+            tc * 1e6,
+            tf * 1e6
+        );
+    }
+
+    #[test]
+    fn non_circulant_matrix_is_rejected() {
+        let model = Model::new(&Params::default());
+        let mut a = effective(&model, false);
+        a.add(30, 30, 1e3);
+        assert!(Circulant::new(&model, &a, false, None).is_none());
+    }
+}
