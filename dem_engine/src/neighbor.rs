@@ -102,6 +102,11 @@ pub struct NeighborList<H> {
     pub valid: bool,
     /// thread chunks
     pub chunks: Vec<Chunk>,
+    /// one byte per pair: 1 if the pair may have been closed at the last force evaluation
+    /// (its history is reset when found open); kept with the state, rebuilt as all-1 when
+    /// missing (not serialised)
+    #[serde(skip)]
+    pub touch: Vec<u8>,
 }
 
 impl<H> Default for NeighborList<H> {
@@ -116,6 +121,7 @@ impl<H> Default for NeighborList<H> {
             skin: 0.0,
             valid: false,
             chunks: Vec::new(),
+            touch: Vec::new(),
         }
     }
 }
@@ -386,6 +392,8 @@ pub fn rebuild<H: History>(
     nl.x_ref.extend_from_slice(&p.pos);
     nl.wall_ref.clear();
     nl.wall_ref.extend(walls.iter().map(|w| w.point));
+    nl.touch.clear();
+    nl.touch.resize(nl.partner.len(), 1);
     nl.skin = skin;
     nl.valid = true;
     make_chunks(nl, threads);

@@ -3,7 +3,8 @@
 use crate::DemError;
 use crate::bond::{Bond, BondBreak, BondParams, BreakMode, force_bond};
 use crate::clump::Clump;
-use crate::contact::{ContactModel, History, PairForce, PairGeom};
+use crate::contact::lanes::{F2, PairGeom2, V2};
+use crate::contact::{ContactModel, History, LawConsts, PairForce, PairGeom};
 use crate::neighbor::{self, BuildScratch, Chunk, Domain, NeighborList, WallPair};
 use crate::particles::{NO_BODY, Particles};
 use crate::wall::Wall;
@@ -184,25 +185,9 @@ struct ForceBuf {
     contacts: usize,
     list: Vec<(u32, u32)>,
     open: Vec<u32>,
-    geo: Vec<(PairGeom, f64, f64)>,
-    pf: Vec<PairForce>,
     /// contributions of this chunk's contacts to spheres of other chunks: (sphere, F, T)
     spill: Vec<(u32, V3, V3)>,
 }
-
-const GEO0: (PairGeom, f64, f64) = (
-    PairGeom {
-        normal: V3::new(1.0, 0.0, 0.0),
-        overlap: 0.0,
-        r_eff: 0.0,
-        m_eff: 0.0,
-        length: 0.0,
-        vn: 0.0,
-        vt: V3::new(0.0, 0.0, 0.0),
-    },
-    0.0,
-    0.0,
-);
 
 /// The DEM simulation: a contact model, parameters, the state and reusable scratch.
 #[derive(Debug)]
@@ -673,95 +658,34 @@ impl<M: ContactModel> Simulation<M> {
     /// largest squared displacement since the last neighbour-list build (after the drift).
     fn kick(&mut self, h: f64, drift: bool, dt: f64) -> (bool, f64) {
         let p = &mut self.state.particles;
+        let n = p.pos.len();
         let x_ref = &self.state.neighbors.x_ref;
-        let cv = self.params.viscous_damping;
-        let al = self.params.local_damping;
-        let vmax2 = self.params.max_speed * self.params.max_speed;
-        let jump2 = (self.params.max_velocity_jump / (2.0 * h / dt).max(1.0)).powi(2);
-        let check_disp = drift && x_ref.len() == p.pos.len();
-        #[allow(clippy::type_complexity)]
-        let work = |(((((v, w), x), f), t), (im, ii)): (
-            ((((&mut V3, &mut V3), &mut V3), &V3), &V3),
-            (&f64, &f64),
-        ),
-                    xr: Option<&V3>|
-         -> (bool, f64) {
-            let (im, ii) = (*im, *ii);
-            let mut jump = false;
-            if im > 0.0 {
-                let mut fe = *f;
-                if cv > 0.0 {
-                    fe -= *v * (cv / im);
-                }
-                if al > 0.0 {
-                    for k in 0..3 {
-                        fe[k] -= al * f[k].abs() * v[k].signum() * (v[k] != 0.0) as i32 as f64;
-                    }
-                }
-                let dv = fe * (im * h);
-                *v += dv;
-                jump |= dv.norm_squared() > jump2;
-            }
-            if ii > 0.0 {
-                let mut te = *t;
-                if cv > 0.0 {
-                    te -= *w * (cv / ii);
-                }
-                if al > 0.0 {
-                    for k in 0..3 {
-                        te[k] -= al * t[k].abs() * w[k].signum() * (w[k] != 0.0) as i32 as f64;
-                    }
-                }
-                *w += te * (ii * h);
-            }
-            let mut d2 = 0.0;
-            if drift {
-                *x += *v * dt;
-                if let Some(r) = xr {
-                    d2 = (*x - r).norm_squared();
-                }
-            }
-            let v2 = v.norm_squared();
-            let bad = jump || v2.is_nan() || v2 > vmax2 || !w.iter().all(|a| a.is_finite());
-            (bad, d2)
+        let check_disp = drift && x_ref.len() == n;
+        let kp = KickParams {
+            h,
+            dt,
+            drift,
+            cv: self.params.viscous_damping,
+            al: self.params.local_damping,
+            vmax2: self.params.max_speed * self.params.max_speed,
+            jump2: (self.params.max_velocity_jump / (2.0 * h / dt).max(1.0)).powi(2),
         };
-        let comb = |a: (bool, f64), b: (bool, f64)| (a.0 | b.0, a.1.max(b.1));
+        let sl = KickSlices {
+            v: &mut p.vel[..n],
+            w: &mut p.omega[..n],
+            x: &mut p.pos[..n],
+            f: &p.force[..n],
+            t: &p.torque[..n],
+            im: &p.inv_mass[..n],
+            ii: &p.inv_inertia[..n],
+            xr: if check_disp { Some(&x_ref[..n]) } else { None },
+        };
         let (bad, d2) = match &self.pool {
-            Some(pool) => pool.install(|| {
-                let it = p
-                    .vel
-                    .par_iter_mut()
-                    .zip(p.omega.par_iter_mut())
-                    .zip(p.pos.par_iter_mut())
-                    .zip(p.force.par_iter())
-                    .zip(p.torque.par_iter())
-                    .zip(p.inv_mass.par_iter().zip(p.inv_inertia.par_iter()))
-                    .with_min_len(2048);
-                if check_disp {
-                    it.zip(x_ref.par_iter())
-                        .map(|(a, r)| work(a, Some(r)))
-                        .reduce(|| (false, 0.0), comb)
-                } else {
-                    it.map(|a| work(a, None)).reduce(|| (false, 0.0), comb)
-                }
-            }),
-            None => {
-                let it = p
-                    .vel
-                    .iter_mut()
-                    .zip(p.omega.iter_mut())
-                    .zip(p.pos.iter_mut())
-                    .zip(p.force.iter())
-                    .zip(p.torque.iter())
-                    .zip(p.inv_mass.iter().zip(p.inv_inertia.iter()));
-                if check_disp {
-                    it.zip(x_ref.iter())
-                        .map(|(a, r)| work(a, Some(r)))
-                        .fold((false, 0.0), comb)
-                } else {
-                    it.map(|a| work(a, None)).fold((false, 0.0), comb)
-                }
+            Some(pool) => {
+                let parts = self.params.threads;
+                pool.install(|| kick_par(&kp, sl, parts))
             }
+            None => kick_slices(&kp, sl),
         };
         (bad, if check_disp { d2 } else { f64::INFINITY })
     }
@@ -893,12 +817,35 @@ impl<M: ContactModel> Simulation<M> {
                 ext_torque: self.ext_any.1,
             };
             let chunks = &nl.chunks;
+            if nl.touch.len() != nl.hist.len() {
+                nl.touch.clear();
+                nl.touch.resize(nl.hist.len(), 1);
+            }
             let (hist, whist, bufs) = (&mut nl.hist, &mut nl.walls, &mut self.bufs);
+            let touch = &mut nl.touch;
             match &self.pool {
                 Some(pool) => pool.install(|| {
-                    run_chunks(&ctx, chunks, hist, whist, bufs, &mut force, &mut torque)
+                    run_chunks(
+                        &ctx,
+                        chunks,
+                        hist,
+                        whist,
+                        bufs,
+                        &mut force,
+                        &mut torque,
+                        touch,
+                    )
                 }),
-                None => run_chunks(&ctx, chunks, hist, whist, bufs, &mut force, &mut torque),
+                None => run_chunks(
+                    &ctx,
+                    chunks,
+                    hist,
+                    whist,
+                    bufs,
+                    &mut force,
+                    &mut torque,
+                    touch,
+                ),
             }
         }
         // cross-chunk contributions, in fixed chunk order (deterministic)
@@ -1123,9 +1070,19 @@ fn run_chunks<M: ContactModel>(
     bufs: &mut [ForceBuf],
     force: &mut [V3],
     torque: &mut [V3],
+    touch: &mut [u8],
 ) {
     if chunks.len() == 1 {
-        process_chunk(ctx, &chunks[0], hist, whist, &mut bufs[0], force, torque);
+        process_chunk(
+            ctx,
+            &chunks[0],
+            hist,
+            whist,
+            &mut bufs[0],
+            force,
+            torque,
+            touch,
+        );
         return;
     }
     let mid = chunks.len() / 2;
@@ -1133,14 +1090,15 @@ fn run_chunks<M: ContactModel>(
     let split_w = chunks[mid].w0 - chunks[0].w0;
     let split_r = chunks[mid].row0 - chunks[0].row0;
     let (ha, hb) = hist.split_at_mut(split_p);
+    let (ka, kb) = touch.split_at_mut(split_p);
     let (wa, wb) = whist.split_at_mut(split_w);
     let (ba, bb) = bufs.split_at_mut(mid);
     let (ca, cb) = chunks.split_at(mid);
     let (fa, fb) = force.split_at_mut(split_r);
     let (ta, tb) = torque.split_at_mut(split_r);
     rayon::join(
-        || run_chunks(ctx, ca, ha, wa, ba, fa, ta),
-        || run_chunks(ctx, cb, hb, wb, bb, fb, tb),
+        || run_chunks(ctx, ca, ha, wa, ba, fa, ta, ka),
+        || run_chunks(ctx, cb, hb, wb, bb, fb, tb, kb),
     );
 }
 
@@ -1195,7 +1153,12 @@ fn contact_sphere_sphere<H: History>(
         return None;
     }
     let dist = d2.sqrt();
-    let inv = 1.0 / dist;
+    let mj = p.mass[j];
+    let ms = si.m + mj;
+    // one division for 1/dist, R* = R_i R_j/(R_i+R_j) and m* = m_i m_j/(m_i+m_j)
+    let q = 1.0 / (dist * rs * ms);
+    let inv = q * rs * ms;
+    let qd = q * dist;
     let n = d * inv;
     let ov = rs - dist;
     let li = si.r - 0.5 * ov;
@@ -1203,14 +1166,13 @@ fn contact_sphere_sphere<H: History>(
     let vrel = p.vel[j] - si.v - (si.w * li + p.omega[j] * lj).cross(&n);
     let vn = vrel.dot(&n);
     let vt = vrel - n * vn;
-    let mj = p.mass[j];
     h.project(&n);
     Some((
         PairGeom {
             normal: n,
             overlap: ov,
-            r_eff: si.r * rj / rs,
-            m_eff: si.m * mj / (si.m + mj),
+            r_eff: si.r * rj * ms * qd,
+            m_eff: si.m * mj * rs * qd,
             length: rs,
             vn,
             vt,
@@ -1252,22 +1214,6 @@ fn wall_geom<H: History>(p: &Particles, i: usize, w: &Wall, h: &mut H) -> Option
     ))
 }
 
-/// Sphere–sphere kernel: the contact law on a closed contact's geometry (the geometry comes
-/// from [`contact_sphere_sphere`]).
-#[inline(always)]
-fn force_sphere_sphere<M: ContactModel>(
-    m: &M,
-    g: &PairGeom,
-    h: &mut M::History,
-    dt: f64,
-) -> PairForce {
-    if g.overlap > 0.0 {
-        m.force(g, h, dt)
-    } else {
-        PairForce::default()
-    }
-}
-
 /// Sphere–plane kernel: force and torque on sphere i from wall `w`.
 #[inline(always)]
 fn contact_sphere_plane<M: ContactModel>(
@@ -1277,9 +1223,10 @@ fn contact_sphere_plane<M: ContactModel>(
     w: &Wall,
     h: &mut M::History,
     dt: f64,
+    lc: &LawConsts,
 ) -> Option<(V3, V3)> {
     let (g, li) = wall_geom(p, i, w, h)?;
-    let PairForce { fn_, ft } = m.force(&g, h, dt);
+    let PairForce { fn_, ft } = m.force_with(&g, h, dt, lc);
     let f = ft - g.normal * fn_;
     Some((f, g.normal.cross(&ft) * li))
 }
@@ -1293,6 +1240,7 @@ fn process_chunk<M: ContactModel>(
     buf: &mut ForceBuf,
     fo: &mut [V3],
     to: &mut [V3],
+    touch: &mut [u8],
 ) {
     let p = ctx.p;
     let (r0c, r1c) = (c.row0, c.row1);
@@ -1326,10 +1274,9 @@ fn process_chunk<M: ContactModel>(
     buf.wall.iter_mut().for_each(|v| *v = V3::zeros());
     let base = ctx.row_start[c.row0] as usize;
     let npairs = ctx.row_start[c.row1] as usize - base;
-    // Two passes per block of rows (the block's particles stay in L1/L2 between them):
-    // pass 1 tests the overlaps and compacts the closed contacts branch-free (the outcome is
-    // unpredictable, so a branch would be mispredicted about a third of the time); pass 2
-    // evaluates the contact law on the closed contacts only.
+    // Per block of rows (the block's particles stay in L1/L2): pass 1 tests the overlaps
+    // and compacts the closed contacts branch-free (the outcome is unpredictable); pass 2
+    // evaluates the closed contacts two at a time in lane arithmetic.
     const BLOCK: usize = 32;
     if buf.list.len() < npairs.min(4096) {
         buf.list.resize(npairs.min(4096), (0, 0));
@@ -1338,12 +1285,13 @@ fn process_chunk<M: ContactModel>(
         wall,
         list,
         open,
-        geo,
-        pf: pf_buf,
         spill,
         ..
     } = buf;
     let mut contacts = 0usize;
+    let lc = ctx.model.law_consts();
+    let hist = &mut hist[..npairs];
+    let touch = &mut touch[..npairs];
     let mut r0 = c.row0;
     while r0 < c.row1 {
         let mut r1 = (r0 + BLOCK).min(c.row1);
@@ -1355,83 +1303,22 @@ fn process_chunk<M: ContactModel>(
         if blk > list.len() {
             list.resize(blk, (0, 0));
         }
-        let mut m = 0usize;
-        let mut mo = 0usize;
-        {
-            if open.len() < list.len() {
-                open.resize(list.len(), 0);
-            }
-            let list = &mut list[..];
-            let open = &mut open[..];
-            let (pos, rad) = (&p.pos[..], &p.radius[..]);
-            for i in r0..r1 {
-                let (k0, k1) = (ctx.row_start[i] as usize, ctx.row_start[i + 1] as usize);
-                let xi = pos[i];
-                let ri = rad[i];
-                for (k, &j) in (k0..k1).zip(&ctx.partner[k0..k1]) {
-                    let j = j as usize;
-                    let mut d = pos[j] - xi;
-                    if let Some(dm) = ctx.domain {
-                        dm.min_image(&mut d);
-                    }
-                    let rs = ri + rad[j];
-                    let closed = d.norm_squared() < rs * rs;
-                    let kl = (k - base) as u32;
-                    // branch-free compaction of closed and of open pairs
-                    list[m] = (i as u32, kl);
-                    open[mo] = kl;
-                    m += closed as usize;
-                    mo += (!closed) as usize;
-                }
-            }
+        if open.len() < list.len() {
+            open.resize(list.len(), 0);
         }
-        // reset the history of pairs that are open (rarely non-default: predictable branch)
+        let (m, mo) = if ctx.domain.is_some() {
+            overlap_pass::<M, true>(ctx, r0, r1, base, touch, list, open)
+        } else {
+            overlap_pass::<M, false>(ctx, r0, r1, base, touch, list, open)
+        };
+        // pairs that opened since the last step lose their history
         for &kl in &open[..mo] {
-            let h = &mut hist[kl as usize];
-            if *h != M::History::default() {
-                *h = M::History::default();
-            }
+            hist[kl as usize] = M::History::default();
         }
-        // loop fission: geometry, contact law and scatter in three short loops, so that the
-        // out-of-order core overlaps many contacts (one long loop body is latency bound)
-        if geo.len() < m {
-            geo.resize(m, GEO0);
-            pf_buf.resize(m, PairForce::default());
-        }
-        for (g, &(i, kl)) in geo[..m].iter_mut().zip(&list[..m]) {
-            let i = i as usize;
-            let kl = kl as usize;
-            let j = ctx.partner[kl + base] as usize;
-            let si = PairSide {
-                x: p.pos[i],
-                v: p.vel[i],
-                w: p.omega[i],
-                r: p.radius[i],
-                m: p.mass[i],
-            };
-            let h = &mut hist[kl];
-            *g = match contact_sphere_sphere(&si, p, j, ctx.domain, h) {
-                Some(x) => x,
-                None => GEO0, // cannot happen (pass 1 tested the overlap); zero force
-            };
-        }
-        for ((pf, g), &(_, kl)) in pf_buf[..m].iter_mut().zip(&geo[..m]).zip(&list[..m]) {
-            *pf = force_sphere_sphere(ctx.model, &g.0, &mut hist[kl as usize], ctx.dt);
-        }
-        for ((pf, g), &(i, kl)) in pf_buf[..m].iter().zip(&geo[..m]).zip(&list[..m]) {
-            let i = i as usize;
-            let j = ctx.partner[kl as usize + base] as usize;
-            let (geo, li, lj) = g;
-            let fc = pf.ft - geo.normal * pf.fn_;
-            let tq = geo.normal.cross(&pf.ft);
-            fo[i - r0c] += fc;
-            to[i - r0c] += tq * *li;
-            if j >= r0c && j < r1c {
-                fo[j - r0c] -= fc;
-                to[j - r0c] += tq * *lj;
-            } else {
-                spill.push((j as u32, -fc, tq * *lj));
-            }
+        if ctx.domain.is_some() {
+            closed_pass::<M, true>(ctx, c, base, &list[..m], hist, fo, to, spill, &lc);
+        } else {
+            closed_pass::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, &lc);
         }
         contacts += m;
         r0 = r1;
@@ -1445,6 +1332,7 @@ fn process_chunk<M: ContactModel>(
             &ctx.walls[wp.w as usize],
             &mut wp.h,
             ctx.dt,
+            &lc,
         ) {
             // wall pairs of a chunk belong to its own rows (see `make_chunks`)
             fo[i - r0c] += fc;
@@ -1453,4 +1341,350 @@ fn process_chunk<M: ContactModel>(
         }
     }
     buf.contacts = contacts;
+}
+
+/// Overlap test of the pairs of rows `[r0, r1)`: closed contacts (row, local pair index)
+/// go to `list`, pairs that were closed at the last evaluation and are open now to
+/// `opened` (both compacted branch-free); `touch` (one byte per pair) records which pairs
+/// are closed, so open pairs never touch their history. Returns the two counts.
+#[inline(never)]
+fn overlap_pass<M: ContactModel, const PER: bool>(
+    ctx: &Ctx<'_, M>,
+    r0: usize,
+    r1: usize,
+    base: usize,
+    touch: &mut [u8],
+    list: &mut [(u32, u32)],
+    opened: &mut [u32],
+) -> (usize, usize) {
+    let p = ctx.p;
+    let n = p.len();
+    let (pos, rad) = (&p.pos[..n], &p.radius[..n]);
+    let (mut m, mut mo) = (0usize, 0usize);
+    let k0 = ctx.row_start[r0] as usize;
+    let k1 = ctx.row_start[r1] as usize;
+    let part = &ctx.partner[k0..k1];
+    let touch = &mut touch[k0 - base..k1 - base];
+    let nb = part.len();
+    let list = &mut list[..nb];
+    let opened = &mut opened[..nb];
+    let mut k = 0usize;
+    for i in r0..r1 {
+        let len = (ctx.row_start[i + 1] - ctx.row_start[i]) as usize;
+        if i >= n || k + len > nb {
+            break; // cannot happen (CSR rows); lets the compiler drop the bounds checks
+        }
+        let xi = pos[i];
+        let ri = rad[i];
+        for (&j, t) in part[k..k + len].iter().zip(touch[k..k + len].iter_mut()) {
+            let j = (j as usize).min(n - 1);
+            let mut d = pos[j] - xi;
+            if PER && let Some(dm) = ctx.domain {
+                dm.min_image(&mut d);
+            }
+            let rs = ri + rad[j];
+            let closed = d.norm_squared() < rs * rs;
+            let kl = (k + k0 - base) as u32;
+            let was = *t != 0;
+            *t = closed as u8;
+            list[m.min(nb - 1)] = (i as u32, kl);
+            opened[mo.min(nb - 1)] = kl;
+            m += closed as usize;
+            mo += (was & !closed) as usize;
+            k += 1;
+        }
+    }
+    (m, mo)
+}
+
+/// Closed contacts of one block, two at a time in lane arithmetic ([`crate::contact::lanes`]):
+/// geometry, contact law ([`ContactModel::force2`]) and scatter to the chunk's own rows
+/// (other spheres go to the spill list). An odd last contact is paired with itself and the
+/// copy discarded.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn closed_pass<M: ContactModel, const PER: bool>(
+    ctx: &Ctx<'_, M>,
+    c: &Chunk,
+    base: usize,
+    list: &[(u32, u32)],
+    hist: &mut [M::History],
+    fo: &mut [V3],
+    to: &mut [V3],
+    spill: &mut Vec<(u32, V3, V3)>,
+    lc: &LawConsts,
+) {
+    let p = ctx.p;
+    let n = p.len();
+    let (pos, vel, om) = (&p.pos[..n], &p.vel[..n], &p.omega[..n]);
+    let (rad, mass) = (&p.radius[..n], &p.mass[..n]);
+    let r0c = c.row0;
+    let nr = c.row1 - c.row0;
+    let (fo, to) = (&mut fo[..nr], &mut to[..nr]);
+    let np = hist.len();
+    let part = &ctx.partner[base..base + np];
+    let m = list.len();
+    let dt = ctx.dt;
+    let mut cc = 0usize;
+    while cc < m {
+        let two = cc + 1 < m;
+        let (i0, k0) = list[cc];
+        let (i1, k1) = if two { list[cc + 1] } else { list[cc] };
+        cc += 2;
+        let (i0, k0, i1, k1) = (i0 as usize, k0 as usize, i1 as usize, k1 as usize);
+        if k0 >= np || k1 >= np {
+            continue; // cannot happen
+        }
+        let (j0, j1) = (part[k0] as usize, part[k1] as usize);
+        if i0 >= n || j0 >= n || i1 >= n || j1 >= n {
+            continue; // cannot happen; lets the compiler drop the bounds checks
+        }
+        let mut d0 = pos[j0] - pos[i0];
+        let mut d1 = pos[j1] - pos[i1];
+        if PER && let Some(dm) = ctx.domain {
+            dm.min_image(&mut d0);
+            dm.min_image(&mut d1);
+        }
+        let d = V2::from_pair(&d0, &d1);
+        let ri = F2::new(rad[i0], rad[i1]);
+        let rj = F2::new(rad[j0], rad[j1]);
+        let mi = F2::new(mass[i0], mass[i1]);
+        let mj = F2::new(mass[j0], mass[j1]);
+        let rs = ri + rj;
+        let dist = d.norm_squared().sqrt();
+        let ms = mi + mj;
+        // one division for 1/dist, R* and m*
+        let q = F2::splat(1.0) / (dist * rs * ms);
+        let qd = q * dist;
+        let nrm = d.scale(q * rs * ms);
+        let ov = rs - dist;
+        let li = ri - ov * 0.5;
+        let lj = rj - ov * 0.5;
+        let wi = V2::from_pair(&om[i0], &om[i1]);
+        let wj = V2::from_pair(&om[j0], &om[j1]);
+        let vi = V2::from_pair(&vel[i0], &vel[i1]);
+        let vj = V2::from_pair(&vel[j0], &vel[j1]);
+        let vrel = vj - vi - (wi.scale(li) + wj.scale(lj)).cross(&nrm);
+        let vn = vrel.dot(&nrm);
+        let vt = vrel - nrm.scale(vn);
+        let g = PairGeom2 {
+            normal: nrm,
+            overlap: ov,
+            r_eff: ri * rj * ms * qd,
+            m_eff: mi * mj * rs * qd,
+            length: rs,
+            vn,
+            vt,
+        };
+        let mut hh = [hist[k0], hist[k1]];
+        let pf = ctx.model.force2(&g, &mut hh, dt, lc);
+        let fc = pf.ft - nrm.scale(pf.fn_);
+        let tq = nrm.cross(&pf.ft);
+        let ti = tq.scale(li);
+        let tj = tq.scale(lj);
+        hist[k0] = hh[0];
+        let lanes = if two { 2 } else { 1 };
+        for (l, (i, j)) in [(i0, j0), (i1, j1)].into_iter().enumerate().take(lanes) {
+            if l == 1 {
+                hist[k1] = hh[1];
+            }
+            let f = fc.lane(l);
+            let il = i.wrapping_sub(r0c);
+            if il < nr {
+                fo[il] += f;
+                to[il] += ti.lane(l);
+            }
+            let jl = j.wrapping_sub(r0c);
+            if jl < nr {
+                fo[jl] -= f;
+                to[jl] += tj.lane(l);
+            } else {
+                spill.push((j as u32, -f, tj.lane(l)));
+            }
+        }
+    }
+}
+
+/// `x > lim` or NaN (without a branch).
+#[inline(always)]
+fn over(x: f64, lim: f64) -> bool {
+    (x > lim) | x.is_nan()
+}
+
+/// Constants of one kick pass.
+struct KickParams {
+    h: f64,
+    dt: f64,
+    drift: bool,
+    cv: f64,
+    al: f64,
+    vmax2: f64,
+    jump2: f64,
+}
+
+/// Equal-length slices of the particle arrays one kick pass works on.
+struct KickSlices<'a> {
+    v: &'a mut [V3],
+    w: &'a mut [V3],
+    x: &'a mut [V3],
+    f: &'a [V3],
+    t: &'a [V3],
+    im: &'a [f64],
+    ii: &'a [f64],
+    xr: Option<&'a [V3]>,
+}
+
+impl<'a> KickSlices<'a> {
+    fn split(self, at: usize) -> (KickSlices<'a>, KickSlices<'a>) {
+        let (v0, v1) = self.v.split_at_mut(at);
+        let (w0, w1) = self.w.split_at_mut(at);
+        let (x0, x1) = self.x.split_at_mut(at);
+        let (f0, f1) = self.f.split_at(at);
+        let (t0, t1) = self.t.split_at(at);
+        let (m0, m1) = self.im.split_at(at);
+        let (i0, i1) = self.ii.split_at(at);
+        let (r0, r1) = match self.xr {
+            Some(r) => {
+                let (a, b) = r.split_at(at);
+                (Some(a), Some(b))
+            }
+            None => (None, None),
+        };
+        (
+            KickSlices {
+                v: v0,
+                w: w0,
+                x: x0,
+                f: f0,
+                t: t0,
+                im: m0,
+                ii: i0,
+                xr: r0,
+            },
+            KickSlices {
+                v: v1,
+                w: w1,
+                x: x1,
+                f: f1,
+                t: t1,
+                im: m1,
+                ii: i1,
+                xr: r1,
+            },
+        )
+    }
+}
+
+/// Kick in `parts` contiguous pieces on the current rayon pool (OR / max: order-free).
+fn kick_par(kp: &KickParams, sl: KickSlices<'_>, parts: usize) -> (bool, f64) {
+    let n = sl.v.len();
+    if parts <= 1 || n < 4096 {
+        return kick_slices(kp, sl);
+    }
+    let pa = parts / 2;
+    let (a, b) = sl.split(n * pa / parts);
+    let (ra, rb) = rayon::join(|| kick_par(kp, a, pa), || kick_par(kp, b, parts - pa));
+    (ra.0 | rb.0, ra.1.max(rb.1))
+}
+
+/// The kick (and drift) of one contiguous range: plain indexed loops over slices of equal
+/// length (no bounds checks), the blow-up flags combined without branches.
+fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
+    let n = sl.v.len();
+    let KickSlices {
+        v,
+        w,
+        x,
+        f,
+        t,
+        im,
+        ii,
+        xr,
+    } = sl;
+    let (w, x, f, t, im, ii) = (
+        &mut w[..n],
+        &mut x[..n],
+        &f[..n],
+        &t[..n],
+        &im[..n],
+        &ii[..n],
+    );
+    let (h, dt) = (kp.h, kp.dt);
+    let (vmax2, jump2) = (kp.vmax2, kp.jump2);
+    let mut bad = false;
+    let mut d2max = 0.0f64;
+    if kp.cv == 0.0 && kp.al == 0.0 {
+        for k in 0..n {
+            let (mi, mr) = (im[k], ii[k]);
+            let mut dv2 = 0.0;
+            if mi > 0.0 {
+                let dv = f[k] * (mi * h);
+                v[k] += dv;
+                dv2 = dv.norm_squared();
+            }
+            if mr > 0.0 {
+                w[k] += t[k] * (mr * h);
+            }
+            let v2 = v[k].norm_squared();
+            let w2 = w[k].norm_squared();
+            bad |= (dv2 > jump2) | over(v2, vmax2) | over(w2, f64::MAX);
+        }
+    } else {
+        let (cv, al) = (kp.cv, kp.al);
+        for k in 0..n {
+            let (mi, mr) = (im[k], ii[k]);
+            let mut dv2 = 0.0;
+            if mi > 0.0 {
+                let mut fe = f[k];
+                if cv > 0.0 {
+                    fe -= v[k] * (cv / mi);
+                }
+                if al > 0.0 {
+                    for c in 0..3 {
+                        let s = v[k][c].signum() * (v[k][c] != 0.0) as i32 as f64;
+                        fe[c] -= al * f[k][c].abs() * s;
+                    }
+                }
+                let dv = fe * (mi * h);
+                v[k] += dv;
+                dv2 = dv.norm_squared();
+            }
+            if mr > 0.0 {
+                let mut te = t[k];
+                if cv > 0.0 {
+                    te -= w[k] * (cv / mr);
+                }
+                if al > 0.0 {
+                    for c in 0..3 {
+                        let s = w[k][c].signum() * (w[k][c] != 0.0) as i32 as f64;
+                        te[c] -= al * t[k][c].abs() * s;
+                    }
+                }
+                w[k] += te * (mr * h);
+            }
+            let v2 = v[k].norm_squared();
+            let w2 = w[k].norm_squared();
+            bad |= (dv2 > jump2) | over(v2, vmax2) | over(w2, f64::MAX);
+        }
+    }
+    if kp.drift {
+        match xr {
+            Some(xr) => {
+                let xr = &xr[..n];
+                for k in 0..n {
+                    x[k] += v[k] * dt;
+                    let d2 = (x[k] - xr[k]).norm_squared();
+                    if d2 > d2max {
+                        d2max = d2;
+                    }
+                }
+            }
+            None => {
+                for k in 0..n {
+                    x[k] += v[k] * dt;
+                }
+            }
+        }
+    }
+    (bad, d2max)
 }

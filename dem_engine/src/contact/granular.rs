@@ -1,6 +1,7 @@
 //! Granular contact laws (LAMMPS GRANULAR-style composition).
 
-use super::{ContactModel, PairForce, PairGeom};
+use super::lanes::{F2, PairForce2, PairGeom2, V2};
+use super::{ContactModel, LawConsts, PairForce, PairGeom};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -10,6 +11,13 @@ pub trait NormalLaw: Send + Sync + std::fmt::Debug + Clone {
     /// contact radius `a = sqrt(R* δ)` (m, 0 for non-Hertzian laws) at overlap `d` (m),
     /// effective radius `r_eff` (m).
     fn elastic(&self, d: f64, r_eff: f64) -> (f64, f64, f64);
+    /// [`NormalLaw::elastic`] of two contacts (default: lane by lane).
+    #[inline(always)]
+    fn elastic2(&self, d: F2, r_eff: F2) -> (F2, F2, F2) {
+        let a = self.elastic(d.0[0], r_eff.0[0]);
+        let b = self.elastic(d.0[1], r_eff.0[1]);
+        (F2::new(a.0, b.0), F2::new(a.1, b.1), F2::new(a.2, b.2))
+    }
     /// Stored elastic energy (J).
     fn energy(&self, d: f64, r_eff: f64) -> f64;
     /// True for Hertzian (stiffness growing with overlap) laws.
@@ -30,6 +38,10 @@ impl NormalLaw for Hooke {
     #[inline]
     fn elastic(&self, d: f64, _r: f64) -> (f64, f64, f64) {
         (self.kn * d, self.kn, 0.0)
+    }
+    #[inline(always)]
+    fn elastic2(&self, d: F2, _r: F2) -> (F2, F2, F2) {
+        (d * self.kn, F2::splat(self.kn), F2::splat(0.0))
     }
     fn energy(&self, d: f64, _r: f64) -> f64 {
         0.5 * self.kn * d * d
@@ -68,6 +80,12 @@ impl NormalLaw for Hertz {
         let a = (r * d).sqrt();
         (4.0 / 3.0 * self.e_eff * a * d, 2.0 * self.e_eff * a, a)
     }
+    #[inline(always)]
+    fn elastic2(&self, d: F2, r: F2) -> (F2, F2, F2) {
+        let a = (r * d).sqrt();
+        let e = F2::splat(self.e_eff);
+        (e * (4.0 / 3.0) * a * d, e * 2.0 * a, a)
+    }
     fn energy(&self, d: f64, r: f64) -> f64 {
         8.0 / 15.0 * self.e_eff * r.sqrt() * d.powf(2.5)
     }
@@ -86,6 +104,17 @@ impl NormalLaw for Hertz {
 pub trait DampingLaw: Send + Sync + std::fmt::Debug + Clone {
     /// Damping coefficient γ (N·s/m) for stiffness `s` (N/m) and effective mass `m` (kg).
     fn gamma(&self, s: f64, m: f64) -> f64;
+    /// [`DampingLaw::gamma`] of two contacts (default: lane by lane).
+    #[inline(always)]
+    fn gamma2(&self, s: F2, m: F2) -> F2 {
+        F2::new(self.gamma(s.0[0], m.0[0]), self.gamma(s.0[1], m.0[1]))
+    }
+    /// True when `gamma(s, m) = c · sqrt(s m)` for a constant c (then the tangential
+    /// coefficient follows from the normal one by the constant stiffness ratio, saving a
+    /// square root per contact); default false.
+    fn sqrt_law(&self) -> bool {
+        false
+    }
 }
 
 /// No damping.
@@ -95,6 +124,9 @@ impl DampingLaw for NoDamping {
     #[inline]
     fn gamma(&self, _s: f64, _m: f64) -> f64 {
         0.0
+    }
+    fn sqrt_law(&self) -> bool {
+        true
     }
 }
 
@@ -132,6 +164,13 @@ impl DampingLaw for Restitution {
     fn gamma(&self, s: f64, m: f64) -> f64 {
         self.factor * (s * m).sqrt()
     }
+    #[inline(always)]
+    fn gamma2(&self, s: F2, m: F2) -> F2 {
+        F2::splat(self.factor) * (s * m).sqrt()
+    }
+    fn sqrt_law(&self) -> bool {
+        true
+    }
 }
 
 /// Tangential law: spring stiffness and Coulomb friction.
@@ -139,8 +178,22 @@ pub trait TangentialLaw: Send + Sync + std::fmt::Debug + Clone {
     /// Tangential stiffness k_t (N/m) at overlap `d`, effective radius `r`, Hertz contact
     /// radius `a = sqrt(r d)` (given by the normal law; 0 for linear normal laws).
     fn kt(&self, d: f64, r: f64, a: f64) -> f64;
+    /// [`TangentialLaw::kt`] of two contacts (default: lane by lane).
+    #[inline(always)]
+    fn kt2(&self, d: F2, r: F2, a: F2) -> F2 {
+        F2::new(
+            self.kt(d.0[0], r.0[0], a.0[0]),
+            self.kt(d.0[1], r.0[1], a.0[1]),
+        )
+    }
     /// Friction coefficient μ (0 = frictionless, the history is then not used).
     fn mu(&self) -> f64;
+    /// `k_t / S_n` when it is the same for every overlap and pair with normal law `normal`
+    /// (Mindlin on Hertz: `4G*/E*`; a linear spring on a linear spring: `k_t/k_n`);
+    /// default `None`.
+    fn stiffness_ratio<N: NormalLaw>(&self, _normal: &N) -> Option<f64> {
+        None
+    }
 }
 
 /// No tangential force.
@@ -168,8 +221,15 @@ impl TangentialLaw for TangentialSpring {
     fn kt(&self, _d: f64, _r: f64, _a: f64) -> f64 {
         self.kt
     }
+    #[inline(always)]
+    fn kt2(&self, _d: F2, _r: F2, _a: F2) -> F2 {
+        F2::splat(self.kt)
+    }
     fn mu(&self) -> f64 {
         self.mu
+    }
+    fn stiffness_ratio<N: NormalLaw>(&self, normal: &N) -> Option<f64> {
+        (!normal.hertzian() && normal.stiffness() > 0.0).then(|| self.kt / normal.stiffness())
     }
 }
 
@@ -195,8 +255,23 @@ impl TangentialLaw for Mindlin {
     fn kt(&self, d: f64, r: f64, a: f64) -> f64 {
         8.0 * self.g_eff * if a > 0.0 { a } else { (r * d).sqrt() }
     }
+    #[inline(always)]
+    fn kt2(&self, d: F2, r: F2, a: F2) -> F2 {
+        let z = F2::splat(0.0);
+        let aa = if a.gt(z).0 == [true, true] {
+            a
+        } else {
+            F2::select(a.gt(z), a, (r * d).sqrt())
+        };
+        F2::splat(8.0 * self.g_eff) * aa
+    }
     fn mu(&self) -> f64 {
         self.mu
+    }
+    fn stiffness_ratio<N: NormalLaw>(&self, normal: &N) -> Option<f64> {
+        let (e, nu) = normal.material();
+        let e_eff = e / (2.0 * (1.0 - nu * nu));
+        (normal.hertzian() && e_eff > 0.0).then(|| 4.0 * self.g_eff / e_eff)
     }
 }
 
@@ -249,10 +324,34 @@ impl LinearSpringDashpot {
 impl<N: NormalLaw, D: DampingLaw, T: TangentialLaw> ContactModel for Granular<N, D, T> {
     type History = Vector3<f64>;
 
-    #[inline]
+    #[inline(always)]
     fn force(&self, g: &PairGeom, xi: &mut Vector3<f64>, dt: f64) -> PairForce {
+        self.force_with(g, xi, dt, &self.law_consts())
+    }
+
+    /// `c[0]` = `γ_t/γ_n = sqrt(k_t/S_n)` when that ratio is a constant of the law (see
+    /// [`TangentialLaw::stiffness_ratio`], [`DampingLaw::sqrt_law`]), else −1.
+    fn law_consts(&self) -> LawConsts {
+        let r = match self.tangential.stiffness_ratio(&self.normal) {
+            Some(ratio) if self.damping.sqrt_law() && ratio >= 0.0 => ratio.sqrt(),
+            _ => -1.0,
+        };
+        LawConsts {
+            c: [r, 0.0, 0.0, 0.0],
+        }
+    }
+
+    #[inline(always)]
+    fn force_with(
+        &self,
+        g: &PairGeom,
+        xi: &mut Vector3<f64>,
+        dt: f64,
+        lc: &LawConsts,
+    ) -> PairForce {
         let (fe, sn, a) = self.normal.elastic(g.overlap, g.r_eff);
-        let fn_ = fe - self.damping.gamma(sn, g.m_eff) * g.vn;
+        let gn = self.damping.gamma(sn, g.m_eff);
+        let fn_ = fe - gn * g.vn;
         let mu = self.tangential.mu();
         if mu == 0.0 {
             return PairForce {
@@ -261,7 +360,11 @@ impl<N: NormalLaw, D: DampingLaw, T: TangentialLaw> ContactModel for Granular<N,
             };
         }
         let kt = self.tangential.kt(g.overlap, g.r_eff, a);
-        let gt = self.damping.gamma(kt, g.m_eff);
+        let gt = if lc.c[0] >= 0.0 {
+            gn * lc.c[0]
+        } else {
+            self.damping.gamma(kt, g.m_eff)
+        };
         *xi += g.vt * dt;
         let mut ft = *xi * kt + g.vt * gt;
         let cap = mu * fn_.abs();
@@ -273,6 +376,61 @@ impl<N: NormalLaw, D: DampingLaw, T: TangentialLaw> ContactModel for Granular<N,
             }
         }
         PairForce { fn_, ft }
+    }
+
+    #[inline(always)]
+    fn force2(
+        &self,
+        g: &PairGeom2,
+        h: &mut [Vector3<f64>; 2],
+        dt: f64,
+        lc: &LawConsts,
+    ) -> PairForce2 {
+        let n = g.normal;
+        // projection of the histories (as `History::project` for `Vector3`, lane-wise)
+        let mut xi = V2::from_pair(&h[0], &h[1]);
+        let dn = n.dot(&xi);
+        let q = dn * dn;
+        let m2 = xi.norm_squared();
+        xi -= n.scale(dn);
+        let p2 = m2 - q;
+        let z = F2::splat(0.0);
+        let resc = q.gt(m2 * 1e-12).and(p2.gt(z));
+        if resc.any() {
+            let s = F2::select(resc, (m2 / p2).sqrt(), F2::splat(1.0));
+            xi = xi.scale(s);
+        }
+        let (fe, sn, a) = self.normal.elastic2(g.overlap, g.r_eff);
+        let gn = self.damping.gamma2(sn, g.m_eff);
+        let fn_ = fe - gn * g.vn;
+        let mu = self.tangential.mu();
+        if mu == 0.0 {
+            *h = [xi.lane(0), xi.lane(1)];
+            return PairForce2 {
+                fn_,
+                ft: V2::default(),
+            };
+        }
+        let kt = self.tangential.kt2(g.overlap, g.r_eff, a);
+        let gt = if lc.c[0] >= 0.0 {
+            gn * lc.c[0]
+        } else {
+            self.damping.gamma2(kt, g.m_eff)
+        };
+        xi += g.vt.scale(F2::splat(dt));
+        let mut ft = xi.scale(kt) + g.vt.scale(gt);
+        let cap = fn_.abs() * mu;
+        let f2 = ft.norm_squared();
+        let slide = f2.gt(cap * cap);
+        if slide.any() {
+            let fs = ft.scale(cap / f2.sqrt());
+            let xs = (fs - g.vt.scale(gt)).scale(F2::splat(1.0) / kt);
+            let xs = V2::select(kt.gt(z), &xs, &xi);
+            ft = V2::select(slide, &fs, &ft);
+            xi = V2::select(slide, &xs, &xi);
+        }
+        *h = [xi.lane(0), xi.lane(1)];
+        PairForce2 { fn_, ft }
     }
 
     fn elastic_energy(&self, g: &PairGeom, xi: &Vector3<f64>) -> f64 {

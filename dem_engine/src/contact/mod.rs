@@ -13,6 +13,7 @@
 
 mod burgers;
 mod granular;
+pub mod lanes;
 
 pub use burgers::{Burgers, BurgersElement, BurgersState};
 pub use granular::{
@@ -20,6 +21,7 @@ pub use granular::{
     Restitution, TangentialSpring,
 };
 
+use lanes::{PairForce2, PairGeom2};
 use nalgebra::Vector3;
 use serde::{Serialize, de::DeserializeOwned};
 
@@ -81,6 +83,15 @@ impl History for Vector3<f64> {
     }
 }
 
+/// Constants of a contact law computed once per force evaluation and handed to every
+/// contact ([`ContactModel::force_with`]), so that the contact loop does no per-law
+/// divisions or square roots of constants.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LawConsts {
+    /// law-defined values
+    pub c: [f64; 4],
+}
+
 /// A complete contact law used by the engine for sphere–sphere and sphere–wall contacts.
 pub trait ContactModel: Send + Sync + std::fmt::Debug + Clone {
     /// Contact history type (tangential spring, internal viscoelastic state, ...).
@@ -89,6 +100,50 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug + Clone {
     /// Force of a closed contact (overlap > 0). `h` is the history (already projected on
     /// the tangent plane by the engine); `dt` the time step (s).
     fn force(&self, g: &PairGeom, h: &mut Self::History, dt: f64) -> PairForce;
+
+    /// Constants for [`ContactModel::force_with`]; default all zero.
+    fn law_consts(&self) -> LawConsts {
+        LawConsts::default()
+    }
+
+    /// [`ContactModel::force`] with the constants of [`ContactModel::law_consts`] (the
+    /// engine's kernel calls this); the default ignores them.
+    #[inline(always)]
+    fn force_with(
+        &self,
+        g: &PairGeom,
+        h: &mut Self::History,
+        dt: f64,
+        _lc: &LawConsts,
+    ) -> PairForce {
+        self.force(g, h, dt)
+    }
+
+    /// Two closed contacts at once (the engine's kernel works in lane pairs, see
+    /// [`lanes`]). Unlike [`ContactModel::force`], the histories are *not* yet projected:
+    /// this method projects them onto the current tangent planes first. The default does
+    /// both contacts one after the other with the scalar methods; laws override it with
+    /// lane arithmetic.
+    #[inline(always)]
+    fn force2(
+        &self,
+        g: &PairGeom2,
+        h: &mut [Self::History; 2],
+        dt: f64,
+        lc: &LawConsts,
+    ) -> PairForce2 {
+        let mut out = PairForce2::default();
+        for (l, hl) in h.iter_mut().enumerate() {
+            let gl = g.lane(l);
+            hl.project(&gl.normal);
+            let f = self.force_with(&gl, hl, dt, lc);
+            out.fn_.0[l] = f.fn_;
+            out.ft.x.0[l] = f.ft.x;
+            out.ft.y.0[l] = f.ft.y;
+            out.ft.z.0[l] = f.ft.z;
+        }
+        out
+    }
 
     /// Stored elastic energy of the contact (J); used by energy diagnostics.
     fn elastic_energy(&self, g: &PairGeom, h: &Self::History) -> f64;
