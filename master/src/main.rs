@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use master::coupling::{Algorithm, Master};
 use master::fmu::Fmu;
 use master::results::{ResultWriter, write_summary};
-use master::ssp::{Overrides, Record, Scene, parse_iteration};
+use master::ssp::{Overrides, Record, Scene, SceneSettings, parse_iteration};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -72,6 +72,10 @@ enum Cmd {
         /// (repeatable).
         #[arg(long = "set", value_name = "COMP.VAR=VALUE")]
         set: Vec<String>,
+        /// Master setting replacing the scene annotation's, by its attribute name:
+        /// errTolRel=1e-3, minStep=1e-6, maxIterations=20, ... (repeatable).
+        #[arg(long = "setting", value_name = "NAME=VALUE")]
+        setting: Vec<String>,
     },
     /// Validate a scene without running it.
     Check {
@@ -206,15 +210,19 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
             threads,
             quiet,
             set,
+            setting,
         } => {
-            let params = set
-                .iter()
-                .map(|kv| {
-                    kv.split_once('=')
-                        .map(|(k, v)| (k.trim().to_string(), v.to_string()))
-                        .ok_or_else(|| anyhow::anyhow!("--set {kv}: expected comp.var=value"))
-                })
-                .collect::<Result<Vec<_>>>()?;
+            let pairs = |list: &[String], flag: &str, what: &str| {
+                list.iter()
+                    .map(|kv| {
+                        kv.split_once('=')
+                            .map(|(k, v)| (k.trim().to_string(), v.to_string()))
+                            .ok_or_else(|| anyhow::anyhow!("--{flag} {kv}: expected {what}=value"))
+                    })
+                    .collect::<Result<Vec<_>>>()
+            };
+            let params = pairs(&set, "set", "comp.var")?;
+            let cli_settings = SceneSettings::from_pairs(&pairs(&setting, "setting", "name")?)?;
             let iteration = iteration
                 .map(|s| parse_iteration(&s))
                 .transpose()
@@ -240,6 +248,7 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
                 params,
             };
             let mut s = Scene::load(&scene)?;
+            s.settings.overlay(cli_settings);
             let (sys, settings) = s.build(&ov)?;
             for w in &s.warnings {
                 eprintln!("warning: {w}");

@@ -82,6 +82,95 @@ pub struct SceneSettings {
     pub error_estimate: Option<ErrorEstimate>,
 }
 
+impl SceneSettings {
+    /// Settings given as `key=value` pairs with the annotation's attribute names
+    /// (`master run --setting errTolRel=1e-3`), checked as the annotation is.
+    pub fn from_pairs(pairs: &[(String, String)]) -> Result<Self> {
+        let el = Element {
+            name: "Settings".into(),
+            attrs: pairs.to_vec(),
+            children: Vec::new(),
+            line: 0,
+            text: String::new(),
+        };
+        parse_settings(Path::new("<command line --setting>"), &el)
+    }
+
+    /// Replaces every setting `other` gives (power bonds are added).
+    pub fn overlay(&mut self, other: SceneSettings) {
+        if other.algorithm.is_some() {
+            self.algorithm = other.algorithm;
+        }
+        if other.step.is_some() {
+            self.step = other.step;
+        }
+        if other.extrapolation.is_some() {
+            self.extrapolation = other.extrapolation;
+        }
+        if other.iteration.is_some() {
+            self.iteration = other.iteration;
+        }
+        if other.iter_abs.is_some() {
+            self.iter_abs = other.iter_abs;
+        }
+        if other.iter_rel.is_some() {
+            self.iter_rel = other.iter_rel;
+        }
+        if other.max_iterations.is_some() {
+            self.max_iterations = other.max_iterations;
+        }
+        if other.relaxation.is_some() {
+            self.relaxation = other.relaxation;
+        }
+        if other.adaptive.is_some() {
+            self.adaptive = other.adaptive;
+        }
+        if other.err_abs.is_some() {
+            self.err_abs = other.err_abs;
+        }
+        if other.err_rel.is_some() {
+            self.err_rel = other.err_rel;
+        }
+        if other.h_min.is_some() {
+            self.h_min = other.h_min;
+        }
+        if other.h_max.is_some() {
+            self.h_max = other.h_max;
+        }
+        if other.retry_discard.is_some() {
+            self.retry_discard = other.retry_discard;
+        }
+        if other.consistent_start.is_some() {
+            self.consistent_start = other.consistent_start;
+        }
+        if other.gs_order.is_some() {
+            self.gs_order = other.gs_order;
+        }
+        if other.record.is_some() {
+            self.record = other.record;
+        }
+        if other.record_every.is_some() {
+            self.record_every = other.record_every;
+        }
+        if other.refresh_outputs.is_some() {
+            self.refresh_outputs = other.refresh_outputs;
+        }
+        if other.threads.is_some() {
+            self.threads = other.threads;
+        }
+        if other.power_abs.is_some() {
+            self.power_abs = other.power_abs;
+        }
+        if other.power_rel.is_some() {
+            self.power_rel = other.power_rel;
+        }
+        if other.error_estimate.is_some() {
+            self.error_estimate = other.error_estimate;
+        }
+        self.power_bonds.extend(other.power_bonds);
+    }
+}
+
 /// One parameter assignment.
 #[derive(Debug, Clone)]
 pub struct ParamAssign {

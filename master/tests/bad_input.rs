@@ -386,6 +386,39 @@ fn cli_run_check_info_and_failure_exit_codes() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("fmi2DoStep returned Error"), "{err}");
+    // --setting overrides the annotation (here the macro step: 0.2 s / 0.05 = 4 steps)
+    let o = Command::new(exe)
+        .args([
+            "run",
+            "--quiet",
+            "--stop-time",
+            "0.2",
+            "--setting",
+            "step=0.05",
+            "--out",
+        ])
+        .arg(d.path().join("out_setting"))
+        .arg(d.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(d.path().join("out_setting/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(summary["steps"], 4);
+    let o = Command::new(exe)
+        .args(["run", "--quiet", "--setting", "errTolRel=abc", "--out"])
+        .arg(d.path().join("out_bad_setting"))
+        .arg(d.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("errTolRel=\"abc\": expected a number"),
+        "{err}"
+    );
     // bad --set values are named
     for (set, want) in [
         ("nobody.x=1", "no component 'nobody'"),

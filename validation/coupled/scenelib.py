@@ -78,7 +78,11 @@ def run_master(master, scene, out, sets=(), args=(), quiet=True, timeout=3600):
     if quiet:
         cmd.append("--quiet")
     t0 = time.perf_counter()
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=timeout)
+    try:
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return Run(out=out, ok=False, wall=time.perf_counter() - t0,
+                   message=f"no result within the {timeout:g} s time limit (killed)")
     wall = time.perf_counter() - t0
     msg = "\n".join(line for line in p.stderr.splitlines() if not line.startswith("warning: input"))
     summary = {}

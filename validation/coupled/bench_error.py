@@ -1,0 +1,207 @@
+"""Run time against error for the coupled seed 000 scene (issue 7 benchmark).
+
+Sweeps the co-simulation settings (macro step, Jacobi / Gauss-Seidel, extrapolation
+order, iteration with rollback, adaptive steps) and the model resolution (tire mesh, DEM
+particle size, sleeping when the pavement offers it) for the 30 m/s pass, free rolling
+and full braking. Each run's error is measured against a reference run with the finest
+settings (itself checked against a second, half-as-fine reference):
+
+  e_bottom  relative L2 error of the bottom-boundary force history (Fx, Fy, Fz)
+  e_hub     relative L2 error of the hub force history (tire.hub_fz, tire.hub_fx)
+  e_field   relative L2 error of the surface displacement field at the reference's peak load
+
+Writes <out>/bench_error.md (table, Pareto front, the default's speed-up over fixed-step
+Jacobi at 1 % error), bench_error.json and bench_error.png (error vs wall time, log-log).
+
+Usage: python validation/coupled/bench_error.py --master target/release/master --out results
+       [--modes free brake] [--quick]
+"""
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import scenelib as sl  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+SPEED = 30.0
+RECORD = ("tire.hub_fx tire.hub_fz tire.x_w pavement.bottom_fx pavement.bottom_fy pavement.bottom_fz "
+          "pavement.surface_uz")
+
+
+def cases(quick):
+    """(name, family, extra --set pairs, master args). Family groups runs for the plot."""
+    c = []
+    steps = [4e-4, 2e-4, 1e-4, 5e-5] if not quick else [4e-4, 2e-4, 1e-4]
+    for h in steps:
+        c.append((f"jacobi h={h:g}", "Jacobi, order 0", [], ["--step", h, "--extrapolation", 0]))
+    for h in steps[:3]:
+        c.append((f"jacobi+extrap1 h={h:g}", "Jacobi, order 1", [], ["--step", h, "--extrapolation", 1]))
+        c.append((f"gauss-seidel+extrap1 h={h:g}", "Gauss-Seidel, order 1", [],
+                  ["--step", h, "--algorithm", "gauss-seidel", "--extrapolation", 1]))
+    if not quick:
+        for h in steps[:2]:
+            c.append((f"jacobi+extrap2 h={h:g}", "Jacobi, order 2", [], ["--step", h, "--extrapolation", 2]))
+        c.append(("iqn-ils h=4e-4", "iterative (IQN-ILS)", [],
+                  ["--step", 4e-4, "--iteration", "iqn-ils", "--extrapolation", 1]))
+    c.append(("adaptive", "adaptive", [], ["--step", 1e-4, "--adaptive", "--extrapolation", 1]))
+    # model resolution at the default coupling settings (Jacobi, order 1, 1e-4 s)
+    c.append(("tire mesh 80x5", "model resolution", [("tire.n_circ", 80), ("tire.n_lat", 5)],
+              ["--step", 1e-4, "--extrapolation", 1]))
+    c.append(("DEM r 4.5-7.5 mm", "model resolution", [("pavement.r_min", 0.0045), ("pavement.r_max", 0.0075)],
+              ["--step", 1e-4, "--extrapolation", 1]))
+    return c
+
+
+def run_one(master, scene, out, name, braking, sets, args):
+    d = out / ("brake" if braking else "free") / name.replace(" ", "_").replace("=", "").replace("+", "_")
+    r = sl.run_master(master, scene, d, sl.seed000_sets(SPEED, braking, sets),
+                      list(args) + ["--stop-time", sl.seed000_stop_time(SPEED), "--record", RECORD])
+    return r
+
+
+def errors(run, ref):
+    """(e_bottom, e_hub, e_field) of a run against the reference run."""
+    t_ref = ref.col("time")
+    t = run.col("time")
+
+    def hist(r, names, tt):
+        return np.concatenate([sl.resample(r.col("time"), r.col(n), tt) for n in names])
+
+    bottom = ["pavement.bottom_fx", "pavement.bottom_fy", "pavement.bottom_fz"]
+    hub = ["tire.hub_fz", "tire.hub_fx"]
+    tt = t_ref[(t_ref >= t[0]) & (t_ref <= t[-1])]
+    e_b = sl.rel_l2(hist(run, bottom, tt), hist(ref, bottom, tt))
+    e_h = sl.rel_l2(hist(run, hub, tt), hist(ref, hub, tt))
+    k_pk = int(np.argmax(-ref.col("pavement.bottom_fz")))
+    t_pk = t_ref[k_pk]
+    tf_ref, f_ref = ref.fields()
+    tf, f = run.fields()
+    u_ref = f_ref["pavement.surface_uz"][int(np.argmin(np.abs(tf_ref - t_pk)))]
+    j = int(np.searchsorted(tf, t_pk))
+    j = min(max(j, 1), len(tf) - 1)
+    w = (t_pk - tf[j - 1]) / (tf[j] - tf[j - 1])
+    u = (1 - w) * f["pavement.surface_uz"][j - 1] + w * f["pavement.surface_uz"][j]
+    e_f = sl.rel_l2(u, u_ref)
+    return e_b, e_h, e_f
+
+
+def pareto(points):
+    """Indices of the (wall, error) points no other point beats in both."""
+    idx = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], float("inf")
+    for i in idx:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--master", required=True)
+    ap.add_argument("--scene", default=str(ROOT / "scenes" / "seed000_pass"))
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--modes", nargs="+", default=["free", "brake"], choices=["free", "brake"])
+    ap.add_argument("--quick", action="store_true", help="fewer steps and algorithms")
+    ap.add_argument("--ref-step", type=float, default=2.5e-5)
+    a = ap.parse_args()
+    out = Path(a.out) / "bench_error"
+    out.mkdir(parents=True, exist_ok=True)
+    master, scene = Path(a.master), Path(a.scene)
+    result = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": platform.node(),
+              "speed": SPEED, "modes": {}}
+    fig, axes = plt.subplots(1, len(a.modes), figsize=(6.5 * len(a.modes), 5), squeeze=False)
+    md = [f"# Run time vs error, seed 000 pass at {SPEED:g} m/s ({result['date']}, {platform.node()})", ""]
+    for mi, mode in enumerate(a.modes):
+        braking = mode == "brake"
+        ref_args = ["--step", a.ref_step, "--extrapolation", 1, "--algorithm", "gauss-seidel"]
+        print(f"[{mode}] reference: Gauss-Seidel, order 1, h = {a.ref_step:g}", flush=True)
+        ref = run_one(master, scene, out, "reference", braking, [], ref_args)
+        ref2 = run_one(master, scene, out, "reference_check", braking, [],
+                       ["--step", 2 * a.ref_step, "--extrapolation", 1, "--algorithm", "gauss-seidel"])
+        if not (ref.ok and ref2.ok):
+            print(f"  reference failed: {ref.message or ref2.message}", flush=True)
+            result["modes"][mode] = {"error": ref.message or ref2.message}
+            md += [f"## {mode}", "", f"reference failed: {ref.message or ref2.message}", ""]
+            continue
+        ref_self = errors(ref2, ref)
+        rows = []
+        for name, family, sets, args in cases(a.quick):
+            r = run_one(master, scene, out, name, braking, sets, args)
+            if not r.ok:
+                rows.append({"name": name, "family": family, "ok": False, "message": r.message.splitlines()[-1]})
+                print(f"  {name}: FAILED {r.message.splitlines()[-1]}", flush=True)
+                continue
+            e = errors(r, ref)
+            s = r.summary
+            rows.append({"name": name, "family": family, "ok": True, "wall": s["wall_time_s"]["total"],
+                         "e_bottom": e[0], "e_hub": e[1], "e_field": e[2], "steps": s["steps"],
+                         "rejected": s["rejected_steps"], "iterations": s["iterations"],
+                         "h_min": s["h_min_used"], "h_max": s["h_max_used"]})
+            print(f"  {name}: wall {rows[-1]['wall']:.1f} s, e_bottom {e[0]:.2e}, e_hub {e[1]:.2e}, "
+                  f"e_field {e[2]:.2e}", flush=True)
+        ok = [x for x in rows if x["ok"]]
+        pts = [(x["wall"], max(x["e_bottom"], x["e_hub"])) for x in ok]
+        front = {ok[i]["name"] for i in pareto(pts)}
+        # fixed-step Jacobi (order 0) vs the fastest run of any other setting, at 1 % error
+        jac = [x for x in ok if x["family"] == "Jacobi, order 0" and max(x["e_bottom"], x["e_hub"]) <= 0.01]
+        oth = [x for x in ok if x["family"] not in ("Jacobi, order 0", "model resolution")
+               and max(x["e_bottom"], x["e_hub"]) <= 0.01]
+        best_j = min(jac, key=lambda x: x["wall"]) if jac else None
+        best_o = min(oth, key=lambda x: x["wall"]) if oth else None
+        result["modes"][mode] = {"reference": {"wall": ref.summary["wall_time_s"]["total"],
+                                               "self_error_vs_2h": ref_self}, "runs": rows,
+                                 "pareto": sorted(front),
+                                 "fastest_jacobi_1pct": best_j and best_j["name"],
+                                 "fastest_other_1pct": best_o and best_o["name"]}
+        md += [f"## {'full braking (k = -1)' if braking else 'free rolling'}", "",
+               f"Reference: Gauss-Seidel, extrapolation 1, h = {a.ref_step:g} s, "
+               f"{ref.summary['wall_time_s']['total']:.1f} s wall. Its own error (h = {2 * a.ref_step:g} s against it): "
+               f"bottom {ref_self[0]:.2e}, hub {ref_self[1]:.2e}, field {ref_self[2]:.2e}.", "",
+               "| run | wall [s] | e_bottom | e_hub | e_field | steps (rejected) | iterations | Pareto |",
+               "|---|---|---|---|---|---|---|---|"]
+        for x in rows:
+            if x["ok"]:
+                md.append(f"| {x['name']} | {x['wall']:.1f} | {x['e_bottom']:.2e} | {x['e_hub']:.2e} | "
+                          f"{x['e_field']:.2e} | {x['steps']} ({x['rejected']}) | {x['iterations']} | "
+                          f"{'*' if x['name'] in front else ''} |")
+            else:
+                md.append(f"| {x['name']} | failed: {x['message']} | | | | | | |")
+        if best_j and best_o:
+            md += ["", f"At 1 % error (max of e_bottom, e_hub): fastest fixed-step Jacobi `{best_j['name']}` "
+                   f"{best_j['wall']:.1f} s; fastest other `{best_o['name']}` {best_o['wall']:.1f} s: "
+                   f"speed-up {best_j['wall'] / best_o['wall']:.2f}x (goal 5x)."]
+        else:
+            md += ["", "At 1 % error: " + ("no fixed-step Jacobi run reached it" if not best_j else
+                                           "no other setting reached it") + "."]
+        md.append("")
+        ax = axes[0][mi]
+        for fam in dict.fromkeys(x["family"] for x in ok):
+            xs = [x for x in ok if x["family"] == fam]
+            ax.loglog([x["wall"] for x in xs], [max(x["e_bottom"], x["e_hub"]) for x in xs], "o-", label=fam)
+        fr = sorted((p for p, x in zip(pts, ok) if x["name"] in front))
+        if fr:
+            ax.loglog(*zip(*fr), "k--", lw=0.8, label="Pareto front")
+        ax.axhline(0.01, color="grey", lw=0.5)
+        ax.set(title=f"{mode}, {SPEED:g} m/s", xlabel="wall time [s]", ylabel="max(e_bottom, e_hub)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "bench_error.png", dpi=120)
+    (out / "bench_error.md").write_text("\n".join(md))
+    (out / "bench_error.json").write_text(json.dumps(result, indent=2))
+    print(f"wrote {out / 'bench_error.md'}")
+
+
+if __name__ == "__main__":
+    main()
