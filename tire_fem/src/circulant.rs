@@ -60,15 +60,12 @@ pub struct Circulant {
     yi: Vec<f64>,
     zr: Vec<f64>,
     zi: Vec<f64>,
+    y2: Vec<f64>,
 }
 
 fn radices_of(mut n: usize) -> Vec<usize> {
     let mut r = Vec::new();
-    while n.is_multiple_of(4) {
-        r.push(4);
-        n /= 4;
-    }
-    for p in [2usize, 3, 5] {
+    for p in [5usize, 2, 3] {
         while n.is_multiple_of(p) {
             r.push(p);
             n /= p;
@@ -312,6 +309,7 @@ impl Circulant {
             yi: vec![0.0; m + 1],
             zr: vec![0.0; m + 1],
             zi: vec![0.0; m + 1],
+            y2: vec![0.0; 2 * m + 2],
         })
     }
 
@@ -396,16 +394,48 @@ impl Circulant {
                 yi[m] = -theta * inv_n;
             }
             let inv = &self.factors[n];
-            let (zr, zi) = (&mut self.zr[..dim], &mut self.zi[..dim]);
-            zr.iter_mut().for_each(|v| *v = 0.0);
-            zi.iter_mut().for_each(|v| *v = 0.0);
+            // interleaved right-hand sides (re, im) share each matrix load
+            let y2 = &mut self.y2[..2 * dim];
             for q in 0..dim {
-                let (a, bq) = (yr[q], yi[q]);
-                let row = &inv[q * dim..(q + 1) * dim];
-                for ((r_, i_), &w) in zr.iter_mut().zip(zi.iter_mut()).zip(row) {
-                    *r_ += a * w;
-                    *i_ += bq * w;
+                y2[2 * q] = yr[q];
+                y2[2 * q + 1] = yi[q];
+            }
+            let (zr, zi) = (&mut self.zr[..dim], &mut self.zi[..dim]);
+            let mut r = 0;
+            // four rows at a time: four independent accumulator chains
+            while r + 3 < dim {
+                let a0 = &inv[r * dim..(r + 1) * dim];
+                let a1 = &inv[(r + 1) * dim..(r + 2) * dim];
+                let a2 = &inv[(r + 2) * dim..(r + 3) * dim];
+                let a3 = &inv[(r + 3) * dim..(r + 4) * dim];
+                let mut acc = [0.0f64; 8];
+                for k in 0..dim {
+                    let (u, v) = (y2[2 * k], y2[2 * k + 1]);
+                    acc[0] += a0[k] * u;
+                    acc[1] += a0[k] * v;
+                    acc[2] += a1[k] * u;
+                    acc[3] += a1[k] * v;
+                    acc[4] += a2[k] * u;
+                    acc[5] += a2[k] * v;
+                    acc[6] += a3[k] * u;
+                    acc[7] += a3[k] * v;
                 }
+                for q in 0..4 {
+                    zr[r + q] = acc[2 * q];
+                    zi[r + q] = acc[2 * q + 1];
+                }
+                r += 4;
+            }
+            while r < dim {
+                let a0 = &inv[r * dim..(r + 1) * dim];
+                let (mut p0, mut q0) = (0.0, 0.0);
+                for k in 0..dim {
+                    p0 += a0[k] * y2[2 * k];
+                    q0 += a0[k] * y2[2 * k + 1];
+                }
+                zr[r] = p0;
+                zi[r] = q0;
+                r += 1;
             }
             let (yr, yi) = (&*zr, &*zi);
             let sc = if dim > m { nc as f64 } else { 1.0 };
@@ -572,7 +602,6 @@ impl Fft<'_> {
             self.tim.resize(p * m, 0.0);
         }
         let step_n = self.n_total / n; // W_n^j = tw[j·N/n]
-        let step_p = self.n_total / p;
         for k in 0..s {
             // twiddled rows: t_q = W_n^{qk} Y_q[k]
             for q in 0..p {
@@ -583,26 +612,90 @@ impl Fft<'_> {
                     &mut self.tim[q * m..(q + 1) * m],
                 );
                 let (yr, yi) = (&ore[src..src + m], &oim[src..src + m]);
-                for c in 0..m {
-                    tr[c] = wr * yr[c] - wi * yi[c];
-                    ti[c] = wr * yi[c] + wi * yr[c];
-                }
-            }
-            // p-point DFT of the twiddled rows
-            for t in 0..p {
-                let dst = (out_off + k + t * s) * m;
-                let (xr, xi) = (&mut ore[dst..dst + m], &mut oim[dst..dst + m]);
-                xr.copy_from_slice(&self.tre[..m]);
-                xi.copy_from_slice(&self.tim[..m]);
-                for q in 1..p {
-                    let (wr, wi) = self.w(((q * t) % p) * step_p);
-                    let (tr, ti) = (&self.tre[q * m..(q + 1) * m], &self.tim[q * m..(q + 1) * m]);
+                if q == 0 || k == 0 {
+                    tr.copy_from_slice(yr);
+                    ti.copy_from_slice(yi);
+                } else {
                     for c in 0..m {
-                        xr[c] += wr * tr[c] - wi * ti[c];
-                        xi[c] += wr * ti[c] + wi * tr[c];
+                        tr[c] = wr * yr[c] - wi * yi[c];
+                        ti[c] = wr * yi[c] + wi * yr[c];
                     }
                 }
             }
+            // p-point DFT of the twiddled rows
+            match p {
+                2 => self.butterfly2(ore, oim, out_off + k, s),
+                5 => self.butterfly5(ore, oim, out_off + k, s),
+                _ => self.butterfly_generic(ore, oim, out_off + k, s, p),
+            }
+        }
+    }
+
+    /// X_t = Σ_q t_q W_p^{qt} written to rows base + t·s (generic radix).
+    fn butterfly_generic(&self, ore: &mut [f64], oim: &mut [f64], base: usize, s: usize, p: usize) {
+        let m = self.m;
+        let step_p = self.n_total / p;
+        for t in 0..p {
+            let dst = (base + t * s) * m;
+            let (xr, xi) = (&mut ore[dst..dst + m], &mut oim[dst..dst + m]);
+            xr.copy_from_slice(&self.tre[..m]);
+            xi.copy_from_slice(&self.tim[..m]);
+            for q in 1..p {
+                let (wr, wi) = self.w(((q * t) % p) * step_p);
+                let (tr, ti) = (&self.tre[q * m..(q + 1) * m], &self.tim[q * m..(q + 1) * m]);
+                for c in 0..m {
+                    xr[c] += wr * tr[c] - wi * ti[c];
+                    xi[c] += wr * ti[c] + wi * tr[c];
+                }
+            }
+        }
+    }
+
+    fn butterfly2(&self, ore: &mut [f64], oim: &mut [f64], base: usize, s: usize) {
+        let m = self.m;
+        let (d0, d1) = (base * m, (base + s) * m);
+        let (t0r, t1r) = self.tre[..2 * m].split_at(m);
+        let (t0i, t1i) = self.tim[..2 * m].split_at(m);
+        for c in 0..m {
+            ore[d0 + c] = t0r[c] + t1r[c];
+            oim[d0 + c] = t0i[c] + t1i[c];
+            ore[d1 + c] = t0r[c] - t1r[c];
+            oim[d1 + c] = t0i[c] - t1i[c];
+        }
+    }
+
+    /// 5-point DFT with the conjugate-pair symmetry (4 real multiplies per output pair).
+    fn butterfly5(&self, ore: &mut [f64], oim: &mut [f64], base: usize, s: usize) {
+        let m = self.m;
+        let tau = std::f64::consts::TAU;
+        let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
+        let sg = if self.inverse { -1.0 } else { 1.0 };
+        let (s1, s2) = (sg * (tau / 5.0).sin(), sg * (2.0 * tau / 5.0).sin());
+        let d: [usize; 5] = std::array::from_fn(|t| (base + t * s) * m);
+        let (tr, ti) = (&self.tre[..5 * m], &self.tim[..5 * m]);
+        for c in 0..m {
+            let (t0r, t0i) = (tr[c], ti[c]);
+            let (a1r, a1i) = (tr[m + c] + tr[4 * m + c], ti[m + c] + ti[4 * m + c]);
+            let (b1r, b1i) = (tr[m + c] - tr[4 * m + c], ti[m + c] - ti[4 * m + c]);
+            let (a2r, a2i) = (tr[2 * m + c] + tr[3 * m + c], ti[2 * m + c] + ti[3 * m + c]);
+            let (b2r, b2i) = (tr[2 * m + c] - tr[3 * m + c], ti[2 * m + c] - ti[3 * m + c]);
+            ore[d[0] + c] = t0r + a1r + a2r;
+            oim[d[0] + c] = t0i + a1i + a2i;
+            // X1, X4 = t0 + c1 a1 + c2 a2 ∓ i (s1 b1 + s2 b2)
+            let (pr, pi) = (t0r + c1 * a1r + c2 * a2r, t0i + c1 * a1i + c2 * a2i);
+            let (qr, qi) = (s1 * b1r + s2 * b2r, s1 * b1i + s2 * b2i);
+            // −i q = (q_i, −q_r)
+            ore[d[1] + c] = pr + qi;
+            oim[d[1] + c] = pi - qr;
+            ore[d[4] + c] = pr - qi;
+            oim[d[4] + c] = pi + qr;
+            // X2, X3 = t0 + c2 a1 + c1 a2 ∓ i (s2 b1 − s1 b2)
+            let (pr, pi) = (t0r + c2 * a1r + c1 * a2r, t0i + c2 * a1i + c1 * a2i);
+            let (qr, qi) = (s2 * b1r - s1 * b2r, s2 * b1i - s1 * b2i);
+            ore[d[2] + c] = pr + qi;
+            oim[d[2] + c] = pi - qr;
+            ore[d[3] + c] = pr - qi;
+            oim[d[3] + c] = pi + qr;
         }
     }
 }
@@ -716,25 +809,31 @@ mod tests {
         let b: Vec<f64> = (0..model.ndof).map(|i| (i % 17) as f64).collect();
         let mut x = b.clone();
         let reps = 3000;
-        let t = std::time::Instant::now();
+        let cpu = || -> f64 {
+            std::fs::read_to_string("/proc/thread-self/schedstat")
+                .ok()
+                .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+                .map_or(0.0, |ns| ns * 1e-9)
+        };
+        let t = cpu();
         for _ in 0..reps {
             x.copy_from_slice(&b);
             f.solve_in_place(&mut x);
         }
-        let te = t.elapsed().as_secs_f64() / reps as f64;
-        let t = std::time::Instant::now();
+        let te = (cpu() - t) / reps as f64;
+        let t = cpu();
         for _ in 0..reps {
             x.copy_from_slice(&b);
             circ.solve_in_place(&mut x);
         }
-        let tc = t.elapsed().as_secs_f64() / reps as f64;
-        let t = std::time::Instant::now();
+        let tc = (cpu() - t) / reps as f64;
+        let t = cpu();
         for _ in 0..reps {
             circ.fft(false, true);
         }
-        let tf = t.elapsed().as_secs_f64() / reps as f64;
+        let tf = (cpu() - t) / reps as f64;
         println!(
-            "envelope {:.1} us, circulant {:.1} us (one FFT {:.1} us)",
+            "CPU time per solve: envelope {:.1} us, circulant {:.1} us (one FFT {:.1} us)",
             te * 1e6,
             tc * 1e6,
             tf * 1e6

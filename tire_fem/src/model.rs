@@ -345,11 +345,15 @@ impl Model {
         let rim = self.rim_dof;
         let xr = x[rim];
         let mut yr = self.m_thth * xr;
-        for (a, &m) in self.mass.iter().enumerate() {
+        for (((yc, xc), mr), &m) in y[..rim]
+            .chunks_exact_mut(3)
+            .zip(x[..rim].chunks_exact(3))
+            .zip(self.m_rim[..rim].chunks_exact(3))
+            .zip(&self.mass)
+        {
             for c in 0..3 {
-                let i = 3 * a + c;
-                y[i] = m * x[i] + self.m_rim[i] * xr;
-                yr += self.m_rim[i] * x[i];
+                yc[c] = m * xc[c] + mr[c] * xr;
+                yr += mr[c] * xc[c];
             }
         }
         y[rim] = yr;
@@ -357,13 +361,17 @@ impl Model {
 
     /// y = C x using the per-node damping blocks (O(N)).
     pub fn damping_mul(&self, x: &[f64], y: &mut [f64]) {
-        for (a, b) in self.cblock.iter().enumerate() {
-            let i = 3 * a;
-            y[i] = b[0] * x[i] + b[1] * x[i + 2];
-            y[i + 1] = b[3] * x[i + 1];
-            y[i + 2] = b[1] * x[i] + b[2] * x[i + 2];
+        let rim = self.rim_dof;
+        for ((yc, xc), b) in y[..rim]
+            .chunks_exact_mut(3)
+            .zip(x[..rim].chunks_exact(3))
+            .zip(&self.cblock)
+        {
+            yc[0] = b[0] * xc[0] + b[1] * xc[2];
+            yc[1] = b[3] * xc[1];
+            yc[2] = b[1] * xc[0] + b[2] * xc[2];
         }
-        y[self.rim_dof] = 0.0;
+        y[rim] = 0.0;
     }
 
     fn assemble_stiffness<S: Sink>(&self, p: &Params, s: &mut S) {

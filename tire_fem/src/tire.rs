@@ -1196,19 +1196,19 @@ impl Tire {
         let theta_p = st.u[rim] + 0.5 * h * (omega_n + omega_p);
         let alpha_p = (omega_p - omega_n) / h;
         // rhs0 = M(a0 u + a2 v + a3 a) + C(a1 u + a4 v + a5 a)
-        for i in 0..n {
-            self.tmp[i] = a0 * st.u[i] + a2 * st.v[i] + a3 * st.a[i];
+        for (((t, &u), &v), &a) in self.tmp.iter_mut().zip(&st.u).zip(&st.v).zip(&st.a) {
+            *t = a0 * u + a2 * v + a3 * a;
         }
         if prescribed {
             self.tmp[rim] = 0.0;
         }
         self.model.mass_mul(&self.tmp, &mut self.rhs0);
-        for i in 0..n {
-            self.tmp[i] = a1 * st.u[i] + a4 * st.v[i] + a5 * st.a[i];
+        for (((t, &u), &v), &a) in self.tmp.iter_mut().zip(&st.u).zip(&st.v).zip(&st.a) {
+            *t = a1 * u + a4 * v + a5 * a;
         }
         self.model.damping_mul(&self.tmp, &mut self.rhs);
-        for i in 0..n {
-            self.rhs0[i] += self.rhs[i];
+        for (r0, &r) in self.rhs0.iter_mut().zip(&self.rhs) {
+            *r0 += r;
         }
         // implicit belt-translation damper: + c_h U Uᵀ (a₁u + a₄v + a₅a)
         let ch = self.params.belt_translation_damping;
@@ -1227,8 +1227,9 @@ impl Tire {
             }
         }
         // predictor
-        for i in 0..n {
-            self.x[i] = st.u[i] + h * st.v[i] + 0.5 * h * h * st.a[i];
+        let hh = 0.5 * h * h;
+        for (((x, &u), &v), &a) in self.x.iter_mut().zip(&st.u).zip(&st.v).zip(&st.a) {
+            *x = u + h * v + hh * a;
         }
         if prescribed {
             self.x[rim] = theta_p;
@@ -1245,10 +1246,19 @@ impl Tire {
             iters = it + 1;
             // kinematics of the iterate
             let st = &self.state;
-            for i in 0..n {
-                let du = self.x[i] - st.u[i];
-                self.acc[i] = a0 * du - a2 * st.v[i] - a3 * st.a[i];
-                self.vel[i] = st.v[i] + h * ((1.0 - gamma) * st.a[i] + gamma * self.acc[i]);
+            let (hg1, hg) = (h * (1.0 - gamma), h * gamma);
+            for (((((ac, ve), &x), &u), &v), &a) in self
+                .acc
+                .iter_mut()
+                .zip(self.vel.iter_mut())
+                .zip(&self.x)
+                .zip(&st.u)
+                .zip(&st.v)
+                .zip(&st.a)
+            {
+                let acc = a0 * (x - u) - a2 * v - a3 * a;
+                *ac = acc;
+                *ve = v + hg1 * a + hg * acc;
             }
             let (omega, omega_dot) = if prescribed {
                 (omega_p, alpha_p)
@@ -1311,8 +1321,8 @@ impl Tire {
                 );
             }
             self.counters.t_inertia += t1.elapsed().as_secs_f64();
-            for i in 0..n {
-                self.rhs[i] = self.rhs0[i] + self.fc[i];
+            for ((r, &r0), &f) in self.rhs.iter_mut().zip(&self.rhs0).zip(&self.fc) {
+                *r = r0 + f;
             }
             if prescribed {
                 self.rhs[rim] = theta_p;
@@ -1323,15 +1333,13 @@ impl Tire {
             self.factors[fi].solve(&self.model, &mut self.rhs);
             self.counters.t_solve += t2.elapsed().as_secs_f64();
             self.counters.iterations += 1;
-            let mut dmax = 0.0f64;
-            for i in 0..n {
-                let d = (self.rhs[i] - self.x[i]).abs();
-                if i != rim {
-                    dmax = dmax.max(d);
-                } else {
-                    dmax = dmax.max(d * self.model.rb);
-                }
-            }
+            let mut dmax = self
+                .rhs
+                .iter()
+                .zip(&self.x)
+                .take(rim)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            dmax = dmax.max((self.rhs[rim] - self.x[rim]).abs() * self.model.rb);
             std::mem::swap(&mut self.x, &mut self.rhs);
             if !dmax.is_finite() {
                 return Err(TireError::Diverged {
@@ -1371,13 +1379,17 @@ impl Tire {
         }
         // commit
         let st = &mut self.state;
-        for i in 0..n {
-            let du = self.x[i] - st.u[i];
-            let acc = a0 * du - a2 * st.v[i] - a3 * st.a[i];
-            let vel = st.v[i] + h * ((1.0 - gamma) * st.a[i] + gamma * acc);
-            st.u[i] = self.x[i];
-            st.v[i] = vel;
-            st.a[i] = acc;
+        let (hg1, hg) = (h * (1.0 - gamma), h * gamma);
+        for (((u, v), a), &x) in
+            st.u.iter_mut()
+                .zip(st.v.iter_mut())
+                .zip(st.a.iter_mut())
+                .zip(&self.x)
+        {
+            let acc = a0 * (x - *u) - a2 * *v - a3 * *a;
+            *v += hg1 * *a + hg * acc;
+            *u = x;
+            *a = acc;
         }
         if prescribed {
             st.u[rim] = theta_p;
