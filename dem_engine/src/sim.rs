@@ -184,7 +184,6 @@ struct ForceBuf {
     wall: Vec<V3>,
     contacts: usize,
     list: Vec<(u32, u32)>,
-    open: Vec<u32>,
     /// contributions of this chunk's contacts to spheres of other chunks: (sphere, F, T)
     spill: Vec<(u32, V3, V3)>,
 }
@@ -204,6 +203,8 @@ pub struct Simulation<M: ContactModel> {
     pool: Option<rayon::ThreadPool>,
     /// (any external force, any external torque), refreshed at every `run`/`advance`/`step`
     ext_any: (bool, bool),
+    /// upper bound of the largest particle displacement since the last list build (m)
+    disp_bound: f64,
     /// stage timers
     pub counters: Counters,
 }
@@ -266,6 +267,7 @@ impl<M: ContactModel> Simulation<M> {
             bufs: Vec::new(),
             pool,
             ext_any: (true, true),
+            disp_bound: f64::INFINITY,
             counters: Counters::default(),
         };
         s.update_dt()?;
@@ -442,6 +444,7 @@ impl<M: ContactModel> Simulation<M> {
     pub fn invalidate(&mut self) {
         self.state.forces_valid = false;
         self.state.neighbors.valid = false;
+        self.disp_bound = f64::INFINITY;
     }
 
     /// Copy of the state for rollback / checkpointing.
@@ -452,6 +455,7 @@ impl<M: ContactModel> Simulation<M> {
     /// Restore a state saved by [`Simulation::save_state`] (reuses allocations).
     pub fn restore_state(&mut self, s: &State<M::History>) {
         self.state.clone_from(s);
+        self.disp_bound = f64::INFINITY;
         if self.state.neighbors.chunks.len() != self.params.threads {
             neighbor::make_chunks(&mut self.state.neighbors, self.params.threads);
         }
@@ -502,6 +506,7 @@ impl<M: ContactModel> Simulation<M> {
             self.params.reorder,
             self.params.threads,
         )?;
+        self.disp_bound = 0.0;
         self.counters.rebuilds += 1;
         self.counters.pairs = self.state.neighbors.partner.len();
         self.counters.neighbor_search += t0.elapsed();
@@ -523,6 +528,38 @@ impl<M: ContactModel> Simulation<M> {
             wmax = wmax.max((w.point - r).norm());
         }
         d2.sqrt() + wmax > 0.5 * nl.skin
+    }
+
+    /// Largest displacement of a wall since the last build (m).
+    fn wall_displacement(&self) -> f64 {
+        let nl = &self.state.neighbors;
+        let mut wmax = 0.0f64;
+        for (w, r) in self.state.walls.iter().zip(&nl.wall_ref) {
+            wmax = wmax.max((w.point - r).norm());
+        }
+        wmax
+    }
+
+    /// Largest squared particle displacement since the last build (m²); infinite when the
+    /// list does not match the particles.
+    fn max_displacement2(&self) -> f64 {
+        let nl = &self.state.neighbors;
+        let pos = &self.state.particles.pos;
+        if !nl.valid || nl.x_ref.len() != pos.len() {
+            return f64::INFINITY;
+        }
+        let f = |(x, r): (&V3, &V3)| (x - r).norm_squared();
+        let mx = |a: f64, b: f64| if b > a || b.is_nan() { b } else { a };
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                pos.par_iter()
+                    .zip(nl.x_ref.par_iter())
+                    .with_min_len(8192)
+                    .map(f)
+                    .reduce(|| 0.0, mx)
+            }),
+            None => pos.iter().zip(nl.x_ref.iter()).map(f).fold(0.0, mx),
+        }
     }
 
     fn needs_rebuild(&self) -> bool {
@@ -611,7 +648,7 @@ impl<M: ContactModel> Simulation<M> {
         for s in 0..n {
             let h = if s == 0 { 0.5 * dt } else { dt };
             let t0 = Instant::now();
-            let (bad, d2) = self.kick(h, true, dt);
+            let (bad, v2max) = self.kick(h, true, dt);
             if self.params.track_orientation {
                 let p = &mut self.state.particles;
                 for (q, w) in p.orient.iter_mut().zip(&p.omega) {
@@ -628,7 +665,24 @@ impl<M: ContactModel> Simulation<M> {
                 self.check_blowup(dt)?;
             }
             let rb = if self.state.clumps.is_empty() {
-                self.needs_rebuild_given(d2)
+                // cheap upper bound of the largest displacement since the last build
+                // (Σ max|v| dt); the exact test over all particles runs only when the bound
+                // cannot exclude a rebuild, so the decision is the exact one
+                self.disp_bound += v2max.sqrt() * dt * (1.0 + 1e-12);
+                let half = 0.5 * self.state.neighbors.skin;
+                let wmax = self.wall_displacement();
+                if self.state.neighbors.valid && self.disp_bound + wmax <= half {
+                    false
+                } else {
+                    let d2 = self.max_displacement2();
+                    let rb = self.needs_rebuild_given(d2);
+                    self.disp_bound = if d2.is_finite() {
+                        d2.sqrt()
+                    } else {
+                        f64::INFINITY
+                    };
+                    rb
+                }
             } else {
                 self.needs_rebuild()
             };
@@ -659,8 +713,6 @@ impl<M: ContactModel> Simulation<M> {
     fn kick(&mut self, h: f64, drift: bool, dt: f64) -> (bool, f64) {
         let p = &mut self.state.particles;
         let n = p.pos.len();
-        let x_ref = &self.state.neighbors.x_ref;
-        let check_disp = drift && x_ref.len() == n;
         let kp = KickParams {
             h,
             dt,
@@ -678,7 +730,6 @@ impl<M: ContactModel> Simulation<M> {
             t: &p.torque[..n],
             im: &p.inv_mass[..n],
             ii: &p.inv_inertia[..n],
-            xr: if check_disp { Some(&x_ref[..n]) } else { None },
         };
         let (bad, d2) = match &self.pool {
             Some(pool) => {
@@ -687,7 +738,7 @@ impl<M: ContactModel> Simulation<M> {
             }
             None => kick_slices(&kp, sl),
         };
-        (bad, if check_disp { d2 } else { f64::INFINITY })
+        (bad, d2)
     }
 
     /// Half kick of clumps; with `drift = Some(dt)` also drift and rotate, then update the
@@ -1282,11 +1333,7 @@ fn process_chunk<M: ContactModel>(
         buf.list.resize(npairs.min(4096), (0, 0));
     }
     let ForceBuf {
-        wall,
-        list,
-        open,
-        spill,
-        ..
+        wall, list, spill, ..
     } = buf;
     let mut contacts = 0usize;
     let lc = ctx.model.law_consts();
@@ -1303,18 +1350,11 @@ fn process_chunk<M: ContactModel>(
         if blk > list.len() {
             list.resize(blk, (0, 0));
         }
-        if open.len() < list.len() {
-            open.resize(list.len(), 0);
-        }
-        let (m, mo) = if ctx.domain.is_some() {
-            overlap_pass::<M, true>(ctx, r0, r1, base, touch, list, open)
+        let m = if ctx.domain.is_some() {
+            overlap_pass::<M, true>(ctx, r0, r1, base, touch, hist, list)
         } else {
-            overlap_pass::<M, false>(ctx, r0, r1, base, touch, list, open)
+            overlap_pass::<M, false>(ctx, r0, r1, base, touch, hist, list)
         };
-        // pairs that opened since the last step lose their history
-        for &kl in &open[..mo] {
-            hist[kl as usize] = M::History::default();
-        }
         if ctx.domain.is_some() {
             closed_pass::<M, true>(ctx, c, base, &list[..m], hist, fo, to, spill, &lc);
         } else {
@@ -1344,9 +1384,9 @@ fn process_chunk<M: ContactModel>(
 }
 
 /// Overlap test of the pairs of rows `[r0, r1)`: closed contacts (row, local pair index)
-/// go to `list`, pairs that were closed at the last evaluation and are open now to
-/// `opened` (both compacted branch-free); `touch` (one byte per pair) records which pairs
-/// are closed, so open pairs never touch their history. Returns the two counts.
+/// go to `list` (compacted branch-free); `touch` (one byte per pair) records which pairs are
+/// closed, so that an open pair reads its history only in the step it opens (to reset it).
+/// Returns the number of closed contacts.
 #[inline(never)]
 fn overlap_pass<M: ContactModel, const PER: bool>(
     ctx: &Ctx<'_, M>,
@@ -1354,29 +1394,29 @@ fn overlap_pass<M: ContactModel, const PER: bool>(
     r1: usize,
     base: usize,
     touch: &mut [u8],
+    hist: &mut [M::History],
     list: &mut [(u32, u32)],
-    opened: &mut [u32],
-) -> (usize, usize) {
+) -> usize {
     let p = ctx.p;
     let n = p.len();
     let (pos, rad) = (&p.pos[..n], &p.radius[..n]);
-    let (mut m, mut mo) = (0usize, 0usize);
+    let mut m = 0usize;
     let k0 = ctx.row_start[r0] as usize;
     let k1 = ctx.row_start[r1] as usize;
     let part = &ctx.partner[k0..k1];
     let touch = &mut touch[k0 - base..k1 - base];
     let nb = part.len();
     let list = &mut list[..nb];
-    let opened = &mut opened[..nb];
-    let mut k = 0usize;
-    for i in r0..r1 {
-        let len = (ctx.row_start[i + 1] - ctx.row_start[i]) as usize;
-        if i >= n || k + len > nb {
-            break; // cannot happen (CSR rows); lets the compiler drop the bounds checks
+    let rows = &ctx.row_start[r0..=r1];
+    for (r, w) in rows.windows(2).enumerate() {
+        let i = r0 + r;
+        let (a, b) = ((w[0] as usize - k0).min(nb), (w[1] as usize - k0).min(nb));
+        if i >= n || a >= b {
+            continue;
         }
         let xi = pos[i];
         let ri = rad[i];
-        for (&j, t) in part[k..k + len].iter().zip(touch[k..k + len].iter_mut()) {
+        for (k, (&j, t)) in part[a..b].iter().zip(touch[a..b].iter_mut()).enumerate() {
             let j = (j as usize).min(n - 1);
             let mut d = pos[j] - xi;
             if PER && let Some(dm) = ctx.domain {
@@ -1384,17 +1424,26 @@ fn overlap_pass<M: ContactModel, const PER: bool>(
             }
             let rs = ri + rad[j];
             let closed = d.norm_squared() < rs * rs;
-            let kl = (k + k0 - base) as u32;
+            let kl = a + k + k0 - base;
             let was = *t != 0;
             *t = closed as u8;
-            list[m.min(nb - 1)] = (i as u32, kl);
-            opened[mo.min(nb - 1)] = kl;
+            list[m.min(nb - 1)] = (i as u32, kl as u32);
             m += closed as usize;
-            mo += (was & !closed) as usize;
-            k += 1;
+            if was & !closed {
+                // the pair opened since the last evaluation: its history is reset
+                reset_history(hist, kl);
+            }
         }
     }
-    (m, mo)
+    m
+}
+
+#[cold]
+#[inline(never)]
+fn reset_history<H: History>(hist: &mut [H], k: usize) {
+    if let Some(h) = hist.get_mut(k) {
+        *h = H::default();
+    }
 }
 
 /// Closed contacts of one block, two at a time in lane arithmetic ([`crate::contact::lanes`]):
@@ -1531,7 +1580,6 @@ struct KickSlices<'a> {
     t: &'a [V3],
     im: &'a [f64],
     ii: &'a [f64],
-    xr: Option<&'a [V3]>,
 }
 
 impl<'a> KickSlices<'a> {
@@ -1543,13 +1591,6 @@ impl<'a> KickSlices<'a> {
         let (t0, t1) = self.t.split_at(at);
         let (m0, m1) = self.im.split_at(at);
         let (i0, i1) = self.ii.split_at(at);
-        let (r0, r1) = match self.xr {
-            Some(r) => {
-                let (a, b) = r.split_at(at);
-                (Some(a), Some(b))
-            }
-            None => (None, None),
-        };
         (
             KickSlices {
                 v: v0,
@@ -1559,7 +1600,6 @@ impl<'a> KickSlices<'a> {
                 t: t0,
                 im: m0,
                 ii: i0,
-                xr: r0,
             },
             KickSlices {
                 v: v1,
@@ -1569,7 +1609,6 @@ impl<'a> KickSlices<'a> {
                 t: t1,
                 im: m1,
                 ii: i1,
-                xr: r1,
             },
         )
     }
@@ -1599,7 +1638,6 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
         t,
         im,
         ii,
-        xr,
     } = sl;
     let (w, x, f, t, im, ii) = (
         &mut w[..n],
@@ -1612,7 +1650,7 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
     let (h, dt) = (kp.h, kp.dt);
     let (vmax2, jump2) = (kp.vmax2, kp.jump2);
     let mut bad = false;
-    let mut d2max = 0.0f64;
+    let mut v2max = 0.0f64;
     if kp.cv == 0.0 && kp.al == 0.0 {
         for k in 0..n {
             let (mi, mr) = (im[k], ii[k]);
@@ -1628,6 +1666,9 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
             let v2 = v[k].norm_squared();
             let w2 = w[k].norm_squared();
             bad |= (dv2 > jump2) | over(v2, vmax2) | over(w2, f64::MAX);
+            if v2 > v2max {
+                v2max = v2;
+            }
         }
     } else {
         let (cv, al) = (kp.cv, kp.al);
@@ -1665,26 +1706,15 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
             let v2 = v[k].norm_squared();
             let w2 = w[k].norm_squared();
             bad |= (dv2 > jump2) | over(v2, vmax2) | over(w2, f64::MAX);
+            if v2 > v2max {
+                v2max = v2;
+            }
         }
     }
     if kp.drift {
-        match xr {
-            Some(xr) => {
-                let xr = &xr[..n];
-                for k in 0..n {
-                    x[k] += v[k] * dt;
-                    let d2 = (x[k] - xr[k]).norm_squared();
-                    if d2 > d2max {
-                        d2max = d2;
-                    }
-                }
-            }
-            None => {
-                for k in 0..n {
-                    x[k] += v[k] * dt;
-                }
-            }
+        for k in 0..n {
+            x[k] += v[k] * dt;
         }
     }
-    (bad, d2max)
+    (bad, v2max)
 }
