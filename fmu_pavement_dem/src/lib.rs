@@ -12,7 +12,8 @@
 //! `specimen_cache` (empty: `$TIREPAVE_SPECIMEN_CACHE`, else the system temporary folder).
 
 use fmi_export::{FmuModel, Log, ModelError, ModelInfo, Values, Variable};
-use pavement::model::{Grid, Pavement, PavementParams};
+use pavement::cohesive::BondStrength;
+use pavement::model::{Cohesion, Grid, Pavement, PavementParams};
 use pavement::specimen::{Kind, Specimen, SpecimenSpec};
 use serde::{Deserialize, Serialize};
 
@@ -90,6 +91,15 @@ pub enum Vr {
     TopWRmsX = 86,
     TopWRmsY = 87,
     TopWRmsZ = 88,
+    Cohesion = 90,
+    BondGap = 91,
+    BondTension = 92,
+    BondShear = 93,
+    BondBottom = 94,
+    MinBonds = 95,
+    Friction = 96,
+    Bonds = 97,
+    Pruned = 98,
 }
 
 impl From<Vr> for u32 {
@@ -267,11 +277,66 @@ pub const VARIABLES: &[Variable] = &[
     p(
         Vr::LocalDamping,
         "local_damping",
-        0.7,
+        0.0,
         "1",
         0.0,
         0.99,
-        "PFC local damping (0.7, PFC's quasi-static value; undamped Burgers packings gain energy under a moving load)",
+        "PFC local damping (non-physical; 0: only the Burgers dashpots dissipate. The cohesionless packing needs 0.7 under a moving load)",
+    ),
+    Variable::bool_parameter(
+        Vr::Cohesion as u32,
+        "cohesion",
+        true,
+        "Mastic bonds: Burgers contacts hold tension between pairs closer than bond_gap at creation",
+    ),
+    p(
+        Vr::BondGap,
+        "bond_gap",
+        0.1,
+        "1",
+        0.0,
+        0.9,
+        "Bonding gap as a fraction of r_min (also the reach of a bond before it is lost)",
+    ),
+    p(
+        Vr::BondTension,
+        "bond_tension",
+        5e6,
+        "Pa",
+        0.0,
+        1e12,
+        "Bond tensile strength (seed 001 Table 3 AC-13: 5 MPa; seed 002: 1.2 MPa); 0: unbreakable",
+    ),
+    p(
+        Vr::BondShear,
+        "bond_shear",
+        6e6,
+        "Pa",
+        0.0,
+        1e12,
+        "Bond shear strength (seed 001 Table 3 AC-13 cohesion: 6 MPa; seed 002: 1.2 MPa)",
+    ),
+    Variable::bool_parameter(
+        Vr::BondBottom as u32,
+        "bond_bottom",
+        true,
+        "Bond the layer to its bottom support (tack coat)",
+    ),
+    Variable::int_parameter(
+        Vr::MinBonds as u32,
+        "min_bonds",
+        3,
+        "Particles with fewer bonds are left out as loose chips",
+    )
+    .range(0.0, 12.0),
+    p(
+        Vr::Friction,
+        "friction",
+        0.5,
+        "1",
+        0.0,
+        10.0,
+        "Coulomb friction of unbonded contacts and walls",
     ),
     Variable::structural(
         NX,
@@ -484,6 +549,17 @@ pub const VARIABLES: &[Variable] = &[
     )
     .unit("N"),
     Variable::int_output(Vr::Particles as u32, "particles", "Number of particles"),
+    Variable::int_output(
+        Vr::Bonds as u32,
+        "bonds",
+        "Intact mastic bonds between particles",
+    )
+    .lazy(),
+    Variable::int_output(
+        Vr::Pruned as u32,
+        "pruned",
+        "Specimen particles left out as loose chips (fewer than min_bonds bonds)",
+    ),
     Variable::output(Vr::Dt as u32, "dt", "DEM time step").unit("s"),
     // Statistics: computed only when read (lazy), from the current contact forces.
     Variable::int_output(
@@ -628,13 +704,15 @@ pub struct Config {
     threads: usize,
     gravity: bool,
     local_damping: f64,
+    friction: f64,
+    /// (gap as a fraction of r_min, tension, shear, bond bottom, min bonds)
+    cohesion: Option<(f64, f64, f64, bool, u32)>,
     grid: (usize, usize, f64, f64, f64),
     specimen_x0: f64,
     cache_dir: String,
 }
 
-type DemState =
-    dem_engine::State<<dem_engine::contact::Burgers as dem_engine::contact::ContactModel>::History>;
+type DemState = pavement::model::DemState;
 
 /// How the DEM pavement is built and its state moved (see [`fmi_export::Live`]).
 #[derive(Debug)]
@@ -662,6 +740,19 @@ impl fmi_export::Kernel for PavementKernel {
             threads: config.threads,
             gravity: config.gravity,
             local_damping: config.local_damping,
+            friction: config.friction,
+            cohesion: config
+                .cohesion
+                .map(|(gap, sigma, tau, bottom, min_bonds)| Cohesion {
+                    gap: gap * config.spec.r_min,
+                    strength: (sigma > 0.0 && tau > 0.0).then_some(BondStrength {
+                        sigma_c: sigma,
+                        tau_c: tau,
+                        radius_mult: 1.0,
+                    }),
+                    bond_bottom: bottom,
+                    min_bonds,
+                }),
         };
         let (nx, ny, dx, dy, y) = config.grid;
         let grid = Grid {
@@ -787,7 +878,7 @@ impl PavementFmu {
         let bottom = pave.bottom_force();
         let tracked = pave.tracked_displacement();
         let applied = pave.applied_force();
-        let (n, dt) = (pave.len(), pave.dt());
+        let (n, dt, pruned) = (pave.len(), pave.dt(), pave.pruned());
         values.f64s_mut(Vr::SurfaceUx).copy_from_slice(&a);
         values.f64s_mut(Vr::SurfaceUy).copy_from_slice(&b);
         values.f64s_mut(Vr::SurfaceUz).copy_from_slice(&c);
@@ -806,6 +897,7 @@ impl PavementFmu {
             values.set_f64(vr, x);
         }
         values.set_int(Vr::Particles, n as i64);
+        values.set_int(Vr::Pruned, pruned as i64);
         Ok(())
     }
 }
@@ -853,6 +945,16 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
         threads: values.int(Vr::Threads) as usize,
         gravity: values.bool(Vr::Gravity),
         local_damping: values.f64(Vr::LocalDamping),
+        friction: values.f64(Vr::Friction),
+        cohesion: values.bool(Vr::Cohesion).then(|| {
+            (
+                values.f64(Vr::BondGap),
+                values.f64(Vr::BondTension),
+                values.f64(Vr::BondShear),
+                values.bool(Vr::BondBottom),
+                values.int(Vr::MinBonds).max(0) as u32,
+            )
+        }),
         grid: (nx, ny, dx, dy, y),
         specimen_x0: values.f64(Vr::SpecimenX0),
         cache_dir: values.str(Vr::SpecimenCache).to_string(),
@@ -865,7 +967,7 @@ impl FmuModel for PavementFmu {
         model_name: "fmu_pavement_dem",
         model_identifier: "fmu_pavement_dem",
         instantiation_token: "{9a4f2d61-0c3b-4e8a-b7d5-pave00000001}",
-        description: "DEM asphalt layer (Burgers contacts, seed 000 Table 1) in a walled mould, loaded by the tire's contact-force field; returns the surface displacement and the bottom boundary force.",
+        description: "DEM asphalt layer (Burgers contacts of seed 000 Table 1 that hold tension on the mastic bonds made at creation) in a walled mould, loaded by the tire's contact-force field; returns the surface displacement and the bottom boundary force.",
         version: env!("CARGO_PKG_VERSION"),
         default_experiment: (0.0, 0.01, 1e-4),
     };
@@ -926,6 +1028,7 @@ impl FmuModel for PavementFmu {
     fn refresh_lazy(&mut self, values: &mut Values) -> Result<(), ModelError> {
         let pave = self.live()?;
         let c = pave.contact_stats();
+        values.set_int(Vr::Bonds, pave.bonds() as i64);
         let top = pave.motion_stats(1)[0];
         let phase = |a: usize, b: usize| c.by_phase[a][b];
         for (vr, n) in [

@@ -15,9 +15,11 @@ fn main() {
         ..SpecimenSpec::default()
     };
     let specimen = Specimen::generate(&spec).expect("specimen");
+    let cohesive = std::env::args().nth(2).is_some_and(|a| a == "cohesive");
     let params = PavementParams {
         gravity: false,
         local_damping: 0.0,
+        cohesion: cohesive.then(|| pavement::model::Cohesion::for_r_min(spec.r_min)),
         ..PavementParams::default()
     };
     let grid = Grid {

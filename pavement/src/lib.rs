@@ -4,11 +4,13 @@
 //!   and moment r × F to round-off and dropping nothing in gaps; particle
 //!   displacements back to the nodes by the transposed (consistent) interpolation;
 //! - [`specimen`]: seeded specimen generators with an on-disk cache;
+//! - [`cohesive`]: Burgers contacts that hold tension on the pairs bonded at creation;
 //! - [`model`]: the specimen in its mould with Burgers contacts, loaded by the grid;
 //! - [`stats`]: contact-force statistics by phase, strong/weak network, per-layer motion;
 //! - [`vtk`]: ParaView frames of particles and contacts with `.pvd` time series.
 #![forbid(unsafe_code)]
 
+pub mod cohesive;
 pub mod mapping;
 pub mod model;
 pub mod specimen;

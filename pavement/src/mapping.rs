@@ -2,9 +2,9 @@
 //!
 //! Forces (grid → particles, conservative): a node force F acting at the node point
 //! r_n is shared among the surface particles near the node with weights w_i,
-//! Σ w_i = 1. The weights are moving-least-squares shape functions with a linear
-//! basis in the horizontal plane (kernel (1 − d²/h²)²), so they also reproduce the
-//! node's horizontal position: Σ w_i (x_i, y_i) = (x_n, y_n). Particle i receives the
+//! Σ w_i = 1. The weights are local maximum-entropy shape functions (positive, with
+//! linear precision in the horizontal plane; prior: the kernel (1 − d²/h²)²), so they
+//! also reproduce the node's horizontal position: Σ w_i (x_i, y_i) = (x_n, y_n). Particle i receives the
 //! force w_i F at its centre c_i and the couple (0, 0, z_n − z_i) × w_i F — the lever of
 //! a force acting on the surface above the centre — so that for every node
 //!
@@ -27,6 +27,9 @@
 
 use nalgebra::Vector3;
 
+/// Lowest MLS weight accepted at a node outside the hull (see `SurfaceMap::mls`).
+const MLS_FLOOR: f64 = 0.5;
+
 /// Kernel weight of a particle at horizontal distance `d` from the node, for a
 /// kernel radius `h`: (1 − (d/h)²)², compact, smooth, positive inside.
 #[inline]
@@ -45,7 +48,7 @@ fn kernel(d: f64, h: f64) -> f64 {
 pub struct SurfaceMap {
     /// `start[n]..start[n + 1]` indexes node n's entries.
     start: Vec<u32>,
-    /// Node n's weights reproduce its horizontal position (MLS); else full couples.
+    /// Node n's weights reproduce its horizontal position (max-ent); else full couples.
     linear: Vec<bool>,
     particle: Vec<u32>,
     weight: Vec<f64>,
@@ -53,6 +56,11 @@ pub struct SurfaceMap {
     nodes: Vec<Vector3<f64>>,
     /// Bins of surface particles in the horizontal plane (reused scratch).
     bins: Vec<Vec<u32>>,
+    /// Nodes without linear-precise weights apply the full couple (r_n − c_i) × w_i F
+    /// (moment exact) if true; only the vertical lever's couple if false (the default:
+    /// full couples on turning edge particles fed energy into moving-patch runs), then
+    /// [`SurfaceMap::moment_defect`] is the moment not transmitted.
+    pub full_couples: bool,
 }
 
 /// Where the surface particles are (horizontal binning for the node search).
@@ -110,7 +118,8 @@ impl SurfaceMap {
                 }
             }
             if total > 0.0 {
-                let linear = self.linear_precision(first, r, centres);
+                let linear =
+                    self.linear_precision(first, r, centres) || self.mls(first, r, centres);
                 if !linear {
                     for w in &mut self.weight[first..] {
                         *w /= total;
@@ -137,15 +146,119 @@ impl SurfaceMap {
         }
     }
 
-    /// Turns the kernel weights of one node into MLS shape functions with a linear
-    /// basis [1, x − x_n, y − y_n]; false (weights untouched) if the moment matrix is
-    /// singular (fewer than three non-collinear particles).
+    /// Turns the kernel weights k_i of one node into positive shape functions with
+    /// linear precision (local maximum-entropy weights, Arroyo & Ortiz 2006):
+    /// `w_i = k_i exp(λ·d_i) / Z`, `d_i` the horizontal offset of particle i from the
+    /// node, with λ ∈ R² minimising the convex `log Z(λ)`, whose gradient is
+    /// `Σ w_i d_i`. At the minimum the weights reproduce the node's position exactly;
+    /// all are positive, so no particle is pulled against the load (MLS shape functions
+    /// can be negative near the edge of the particle cloud, and under a moving 0.7 MPa
+    /// patch those pulls tore surface particles out of the layer). Returns false
+    /// (weights untouched) if the node is outside the convex hull of its particles
+    /// (no positive linear-precise weights exist) or Newton does not converge.
     fn linear_precision(
         &mut self,
         first: usize,
         r: &Vector3<f64>,
         centres: &[Vector3<f64>],
     ) -> bool {
+        let m = self.particle.len() - first;
+        if m < 3 {
+            return false;
+        }
+        let mut scale = 0.0f64;
+        for &p in &self.particle[first..] {
+            let c = centres[p as usize];
+            scale = scale.max((c.x - r.x).abs()).max((c.y - r.y).abs());
+        }
+        if scale <= 0.0 {
+            return false;
+        }
+        let d: Vec<[f64; 2]> = self.particle[first..]
+            .iter()
+            .map(|&p| {
+                let c = centres[p as usize];
+                [(c.x - r.x) / scale, (c.y - r.y) / scale]
+            })
+            .collect();
+        let k = &self.weight[first..];
+        let mut lam = [0.0f64; 2];
+        let mut w = vec![0.0; m];
+        let weights = |lam: &[f64; 2], w: &mut [f64]| -> f64 {
+            // returns log Z; w normalised (shifted exponent for safety)
+            let e: Vec<f64> = d.iter().map(|di| lam[0] * di[0] + lam[1] * di[1]).collect();
+            let emax = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mut z = 0.0;
+            for i in 0..m {
+                w[i] = k[i] * (e[i] - emax).exp();
+                z += w[i];
+            }
+            for wi in w.iter_mut() {
+                *wi /= z;
+            }
+            z.ln() + emax
+        };
+        let mut logz = weights(&lam, &mut w);
+        let mut converged = false;
+        for _ in 0..60 {
+            let (mut g, mut hm) = ([0.0f64; 2], [[0.0f64; 2]; 2]);
+            for i in 0..m {
+                g[0] += w[i] * d[i][0];
+                g[1] += w[i] * d[i][1];
+            }
+            if g[0].abs().max(g[1].abs()) < 1e-14 {
+                converged = true;
+                break;
+            }
+            for i in 0..m {
+                let (x, y) = (d[i][0] - g[0], d[i][1] - g[1]);
+                hm[0][0] += w[i] * x * x;
+                hm[0][1] += w[i] * x * y;
+                hm[1][1] += w[i] * y * y;
+            }
+            let det = hm[0][0] * hm[1][1] - hm[0][1] * hm[0][1];
+            if det.is_nan() || det <= 1e-14 * (hm[0][0] + hm[1][1]).powi(2) {
+                return false;
+            }
+            let step = [
+                -(hm[1][1] * g[0] - hm[0][1] * g[1]) / det,
+                -(hm[0][0] * g[1] - hm[0][1] * g[0]) / det,
+            ];
+            // backtracking line search on the convex log Z
+            let mut t = 1.0;
+            let mut w_try = vec![0.0; m];
+            loop {
+                let cand = [lam[0] + t * step[0], lam[1] + t * step[1]];
+                let lz = weights(&cand, &mut w_try);
+                if lz <= logz + 1e-4 * t * (g[0] * step[0] + g[1] * step[1]) || t < 1e-6 {
+                    lam = cand;
+                    logz = lz;
+                    std::mem::swap(&mut w, &mut w_try);
+                    break;
+                }
+                t *= 0.5;
+            }
+            if lam[0].abs().max(lam[1].abs()) > 1e3 {
+                // the minimum is at infinity: the node is outside the hull
+                return false;
+            }
+        }
+        if !converged {
+            return false;
+        }
+        self.weight[first..].copy_from_slice(&w);
+        true
+    }
+
+    /// Outside the convex hull of its particles (the specimen's edges) a node gets
+    /// moving-least-squares weights with a linear basis [1, x − x_n, y − y_n]: the
+    /// linear extrapolation, exact in force and moment without couples; its weights
+    /// are negative on the far side (a mild upward pull there). Accepted only if no
+    /// weight is below −0.5 (the node at most about half a particle beyond the edge
+    /// row); otherwise false and the caller falls back to positive weights with full
+    /// couples — which, applied to edge particles, fed energy into the moving-patch
+    /// runs (a constant couple on a particle that turns keeps doing work).
+    fn mls(&mut self, first: usize, r: &Vector3<f64>, centres: &[Vector3<f64>]) -> bool {
         let mut a = nalgebra::Matrix3::<f64>::zeros();
         let mut scale = 0.0f64;
         for (&p, &w) in self.particle[first..].iter().zip(&self.weight[first..]) {
@@ -154,7 +267,6 @@ impl SurfaceMap {
             a += b * b.transpose() * w;
             scale = scale.max((c.x - r.x).abs()).max((c.y - r.y).abs());
         }
-        // Conditioning in the scaled basis [1, dx/s, dy/s].
         let s = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
             1.0,
             1.0 / scale.max(1e-300),
@@ -174,13 +286,11 @@ impl SurfaceMap {
             let c = centres[p as usize];
             w * (row[0] + row[1] * (c.x - r.x) + row[2] * (c.y - r.y))
         };
-        // Bounded weights only: a strongly negative weight would pull a particle up.
-        let total: f64 = self.weight[first..].iter().sum();
-        let bounded = self.particle[first..]
+        if self.particle[first..]
             .iter()
             .zip(&self.weight[first..])
-            .all(|(&p, &w)| shape(p, w).abs() <= 1.5 * w.max(1e-300) / total.max(1e-300) + 1.0);
-        if !bounded {
+            .any(|(&p, &w)| shape(p, w).is_nan() || shape(p, w) < -MLS_FLOOR)
+        {
             return false;
         }
         for i in first..self.particle.len() {
@@ -221,6 +331,48 @@ impl SurfaceMap {
         bins
     }
 
+    /// Share of the nodes with linear-precision (max-ent) weights; the rest use positive
+    /// kernel weights with full couples.
+    pub fn linear_share(&self) -> f64 {
+        if self.linear.is_empty() {
+            return 0.0;
+        }
+        self.linear.iter().filter(|&&l| l).count() as f64 / self.linear.len() as f64
+    }
+
+    /// Total moment of `node_forces` that [`SurfaceMap::apply_forces`] does not pass on
+    /// (zero with `full_couples` or when every loaded node has linear-precise weights):
+    /// Σ over the other nodes of the horizontal lever (r_n − c_i) × w_i F [N·m].
+    pub fn moment_defect(
+        &self,
+        node_forces: &[Vector3<f64>],
+        centres: &[Vector3<f64>],
+    ) -> Vector3<f64> {
+        if self.full_couples {
+            return Vector3::zeros();
+        }
+        let mut m = Vector3::zeros();
+        for (n, f) in node_forces.iter().enumerate() {
+            if self.linear[n] || *f == Vector3::zeros() {
+                continue;
+            }
+            let r = self.nodes[n];
+            for (p, w) in self.entries(n) {
+                let c = centres[p as usize];
+                m += Vector3::new(r.x - c.x, r.y - c.y, 0.0).cross(&(f * w));
+            }
+        }
+        m
+    }
+
+    /// Nodes (of those with a force) without linear-precise weights: their force is
+    /// shared by positive kernel weights (see `full_couples`).
+    pub fn couple_nodes(&self, node_forces: &[Vector3<f64>]) -> usize {
+        (0..self.linear.len())
+            .filter(|&n| !self.linear[n] && node_forces[n] != Vector3::zeros())
+            .count()
+    }
+
     /// Number of nodes.
     pub fn nodes(&self) -> usize {
         self.nodes.len()
@@ -253,7 +405,7 @@ impl SurfaceMap {
                 let p = p as usize;
                 let fp = f * w;
                 force[p] += fp;
-                let lever = if linear {
+                let lever = if linear || !self.full_couples {
                     Vector3::new(0.0, 0.0, r.z - centres[p].z)
                 } else {
                     r - centres[p]
@@ -278,7 +430,7 @@ impl SurfaceMap {
             let linear = self.linear[n];
             for (p, w) in self.entries(n) {
                 let p = p as usize;
-                let lever = if linear {
+                let lever = if linear || !self.full_couples {
                     Vector3::new(0.0, 0.0, r.z - centres[p].z)
                 } else {
                     r - centres[p]
@@ -406,11 +558,27 @@ mod tests {
                 .iter()
                 .map(|_| Vector3::new(rng.next() - 0.5, rng.next() - 0.5, -3.0 * rng.next()) * 10.0)
                 .collect();
-            let mut map = SurfaceMap::default();
+            let mut map = SurfaceMap {
+                full_couples: true,
+                ..SurfaceMap::default()
+            };
             map.build(&nodes, &centres, &surface, 0.012);
             let mut f = vec![Vector3::zeros(); centres.len()];
             let mut t = vec![Vector3::zeros(); centres.len()];
             map.apply_forces(&forces, &centres, &mut f, &mut t);
+            // Without full couples the moment misses exactly the reported defect.
+            let mut lean = map.clone();
+            lean.full_couples = false;
+            let mut t_lean = vec![Vector3::zeros(); centres.len()];
+            let mut f_lean = vec![Vector3::zeros(); centres.len()];
+            lean.apply_forces(&forces, &centres, &mut f_lean, &mut t_lean);
+            assert_eq!(f, f_lean);
+            let m_lean: Vector3<f64> = centres
+                .iter()
+                .zip(&f_lean)
+                .map(|(c, f)| c.cross(f))
+                .sum::<Vector3<f64>>()
+                + t_lean.iter().sum::<Vector3<f64>>();
             let f_grid: Vector3<f64> = forces.iter().sum();
             let m_grid: Vector3<f64> = nodes.iter().zip(&forces).map(|(r, f)| r.cross(f)).sum();
             let f_part: Vector3<f64> = f.iter().sum();
@@ -428,6 +596,12 @@ mod tests {
             assert!(
                 (m_grid - m_part).norm() <= 1e-13 * scale,
                 "trial {trial}: moment"
+            );
+            let defect = lean.moment_defect(&forces, &centres);
+            assert!(
+                (m_grid - m_lean - defect).norm() <= 1e-13 * scale,
+                "trial {trial}: moment defect {defect:?} vs {:?}",
+                m_grid - m_lean
             );
             // Every node gave its force to surface particles only, and (MLS) the
             // weights reproduce the node's horizontal position.
@@ -463,7 +637,12 @@ mod tests {
         let mut f = vec![Vector3::zeros(); centres.len()];
         let mut t = vec![Vector3::zeros(); centres.len()];
         map.apply_forces(&forces, &centres, &mut f, &mut t);
-        // Nodes with linear weights give no couple; the others (few) do.
+        // By default no node applies a horizontal lever: vertical loads spin nothing.
+        assert!(t.iter().all(|t| *t == Vector3::zeros()));
+        // With full couples, nodes with linear weights give no couple; the others (few) do.
+        map.full_couples = true;
+        t.iter_mut().for_each(|t| *t = Vector3::zeros());
+        map.apply_forces(&forces, &centres, &mut f, &mut t);
         let linear = (0..map.nodes()).filter(|&n| map.linear[n]).count();
         assert!(
             linear * 10 > map.nodes() * 9,

@@ -6,8 +6,10 @@
 //! (ix, iy) lies at x = x_w + (ix − (nx−1)/2) dx, y = y_c + (iy − (ny−1)/2) dy, index
 //! iy·nx + ix; forces are those of the tire ON the pavement.
 
-use dem_engine::contact::{Burgers, BurgersElement};
+use dem_engine::contact::{BurgersElement, ContactModel};
 use dem_engine::{DemError, Params, Particles, Simulation, Vector3, Wall};
+
+use crate::cohesive::{BondStrength, CohesiveBurgers};
 
 use crate::mapping::{SurfaceMap, surface_particles};
 use crate::specimen::Specimen;
@@ -72,6 +74,43 @@ pub struct PavementParams {
     /// particles reached 45 m/s in a 30 m/s pass); with it the pass leaves a
     /// permanent surface settlement of 0.08 mm.
     pub local_damping: f64,
+    /// Coulomb friction of unbonded contacts (new contacts, broken bonds, walls).
+    /// Default 0.5.
+    pub friction: f64,
+    /// Mastic bonds: Burgers contacts that hold tension between the pairs closer than a
+    /// gap when the model is built (see [`crate::cohesive`]). `None`: cohesionless.
+    pub cohesion: Option<Cohesion>,
+}
+
+/// Bonding of the specimen's pairs at creation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cohesion {
+    /// Pairs whose surfaces are closer than this gap [m] are bonded; it is also the reach
+    /// by which the engine's spheres are inflated (a bonded pair separates by at least
+    /// the gap before it is lost geometrically).
+    pub gap: f64,
+    /// Bond strength (`None`: unbreakable).
+    pub strength: Option<BondStrength>,
+    /// Particles with fewer bonds than this (counted within the gap, bottom excluded)
+    /// are left out of the model as loose chips, repeatedly until none is left. Default 3.
+    pub min_bonds: u32,
+    /// Bond the particles within the gap of the bottom boundary to it (a tack coat on the
+    /// layer below): the layer cannot lift off its support.
+    pub bond_bottom: bool,
+}
+
+impl Cohesion {
+    /// The default for the seed specimens: gap 0.1 r_min, seed 001's strengths of the
+    /// AC-13 upper layer (5 MPa normal, 6 MPa shear), loose chips (< 3 bonds) left out,
+    /// the layer bonded to its support.
+    pub fn for_r_min(r_min: f64) -> Self {
+        Cohesion {
+            gap: 0.1 * r_min,
+            strength: Some(BondStrength::SEED_001_UPPER),
+            min_bonds: 3,
+            bond_bottom: true,
+        }
+    }
 }
 
 impl Default for PavementParams {
@@ -83,14 +122,21 @@ impl Default for PavementParams {
             threads: 1,
             gravity: true,
             local_damping: 0.7,
+            friction: 0.5,
+            cohesion: None,
         }
     }
 }
 
+/// The contact law of the pavement.
+pub type Law = CohesiveBurgers;
+/// The DEM state (rollback snapshots).
+pub type DemState = dem_engine::State<<Law as ContactModel>::History>;
+
 /// The loaded pavement.
 #[derive(Debug)]
 pub struct Pavement {
-    sim: Simulation<Burgers>,
+    sim: Simulation<Law>,
     grid: Grid,
     /// Permanent ids of the surface particles.
     surface: Vec<u32>,
@@ -108,16 +154,53 @@ pub struct Pavement {
     x_w: f64,
     /// Specimen length and width [m].
     footprint: [f64; 2],
+    /// Largest true particle radius [m].
+    r_max: f64,
+    /// Radius inflation of the engine's spheres (cohesion reach) [m].
+    reach: f64,
+    /// Specimen particles left out as loose chips (fewer than `min_bonds` bonds).
+    pruned: usize,
 }
 
 impl Pavement {
     /// Builds the model on a specimen in its mould (bottom and four side walls).
     pub fn new(specimen: &Specimen, params: PavementParams, grid: Grid) -> Result<Self, DemError> {
+        let reach = params.cohesion.map_or(0.0, |c| c.gap);
+        if !(reach.is_finite() && reach >= 0.0 && reach < specimen.spec.r_min) {
+            return Err(DemError::InvalidParameter {
+                name: "bond gap",
+                value: reach,
+                expected: "0 <= gap < r_min (m)",
+            });
+        }
+        // Loose chips: with mastic bonds, particles held by fewer than `min_bonds` bonds
+        // (a few on the trimmed top) are a mechanism without rolling resistance and are
+        // left out of the model (counted in `pruned`).
+        let keep = match params.cohesion {
+            Some(c) if c.min_bonds > 0 => {
+                well_bonded(&specimen.pos, &specimen.radius, c.gap, c.min_bonds)
+            }
+            _ => vec![true; specimen.pos.len()],
+        };
+        let pruned = keep.iter().filter(|&&k| !k).count();
+        let mut pos = Vec::with_capacity(specimen.pos.len() - pruned);
+        let mut radius = Vec::with_capacity(pos.capacity());
+        let mut tags = Vec::with_capacity(pos.capacity());
+        for (k, &kept) in keep.iter().enumerate() {
+            if kept {
+                pos.push(specimen.pos[k]);
+                radius.push(specimen.radius[k]);
+                tags.push(specimen.tag[k]);
+            }
+        }
         let mut p = Particles::default();
-        for ((c, r), tag) in specimen.pos.iter().zip(&specimen.radius).zip(&specimen.tag) {
-            let gid = p.add_sphere(*c, *r, specimen.spec.density);
+        for ((c, r), tag) in pos.iter().zip(&radius).zip(&tags) {
+            // Mass and inertia of the true sphere; the engine's radius carries the reach.
+            let m = specimen.spec.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+            let gid = p.add_sphere_mass(*c, *r + reach, m);
             let i = p.idx(gid);
             p.tag[i] = *tag;
+            p.inv_inertia[i] = 1.0 / (0.4 * m * r * r);
         }
         let engine = Params {
             gravity: if params.gravity {
@@ -130,7 +213,14 @@ impl Pavement {
             local_damping: params.local_damping,
             ..Params::default()
         };
-        let mut sim = Simulation::new(Burgers::new(params.burgers, params.nu), engine, p)?;
+        let law = CohesiveBurgers::new(
+            params.burgers,
+            params.nu,
+            reach,
+            params.friction,
+            params.cohesion.and_then(|c| c.strength),
+        );
+        let mut sim = Simulation::new(law, engine, p)?;
         let s = &specimen.spec;
         let bottom_wall = sim.add_wall(Wall::new(
             Vector3::new(0.0, 0.0, -s.thickness),
@@ -140,14 +230,40 @@ impl Pavement {
         sim.add_wall(Wall::new(Vector3::new(s.length, 0.0, 0.0), -Vector3::x()));
         sim.add_wall(Wall::new(Vector3::zeros(), Vector3::y()));
         sim.add_wall(Wall::new(Vector3::new(0.0, s.width, 0.0), -Vector3::y()));
-        let surface = surface_particles(&specimen.pos, &specimen.radius, 2.0 * s.r_max, s.r_max);
+        if params.cohesion.is_some() {
+            // Flag the pairs within the gap as bonded, once, in the engine's pair history
+            // (kept by the engine while the inflated spheres overlap).
+            sim.rebuild_neighbors()?;
+            let st = &mut sim.state;
+            let (p, nl) = (&st.particles, &mut st.neighbors);
+            for i in 0..p.len() {
+                for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+                    let j = nl.partner[k] as usize;
+                    let gap =
+                        (p.pos[j] - p.pos[i]).norm() - (p.radius[i] + p.radius[j]) + 2.0 * reach;
+                    if gap < reach {
+                        nl.hist[k].bonded = true;
+                    }
+                }
+            }
+            if params.cohesion.is_some_and(|c| c.bond_bottom) {
+                for wp in nl.walls.iter_mut().filter(|w| w.w as usize == bottom_wall) {
+                    let i = wp.p as usize;
+                    let gap = p.pos[i].z + s.thickness - (p.radius[i] - reach);
+                    if gap < reach {
+                        wp.h.bonded = true;
+                    }
+                }
+            }
+        }
+        let surface = surface_particles(&pos, &radius, 2.0 * s.r_max, s.r_max);
         let centre = Vector3::new(0.5 * s.length, 0.5 * s.width, 0.0);
         let tracked = surface
             .iter()
             .copied()
             .min_by(|&a, &b| {
-                let da = (specimen.pos[a as usize] - centre).norm_squared();
-                let db = (specimen.pos[b as usize] - centre).norm_squared();
+                let da = (pos[a as usize] - centre).norm_squared();
+                let db = (pos[b as usize] - centre).norm_squared();
                 da.total_cmp(&db)
             })
             .unwrap_or(0);
@@ -155,7 +271,8 @@ impl Pavement {
             sim,
             grid,
             surface,
-            initial: specimen.pos.clone(),
+            initial: pos,
+            pruned,
             bottom_wall,
             tracked,
             map: SurfaceMap::default(),
@@ -166,11 +283,13 @@ impl Pavement {
             torque: Vec::new(),
             x_w: f64::NAN,
             footprint: [s.length, s.width],
+            r_max: radius.iter().copied().fold(0.0, f64::max),
+            reach,
         })
     }
 
     /// The DEM simulation (diagnostics, counters, contact forces).
-    pub fn simulation(&self) -> &Simulation<Burgers> {
+    pub fn simulation(&self) -> &Simulation<Law> {
         &self.sim
     }
 
@@ -216,15 +335,7 @@ impl Pavement {
         self.surface_centres();
         // Kernel radius: 2.5 r_max reaches about five surface particles, enough for
         // linear-precision weights.
-        let h = 2.5
-            * self
-                .sim
-                .state
-                .particles
-                .radius
-                .iter()
-                .copied()
-                .fold(0.0, f64::max);
+        let h = 2.5 * self.r_max;
         let list: Vec<u32> = (0..self.surface.len() as u32).collect();
         self.map.build(&self.nodes, &self.centres, &list, h);
         // Nodes beyond the specimen's footprint press on the road around it, which is
@@ -332,6 +443,7 @@ impl Pavement {
         series.write(
             t,
             &self.sim.state.particles,
+            self.reach,
             &self.initial,
             &self.sim.contact_forces(),
         )
@@ -343,18 +455,140 @@ impl Pavement {
         p.mass.iter().sum::<f64>() * self.sim.params().gravity.norm()
     }
 
+    /// Permanent ids of the surface particles (those the load is mapped onto).
+    pub fn surface_ids(&self) -> &[u32] {
+        &self.surface
+    }
+
+    /// Initial centre of every particle, by permanent id [m].
+    pub fn initial_positions(&self) -> &[Vector3<f64>] {
+        &self.initial
+    }
+
+    /// Loaded nodes of the last `set_field` without linear-precise weights.
+    pub fn couple_nodes(&self) -> usize {
+        self.map.couple_nodes(&self.node_forces)
+    }
+
+    /// Moment of the last `set_field`'s node forces not passed on to the particles
+    /// (see [`SurfaceMap::moment_defect`]) [N·m]; the force is always passed on exactly.
+    pub fn moment_defect(&self) -> Vector3<f64> {
+        let p = &self.sim.state.particles;
+        let centres: Vec<Vector3<f64>> = self.surface.iter().map(|&g| p.position(g)).collect();
+        self.map.moment_defect(&self.node_forces, &centres)
+    }
+
+    /// The node → particle map of the last `set_field`.
+    pub fn map(&self) -> &SurfaceMap {
+        &self.map
+    }
+
+    /// Specimen particles left out of the model as loose chips.
+    pub fn pruned(&self) -> usize {
+        self.pruned
+    }
+
+    /// Intact mastic bonds between particles.
+    pub fn bonds(&self) -> usize {
+        self.sim
+            .state
+            .neighbors
+            .hist
+            .iter()
+            .filter(|h| h.bonded)
+            .count()
+    }
+
+    /// Intact bonds of particles to the bottom boundary.
+    pub fn bottom_bonds(&self) -> usize {
+        let nl = &self.sim.state.neighbors;
+        nl.walls
+            .iter()
+            .filter(|w| w.w as usize == self.bottom_wall && w.h.bonded)
+            .count()
+    }
+
+    /// Intact bonds per particle, by permanent id.
+    pub fn bonds_per_particle(&self) -> Vec<u32> {
+        let st = &self.sim.state;
+        let (p, nl) = (&st.particles, &st.neighbors);
+        let mut nb = vec![0u32; p.len()];
+        if nl.row_start.len() != p.len() + 1 {
+            return nb; // no neighbour list built yet: no bonds
+        }
+        for i in 0..p.len() {
+            for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+                if nl.hist[k].bonded {
+                    nb[p.gid[i] as usize] += 1;
+                    nb[p.gid[nl.partner[k] as usize] as usize] += 1;
+                }
+            }
+        }
+        nb
+    }
+
     /// Snapshot for rollback.
-    pub fn save(
-        &self,
-    ) -> dem_engine::State<<Burgers as dem_engine::contact::ContactModel>::History> {
+    pub fn save(&self) -> DemState {
         self.sim.save_state()
     }
 
     /// Restores a snapshot.
-    pub fn restore(
-        &mut self,
-        s: &dem_engine::State<<Burgers as dem_engine::contact::ContactModel>::History>,
-    ) {
+    pub fn restore(&mut self, s: &DemState) {
         self.sim.restore_state(s);
     }
+}
+
+/// Which particles keep at least `min_bonds` neighbours within `gap` (surface to
+/// surface) among the kept ones: removes the weakest repeatedly until stable.
+pub fn well_bonded(pos: &[Vector3<f64>], radius: &[f64], gap: f64, min_bonds: u32) -> Vec<bool> {
+    let n = pos.len();
+    let r_max = radius.iter().copied().fold(0.0, f64::max);
+    let cell = 2.0 * r_max + gap;
+    let key = |c: &Vector3<f64>| {
+        (
+            (c.x / cell).floor() as i64,
+            (c.y / cell).floor() as i64,
+            (c.z / cell).floor() as i64,
+        )
+    };
+    let mut cells: std::collections::HashMap<(i64, i64, i64), Vec<usize>> =
+        std::collections::HashMap::new();
+    for (i, c) in pos.iter().enumerate() {
+        cells.entry(key(c)).or_default().push(i);
+    }
+    let mut nbrs: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, c) in pos.iter().enumerate() {
+        let (x, y, z) = key(c);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = cells.get(&(x + dx, y + dy, z + dz)) {
+                        for &j in list {
+                            if j != i && (pos[j] - c).norm() - radius[i] - radius[j] < gap {
+                                nbrs[i].push(j);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut keep = vec![true; n];
+    let mut count: Vec<u32> = nbrs.iter().map(|l| l.len() as u32).collect();
+    let mut queue: Vec<usize> = (0..n).filter(|&i| count[i] < min_bonds).collect();
+    while let Some(i) = queue.pop() {
+        if !keep[i] {
+            continue;
+        }
+        keep[i] = false;
+        for &j in &nbrs[i] {
+            if keep[j] {
+                count[j] -= 1;
+                if count[j] < min_bonds {
+                    queue.push(j);
+                }
+            }
+        }
+    }
+    keep
 }

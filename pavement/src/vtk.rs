@@ -42,18 +42,20 @@ impl VtkSeries {
     }
 
     /// Writes one frame at time `t`: particles (with displacement from `initial`, by
-    /// permanent id) and contacts.
+    /// permanent id) and contacts. `reach` is subtracted from the engine's radii (the
+    /// cohesion inflation, see [`crate::cohesive`]).
     pub fn write(
         &mut self,
         t: f64,
         p: &Particles,
+        reach: f64,
         initial: &[Vector3<f64>],
         contacts: &[ContactForce],
     ) -> Result<(), String> {
         let k = self.frames.len();
         let pname = format!("particles_{k:05}.vtk");
         let cname = format!("contacts_{k:05}.vtk");
-        self.write_file(&pname, &particles_vtk(t, p, initial))?;
+        self.write_file(&pname, &particles_vtk(t, p, reach, initial))?;
         self.write_file(&cname, &contacts_vtk(t, p, contacts))?;
         self.frames.push((t, pname, cname));
         self.write_file("particles.pvd", &self.pvd(1))?;
@@ -86,7 +88,7 @@ impl VtkSeries {
 }
 
 /// The particles of one frame as legacy VTK polydata (ASCII).
-pub fn particles_vtk(t: f64, p: &Particles, initial: &[Vector3<f64>]) -> String {
+pub fn particles_vtk(t: f64, p: &Particles, reach: f64, initial: &[Vector3<f64>]) -> String {
     let n = p.len();
     let mut s = format!(
         "# vtk DataFile Version 3.0\ntirepave particles t = {t:e} s\nASCII\nDATASET POLYDATA\nPOINTS {n} double\n"
@@ -103,7 +105,7 @@ pub fn particles_vtk(t: f64, p: &Particles, initial: &[Vector3<f64>]) -> String 
         "POINT_DATA {n}\nSCALARS radius double 1\nLOOKUP_TABLE default"
     );
     for r in &p.radius {
-        let _ = writeln!(s, "{r:e}");
+        let _ = writeln!(s, "{:e}", r - reach);
     }
     s.push_str("VECTORS velocity double\n");
     for v in &p.vel {
@@ -176,8 +178,8 @@ mod tests {
         };
         let dir = std::env::temp_dir().join(format!("pavement-vtk-test-{}", std::process::id()));
         let mut series = VtkSeries::new(&dir).unwrap();
-        series.write(0.0, &p, &initial, &[contact]).unwrap();
-        series.write(1e-3, &p, &initial, &[]).unwrap();
+        series.write(0.0, &p, 0.0, &initial, &[contact]).unwrap();
+        series.write(1e-3, &p, 0.0, &initial, &[]).unwrap();
         let first = std::fs::read_to_string(dir.join("particles_00000.vtk")).unwrap();
         assert!(first.contains("POINTS 2 double") && first.contains("POINT_DATA 2"));
         let lines = std::fs::read_to_string(dir.join("contacts_00000.vtk")).unwrap();

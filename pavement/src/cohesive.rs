@@ -1,0 +1,300 @@
+//! Cohesive Burgers contact: the asphalt mastic between particles that were bonded when the
+//! specimen was made holds tension as well as compression (seed 000's Burgers model acting
+//! on bonded contacts, as PFC's Burgers model does), with PFC-style bond strength.
+//!
+//! The engine evaluates a contact law only while two spheres overlap. To let a bonded pair
+//! pull apart, every sphere is given to the engine with its radius *inflated* by a fixed
+//! `reach` a (m); the law subtracts it again, so it sees the true overlap
+//! `δ = δ_engine − 2a` (pairs) or `δ_engine − a` (walls) and the true contact length
+//! `L = L_engine − 2a`. Inflating additively keeps the engine's torque lever arms
+//! `R_i − δ_engine/2 = R_i,true − δ/2` exact. Walls are told apart from pairs by the
+//! engine's geometry: `R* = L/2` for a wall, `R* ≤ L/4` for a pair.
+//!
+//! State per contact: the Burgers state (normal and shear) and a `bonded` flag. Pairs within
+//! a gap `g_b` when the model is built are flagged bonded by [`crate::model::Pavement`]
+//! (writing the engine's per-pair history once); the engine keeps a history while the
+//! inflated spheres overlap and resets it to the default (unbonded) when they separate, so a
+//! bond is lost for good once the true gap exceeds 2a, or when its strength is exceeded.
+//!
+//! - **Bonded** contacts: Burgers in normal and shear in tension and compression; the bond
+//!   breaks when `σ = −F_n/A ≥ σ_c` or `τ = |F_s|/A ≥ τ_c`, `A = π (λ min(R_i, R_j))²`
+//!   (PFC parallel bond stresses without the moment terms; seed 002 Table 3:
+//!   σ_c = τ_c = 1.2 MPa for the mastic). A broken bond becomes an unbonded contact.
+//! - **Unbonded** contacts (new ones, broken bonds, walls): Burgers in compression only,
+//!   starting from zero when the true spheres touch; the normal force is clamped at zero
+//!   (no tension) and the shear force by Coulomb `|F_s| ≤ μ F_n`.
+//!
+//! The Burgers update is dem_engine's central-difference (trapezoidal) scheme with the
+//! per-contact constants `K = E·L`, `C = η·L` (continuum → contact, see dem_engine README).
+
+use dem_engine::Vector3;
+use dem_engine::contact::{
+    BurgersElement, BurgersState, ContactModel, History, PairForce, PairGeom,
+};
+use serde::{Deserialize, Serialize};
+
+/// Bond strength (PFC parallel-bond stresses, no moment terms).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BondStrength {
+    /// Tensile strength σ_c [Pa] (seed 002 Table 3: 1.2 MPa).
+    pub sigma_c: f64,
+    /// Shear strength τ_c [Pa] (seed 002 Table 3: 1.2 MPa).
+    pub tau_c: f64,
+    /// Bond radius multiplier λ: `R̄ = λ min(R_i, R_j)` (PFC default 1).
+    pub radius_mult: f64,
+}
+
+impl BondStrength {
+    /// Seed 002 Table 3 (pb_nstr = pb_sstr = 1.2 MPa; the mastic's tensile strength at 15 °C).
+    pub const SEED_002: Self = Self {
+        sigma_c: 1.2e6,
+        tau_c: 1.2e6,
+        radius_mult: 1.0,
+    };
+}
+
+impl BondStrength {
+    /// Seed 001 Table 3, upper layer (AC-13): normal strength 5 MPa, cohesion 6 MPa.
+    pub const SEED_001_UPPER: Self = Self {
+        sigma_c: 5e6,
+        tau_c: 6e6,
+        radius_mult: 1.0,
+    };
+}
+
+/// Per-contact state: Burgers state plus the bond flag.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct CohesiveState {
+    /// Burgers element state (normal force, Kelvin displacement, shear force, shear Kelvin).
+    pub b: BurgersState,
+    /// True for a pair bonded at specimen creation whose bond is intact.
+    pub bonded: bool,
+}
+
+impl History for CohesiveState {
+    #[inline]
+    fn project(&mut self, n: &Vector3<f64>) {
+        self.b.project(n);
+    }
+}
+
+/// Burgers contact acting in tension on bonded pairs (see module docs).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CohesiveBurgers {
+    /// Continuum Burgers constants, normal direction.
+    pub normal: BurgersElement,
+    /// Continuum Burgers constants, shear (`normal / (2(1+ν))`).
+    pub shear: BurgersElement,
+    /// Radius inflation a [m] the engine's spheres carry (0 without cohesion).
+    pub reach: f64,
+    /// Coulomb friction of unbonded contacts (infinite: no slip).
+    pub friction: f64,
+    /// Bond strength; `None`: bonds never break by stress.
+    pub strength: Option<BondStrength>,
+}
+
+impl CohesiveBurgers {
+    /// Normal constants `e`, shear through Poisson ratio `nu`.
+    pub fn new(
+        e: BurgersElement,
+        nu: f64,
+        reach: f64,
+        friction: f64,
+        strength: Option<BondStrength>,
+    ) -> Self {
+        Self {
+            normal: e,
+            shear: e.scaled(1.0 / (2.0 * (1.0 + nu))),
+            reach,
+            friction,
+            strength,
+        }
+    }
+
+    /// True overlap, true contact length and whether `g` is a wall contact.
+    #[inline]
+    fn true_geometry(&self, g: &PairGeom) -> (f64, f64, bool) {
+        let wall = g.r_eff > 0.375 * g.length;
+        let a = self.reach;
+        let ov = g.overlap - if wall { a } else { 2.0 * a };
+        (ov, g.length - 2.0 * a, wall)
+    }
+
+    /// Smaller true radius of a pair from the engine's (inflated) R* and L.
+    #[inline]
+    fn min_radius(&self, g: &PairGeom) -> f64 {
+        // R_i R_j = R* L, R_i + R_j = L  →  R_min = (L − sqrt(L² − 4 R* L)) / 2
+        let l = g.length;
+        let disc = (l * l - 4.0 * g.r_eff * l).max(0.0);
+        0.5 * (l - disc.sqrt()) - self.reach
+    }
+}
+
+/// Trapezoidal Burgers coefficients (as dem_engine): `(A, B, C, D)`.
+#[inline]
+fn coeffs(e: &BurgersElement, dt: f64) -> (f64, f64, f64, f64) {
+    let a = 1.0 + e.kk * dt / (2.0 * e.ck);
+    let b = 1.0 - e.kk * dt / (2.0 * e.ck);
+    let x = dt / (2.0 * e.ck * a);
+    (
+        a,
+        b,
+        1.0 / e.km + dt / (2.0 * e.cm) + x,
+        1.0 / e.km - dt / (2.0 * e.cm) - x,
+    )
+}
+
+impl ContactModel for CohesiveBurgers {
+    type History = CohesiveState;
+
+    #[inline]
+    fn force(&self, g: &PairGeom, h: &mut CohesiveState, dt: f64) -> PairForce {
+        let (ov, l, _wall) = self.true_geometry(g);
+        if !h.bonded && ov <= 0.0 {
+            // Within reach but not touching, and no mastic bridge: no force.
+            if h.b != BurgersState::default() {
+                h.b = BurgersState::default();
+            }
+            return PairForce::default();
+        }
+        let en = self.normal.scaled(l);
+        let (a, b, c, d) = coeffs(&en, dt);
+        let du = -g.vn * dt;
+        let f_old = h.b.fn_;
+        let mut f_new = (du - (b / a - 1.0) * h.b.uk_n + d * f_old) / c;
+        if !h.bonded && f_new < 0.0 {
+            f_new = 0.0;
+        }
+        h.b.uk_n = (b * h.b.uk_n + dt / (2.0 * en.ck) * (f_new + f_old)) / a;
+        h.b.fn_ = f_new;
+
+        let es = self.shear.scaled(l);
+        let (a, b, c, d) = coeffs(&es, dt);
+        let fs_old = h.b.fs;
+        let mut fs = (g.vt * dt - h.b.uk_s * (b / a - 1.0) + fs_old * d) / c;
+        if !h.bonded {
+            let cap = self.friction * f_new;
+            let m = fs.norm();
+            if m > cap && m > 0.0 {
+                fs *= cap / m;
+            }
+        }
+        h.b.uk_s = (h.b.uk_s * b + (fs + fs_old) * (dt / (2.0 * es.ck))) / a;
+        h.b.fs = fs;
+
+        if h.bonded
+            && let Some(s) = &self.strength
+        {
+            let r = s.radius_mult * self.min_radius(g);
+            let area = std::f64::consts::PI * r * r;
+            let sigma = -f_new / area;
+            let tau = fs.norm() / area;
+            if sigma >= s.sigma_c || tau >= s.tau_c {
+                // The mastic bridge fails: from now on an unbonded contact, starting from
+                // rest (it carries compression again once the true spheres touch).
+                h.bonded = false;
+                h.b = BurgersState::default();
+                return PairForce::default();
+            }
+        }
+        PairForce { fn_: f_new, ft: fs }
+    }
+
+    /// Energy stored in the Maxwell and Kelvin springs (J).
+    fn elastic_energy(&self, g: &PairGeom, h: &CohesiveState) -> f64 {
+        let (_, l, _) = self.true_geometry(g);
+        let en = self.normal.scaled(l);
+        let es = self.shear.scaled(l);
+        0.5 * h.b.fn_ * h.b.fn_ / en.km
+            + 0.5 * en.kk * h.b.uk_n * h.b.uk_n
+            + 0.5 * h.b.fs.norm_squared() / es.km
+            + 0.5 * es.kk * h.b.uk_s.norm_squared()
+    }
+
+    /// `sqrt(m / K)` with the instantaneous stiffness `K = Km·L`, `L = 2R` (true radius).
+    fn critical_dt(&self, r: f64, m: f64) -> f64 {
+        let l = (2.0 * (r - self.reach)).max(1e-300);
+        (m / (self.normal.km * l)).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geom(overlap: f64, r: f64, reach: f64, vn: f64) -> PairGeom {
+        let ri = r + reach;
+        PairGeom {
+            normal: Vector3::z(),
+            overlap,
+            r_eff: 0.5 * ri,
+            m_eff: 1e-3,
+            length: 2.0 * ri,
+            vn,
+            vt: Vector3::zeros(),
+        }
+    }
+
+    #[test]
+    fn bonded_pair_holds_tension_and_breaks_at_its_strength() {
+        let r = 0.004;
+        let reach = 0.2 * r;
+        let s = BondStrength::SEED_002;
+        let m = CohesiveBurgers::new(BurgersElement::SEED_000, 0.35, reach, 0.5, Some(s));
+        let dt = 1e-7;
+        let v = 1e-2; // separating at 1 cm/s
+        let mut h = CohesiveState {
+            bonded: true,
+            ..Default::default()
+        };
+        let area = std::f64::consts::PI * r * r;
+        let mut ov = 2.0 * reach; // true overlap 0 at start
+        let mut peak_tension: f64 = 0.0;
+        let mut broke_at = None;
+        for k in 0..200_000 {
+            ov -= v * dt;
+            let f = m.force(&geom(ov, r, reach, v), &mut h, dt);
+            peak_tension = peak_tension.max(-f.fn_);
+            if !h.bonded {
+                broke_at = Some(k);
+                assert_eq!(f.fn_, 0.0);
+                break;
+            }
+        }
+        assert!(broke_at.is_some(), "the bond must break in tension");
+        // It broke at σ_c within one step's force increment (Km·L·v·dt ≈ 8e-5 N).
+        let fc = s.sigma_c * area;
+        assert!(
+            (peak_tension - fc).abs() < 1e-3 * fc,
+            "peak tension {peak_tension} N vs σ_c A = {fc} N"
+        );
+        // An unbonded pair carries no tension.
+        let mut u = CohesiveState::default();
+        let f = m.force(&geom(2.0 * reach + 1e-6, r, reach, v), &mut u, dt);
+        assert!(f.fn_ >= 0.0);
+        let f = m.force(&geom(2.0 * reach - 1e-6, r, reach, v), &mut u, dt);
+        assert_eq!(f.fn_, 0.0);
+        assert_eq!(u, CohesiveState::default());
+    }
+
+    #[test]
+    fn bonded_compression_matches_plain_burgers_with_true_length() {
+        // The inflation is invisible to the law: the force history under compression equals
+        // dem_engine's Burgers on the true contact length.
+        let r = 0.003;
+        let reach = 0.1 * r;
+        let m = CohesiveBurgers::new(BurgersElement::SEED_000, 0.35, reach, 0.5, None);
+        let plain = dem_engine::contact::Burgers::new(BurgersElement::SEED_000, 0.35);
+        let (mut h, mut hp) = (CohesiveState::default(), BurgersState::default());
+        let dt = 1e-7;
+        let v = -0.05;
+        let mut ov = 0.0;
+        for _ in 0..1000 {
+            ov -= v * dt;
+            let f = m.force(&geom(ov + 2.0 * reach, r, reach, v), &mut h, dt);
+            let fp = plain.force(&geom(ov, r, 0.0, v), &mut hp, dt);
+            assert!((f.fn_ - fp.fn_).abs() <= 1e-12 * fp.fn_.abs().max(1e-9));
+        }
+        assert!(h.b.fn_ > 0.0);
+    }
+}
