@@ -299,6 +299,8 @@ fn main() -> Result<()> {
             ]))?;
             run(cargo().args(["test", "--workspace", "--release"]))?;
             package(None)?;
+            // the coupled-scene tests drive the master binary
+            run(cargo().args(["build", "--release", "-p", "master", "--bin", "master"]))?;
             let python = venv()?;
             run(Command::new(python).current_dir(root()).args([
                 "-m",
