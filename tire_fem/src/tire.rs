@@ -376,6 +376,9 @@ pub struct Tire {
     grid: ContactGrid,
     state: State,
     backup: State,
+    /// Active tips of the backup (the backup itself carries no tip vector: only the
+    /// tips in contact are non-default, so this saves copying all of them every step).
+    backup_tips: Vec<(u32, Tip)>,
     out: Outputs,
     factors: Vec<Factor>,
     rhs0: Vec<f64>,
@@ -456,6 +459,7 @@ impl Tire {
         let cap = model.tread.len();
         Ok(Self {
             backup: state.clone(),
+            backup_tips: Vec::new(),
             state,
             out,
             factors: Vec::new(),
@@ -651,6 +655,11 @@ impl Tire {
             });
         }
         self.state = s;
+        // inactive tips carry no information; keep them at the default (the rollback
+        // backup stores only the active ones)
+        for t in self.state.tips.iter_mut().filter(|t| !t.active) {
+            *t = Tip::default();
+        }
         self.refresh_contact()?;
         self.compute_outputs()?;
         Ok(())
@@ -1039,14 +1048,14 @@ impl Tire {
             // a thin wrapper may skip `initialize`: start from the static equilibrium
             self.initialize(inp)?;
         }
-        self.backup.clone_from(&self.state);
+        self.save_backup();
         match self.advance_inner(interval, inp) {
             Ok(()) => {
                 self.counters.macro_steps += 1;
                 Ok(&self.out)
             }
             Err(e) => {
-                self.state.clone_from(&self.backup);
+                self.restore_backup();
                 // outputs describe the restored state again (best effort: the previous
                 // step's outputs were valid, so this only fails if they were not)
                 if self.refresh_contact().is_ok() {
@@ -1055,6 +1064,34 @@ impl Tire {
                 Err(e)
             }
         }
+    }
+
+    /// Saves the state for rollback: everything but the tip vector, plus the list of
+    /// active tips.
+    fn save_backup(&mut self) {
+        let tips = std::mem::take(&mut self.state.tips);
+        self.backup.clone_from(&self.state);
+        self.state.tips = tips;
+        self.backup_tips.clear();
+        self.backup_tips.extend(
+            self.state
+                .tips
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| t.active)
+                .map(|(k, t)| (k as u32, *t)),
+        );
+    }
+
+    /// Restores the state saved by [`Tire::save_backup`].
+    fn restore_backup(&mut self) {
+        let mut tips = std::mem::take(&mut self.state.tips);
+        self.state.clone_from(&self.backup);
+        tips.iter_mut().for_each(|t| *t = Tip::default());
+        for &(k, t) in &self.backup_tips {
+            tips[k as usize] = t;
+        }
+        self.state.tips = tips;
     }
 
     fn advance_inner(&mut self, interval: f64, inp: &Inputs) -> Result<()> {
@@ -1397,8 +1434,9 @@ impl Tire {
             st.a[rim] = alpha_p;
         }
         // clear tips of the previous window, then write the new ones
+        // (inactive tips are always the default, which the rollback backup relies on)
         for t in st.tips.iter_mut().filter(|t| t.active) {
-            t.active = false;
+            *t = Tip::default();
         }
         let mut diss = 0.0;
         for p in &self.points {

@@ -188,3 +188,44 @@ fn surface_displacement_field_lowers_the_load() {
     );
     assert!(drop > 0.002 * 120e3 && drop < 0.002 * 260e3);
 }
+
+/// An error inside a step (here: the patch outgrows the grid after the hub has been
+/// pushed down while rolling) rolls the whole state back, tips included, and the tire
+/// continues from it bit for bit as if the failed call had not happened.
+#[test]
+fn failure_inside_a_step_rolls_back_the_whole_state() {
+    let p = Params {
+        grid_nx: 41, // 0.2 m: holds the 5 kN patch (0.164 m), not a much deeper one
+        ..Params::default()
+    };
+    let r0 = p.radius;
+    let mk = || {
+        let mut t = Tire::new(p.clone()).unwrap();
+        let inp = Inputs {
+            hub_z: r0 - 0.0319,
+            speed: 20.0,
+            ..Inputs::default()
+        };
+        t.initialize(&inp).unwrap();
+        for _ in 0..30 {
+            t.advance(1e-4, &inp).unwrap();
+        }
+        (t, inp)
+    };
+    let (mut tire, inp) = mk();
+    let before = tire.state().clone();
+    let deep = Inputs {
+        hub_z: inp.hub_z - 0.03,
+        ..inp
+    };
+    let e = tire.advance(5e-3, &deep).unwrap_err();
+    assert!(matches!(e, TireError::GridTooSmall { .. }), "{e}");
+    assert_eq!(tire.state(), &before, "state rolled back");
+    // continuing gives exactly the run that never saw the failed call
+    let (mut twin, _) = mk();
+    for _ in 0..5 {
+        let a = tire.advance(1e-4, &inp).unwrap().clone();
+        let b = twin.advance(1e-4, &inp).unwrap().clone();
+        assert_eq!(a, b);
+    }
+}
