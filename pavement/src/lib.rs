@@ -5,16 +5,20 @@
 //!   displacements back to the nodes by the transposed (consistent) interpolation;
 //! - [`specimen`]: seeded specimen generators with an on-disk cache;
 //! - [`cohesive`]: Burgers contacts that hold tension on the pairs bonded at creation;
+//! - [`layered`]: layered linear elasticity (Burmister) by Hankel transform, Boussinesq;
 //! - [`model`]: the specimen in its mould with Burgers contacts, loaded by the grid;
 //! - [`stats`]: contact-force statistics by phase, strong/weak network, per-layer motion;
+//! - [`verify`]: lattice under a circular load vs Boussinesq / layered elasticity;
 //! - [`vtk`]: ParaView frames of particles and contacts with `.pvd` time series.
 #![forbid(unsafe_code)]
 
 pub mod cohesive;
+pub mod layered;
 pub mod mapping;
 pub mod model;
 pub mod specimen;
 pub mod stats;
+pub mod verify;
 pub mod vtk;
 
 pub use mapping::{SurfaceMap, surface_particles};
