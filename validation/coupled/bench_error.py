@@ -6,7 +6,9 @@ particle size, sleeping when the pavement offers it) for the 30 m/s pass, free r
 and full braking. Each run's error is measured against a reference run with the finest
 settings (itself checked against a second, half-as-fine reference):
 
-  e_bottom  relative L2 error of the bottom-boundary force history (Fx, Fy, Fz)
+  e_bottom  relative L2 error of the bottom-boundary force history (Fx, Fy, Fz); also after
+            a 1 ms moving average (the undamped layer rings at ~1 kHz with a perturbation-
+            sensitive phase); runs are ranked by max(e_bottom 1 ms mean, e_hub)
   e_hub     relative L2 error of the hub force history (tire.hub_fz, tire.hub_fx)
   e_field   relative L2 error of the surface displacement field at the reference's peak load
 
@@ -82,6 +84,9 @@ def errors(run, ref):
     hub = ["tire.hub_fz", "tire.hub_fx"]
     tt = t_ref[(t_ref >= t[0]) & (t_ref <= t[-1])]
     e_b = sl.rel_l2(hist(run, bottom, tt), hist(ref, bottom, tt))
+    # the same after a 1 ms moving average: the layer rings at ~1 kHz undamped, and the
+    # phase of that ringing is sensitive to any perturbation of the load history
+    e_bs = sl.rel_l2(smooth(hist(run, bottom, tt), tt), smooth(hist(ref, bottom, tt), tt))
     e_h = sl.rel_l2(hist(run, hub, tt), hist(ref, hub, tt))
     k_pk = int(np.argmax(-ref.col("pavement.bottom_fz")))
     t_pk = t_ref[k_pk]
@@ -93,7 +98,24 @@ def errors(run, ref):
     w = (t_pk - tf[j - 1]) / (tf[j] - tf[j - 1])
     u = (1 - w) * f["pavement.surface_uz"][j - 1] + w * f["pavement.surface_uz"][j]
     e_f = sl.rel_l2(u, u_ref)
-    return e_b, e_h, e_f
+    return e_b, e_h, e_f, e_bs
+
+
+def smooth(y, t, width=1e-3):
+    """Centred moving average over `width` seconds of a concatenation of equal-length
+    histories sampled at t (each history smoothed on its own)."""
+    n = len(t)
+    dt = (t[-1] - t[0]) / max(n - 1, 1)
+    k = max(int(round(width / dt)), 1)
+    kern = np.ones(k) / k
+    parts = [np.convolve(y[i * n:(i + 1) * n], kern, mode="same") for i in range(len(y) // n)]
+    return np.concatenate(parts)
+
+
+def err_of(x):
+    """The error a run is ranked by: the larger of the smoothed bottom-force error and the
+    hub-force error (the raw bottom-force error is tabled beside it)."""
+    return max(x["e_bottom_1ms"], x["e_hub"])
 
 
 def pareto(points):
@@ -146,18 +168,19 @@ def main():
             e = errors(r, ref)
             s = r.summary
             rows.append({"name": name, "family": family, "ok": True, "wall": s["wall_time_s"]["total"],
-                         "e_bottom": e[0], "e_hub": e[1], "e_field": e[2], "steps": s["steps"],
+                         "e_bottom": e[0], "e_hub": e[1], "e_field": e[2], "e_bottom_1ms": e[3],
+                         "steps": s["steps"],
                          "rejected": s["rejected_steps"], "iterations": s["iterations"],
                          "h_min": s["h_min_used"], "h_max": s["h_max_used"]})
-            print(f"  {name}: wall {rows[-1]['wall']:.1f} s, e_bottom {e[0]:.2e}, e_hub {e[1]:.2e}, "
-                  f"e_field {e[2]:.2e}", flush=True)
+            print(f"  {name}: wall {rows[-1]['wall']:.1f} s, e_bottom {e[0]:.2e} (1 ms mean {e[3]:.2e}), "
+                  f"e_hub {e[1]:.2e}, e_field {e[2]:.2e}", flush=True)
         ok = [x for x in rows if x["ok"]]
-        pts = [(x["wall"], max(x["e_bottom"], x["e_hub"])) for x in ok]
+        pts = [(x["wall"], err_of(x)) for x in ok]
         front = {ok[i]["name"] for i in pareto(pts)}
         # fixed-step Jacobi (order 0) vs the fastest run of any other setting, at 1 % error
-        jac = [x for x in ok if x["family"] == "Jacobi, order 0" and max(x["e_bottom"], x["e_hub"]) <= 0.01]
+        jac = [x for x in ok if x["family"] == "Jacobi, order 0" and err_of(x) <= 0.01]
         oth = [x for x in ok if x["family"] not in ("Jacobi, order 0", "model resolution")
-               and max(x["e_bottom"], x["e_hub"]) <= 0.01]
+               and err_of(x) <= 0.01]
         best_j = min(jac, key=lambda x: x["wall"]) if jac else None
         best_o = min(oth, key=lambda x: x["wall"]) if oth else None
         result["modes"][mode] = {"reference": {"wall": ref.summary["wall_time_s"]["total"],
@@ -168,18 +191,20 @@ def main():
         md += [f"## {'full braking (k = -1)' if braking else 'free rolling'}", "",
                f"Reference: Gauss-Seidel, extrapolation 1, h = {a.ref_step:g} s, "
                f"{ref.summary['wall_time_s']['total']:.1f} s wall. Its own error (h = {2 * a.ref_step:g} s against it): "
-               f"bottom {ref_self[0]:.2e}, hub {ref_self[1]:.2e}, field {ref_self[2]:.2e}.", "",
-               "| run | wall [s] | e_bottom | e_hub | e_field | steps (rejected) | iterations | Pareto |",
-               "|---|---|---|---|---|---|---|---|"]
+               f"bottom {ref_self[0]:.2e} (1 ms mean {ref_self[3]:.2e}), hub {ref_self[1]:.2e}, "
+               f"field {ref_self[2]:.2e}.", "",
+               "| run | wall [s] | e_bottom | e_bottom, 1 ms mean | e_hub | e_field | steps (rejected) | iterations | Pareto |",
+               "|---|---|---|---|---|---|---|---|---|"]
         for x in rows:
             if x["ok"]:
-                md.append(f"| {x['name']} | {x['wall']:.1f} | {x['e_bottom']:.2e} | {x['e_hub']:.2e} | "
+                md.append(f"| {x['name']} | {x['wall']:.1f} | {x['e_bottom']:.2e} | {x['e_bottom_1ms']:.2e} | "
+                          f"{x['e_hub']:.2e} | "
                           f"{x['e_field']:.2e} | {x['steps']} ({x['rejected']}) | {x['iterations']} | "
                           f"{'*' if x['name'] in front else ''} |")
             else:
-                md.append(f"| {x['name']} | failed: {x['message']} | | | | | | |")
+                md.append(f"| {x['name']} | failed: {x['message']} | | | | | | | |")
         if best_j and best_o:
-            md += ["", f"At 1 % error (max of e_bottom, e_hub): fastest fixed-step Jacobi `{best_j['name']}` "
+            md += ["", f"At 1 % error (max of e_bottom 1 ms mean, e_hub): fastest fixed-step Jacobi `{best_j['name']}` "
                    f"{best_j['wall']:.1f} s; fastest other `{best_o['name']}` {best_o['wall']:.1f} s: "
                    f"speed-up {best_j['wall'] / best_o['wall']:.2f}x (goal 5x)."]
         else:
@@ -189,12 +214,12 @@ def main():
         ax = axes[0][mi]
         for fam in dict.fromkeys(x["family"] for x in ok):
             xs = [x for x in ok if x["family"] == fam]
-            ax.loglog([x["wall"] for x in xs], [max(x["e_bottom"], x["e_hub"]) for x in xs], "o-", label=fam)
+            ax.loglog([x["wall"] for x in xs], [err_of(x) for x in xs], "o-", label=fam)
         fr = sorted((p for p, x in zip(pts, ok) if x["name"] in front))
         if fr:
             ax.loglog(*zip(*fr), "k--", lw=0.8, label="Pareto front")
         ax.axhline(0.01, color="grey", lw=0.5)
-        ax.set(title=f"{mode}, {SPEED:g} m/s", xlabel="wall time [s]", ylabel="max(e_bottom, e_hub)")
+        ax.set(title=f"{mode}, {SPEED:g} m/s", xlabel="wall time [s]", ylabel="max(e_bottom 1 ms mean, e_hub)")
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "bench_error.png", dpi=120)
