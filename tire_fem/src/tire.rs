@@ -1279,6 +1279,7 @@ impl Tire {
         let mut iters = 0;
         // window sized from the deflection at the start of the sub-step and the road input
         let required = self.required_window(&self.state.u, end.hub_z, end.q);
+        let mut stagnant = 0usize;
         for it in 0..self.params.max_iterations {
             iters = it + 1;
             // kinematics of the iterate
@@ -1394,6 +1395,17 @@ impl Tire {
             {
                 converged = true;
                 break;
+            }
+            // stagnation: the fixed point cycles (seen under full sliding, where the
+            // return-mapped friction makes the iteration non-contractive at ~1e-7 m);
+            // stop early and let the caller halve the sub-step instead of spending the
+            // remaining iterations
+            if it >= 2 && rho > 0.9 {
+                stagnant += 1;
+                if stagnant >= 4 {
+                    dlast = dmax;
+                    break;
+                }
             }
             dlast = dmax;
         }
