@@ -52,6 +52,7 @@ pub enum Vr {
     ContactFy = 223,
     ContactFz = 224,
     ContactPoints = 225,
+    ContactWindow = 226,
 }
 
 impl From<Vr> for u32 {
@@ -628,6 +629,12 @@ pub const VARIABLES: &[Variable] = &[
         "contact_points",
         "Tread points in contact",
     ),
+    Variable::output(
+        Vr::ContactWindow as u32,
+        "contact_window_used",
+        "Half-angle of the contact-search window of the last step (sized from the deflection and road input, grown when contact reached its edge)",
+    )
+    .unit("rad"),
 ];
 
 /// How the FE tire is built and its state moved (see [`fmi_export::Live`]).
@@ -730,6 +737,7 @@ impl TireFmu {
             values.set_f64(vr, x);
         }
         values.set_int(Vr::ContactPoints, o.contact_points as i64);
+        values.set_f64(Vr::ContactWindow, tire.contact_window());
     }
 }
 
