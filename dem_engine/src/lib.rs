@@ -17,5 +17,5 @@ pub mod wall;
 pub use error::DemError;
 pub use nalgebra::Vector3;
 pub use particles::{NO_BODY, Particles};
-pub use sim::{ContactForce, Counters, Energy, Params, Simulation, State};
+pub use sim::{ContactForce, Counters, Energy, Params, Simulation, SleepParams, State};
 pub use wall::Wall;

@@ -45,6 +45,19 @@ pub struct Particles {
     /// `Params::track_orientation`
     #[serde(default)]
     pub orient: Vec<UnitQuaternion<f64>>,
+    /// sleep state (see `Params::sleep`): 1 = asleep (not integrated, its contacts with
+    /// other sleepers and static walls frozen), 0 = awake
+    #[serde(default)]
+    pub asleep: Vec<u8>,
+    /// consecutive quiet steps of an awake particle (sleep criterion)
+    #[serde(default)]
+    pub quiet: Vec<u32>,
+    /// force of the frozen (not evaluated) contacts of a sleeping particle (N)
+    #[serde(default)]
+    pub frozen_force: Vec<Vector3<f64>>,
+    /// torque of the frozen contacts of a sleeping particle (N·m)
+    #[serde(default)]
+    pub frozen_torque: Vec<Vector3<f64>>,
 }
 
 impl Particles {
@@ -85,7 +98,35 @@ impl Particles {
         self.tag.push(0);
         self.local_of.push(id);
         self.orient.push(UnitQuaternion::identity());
+        if self.asleep.len() == id as usize {
+            self.asleep.push(0);
+            self.quiet.push(0);
+            self.frozen_force.push(Vector3::zeros());
+            self.frozen_torque.push(Vector3::zeros());
+        }
+        self.ensure_sleep_arrays();
         id
+    }
+
+    /// Give the sleep arrays the particle count; when they do not match (e.g. a state
+    /// written before sleeping existed) every particle is made awake with nothing frozen.
+    pub fn ensure_sleep_arrays(&mut self) {
+        let n = self.pos.len();
+        if self.asleep.len() != n
+            || self.quiet.len() != n
+            || self.frozen_force.len() != n
+            || self.frozen_torque.len() != n
+        {
+            self.asleep = vec![0; n];
+            self.quiet = vec![0; n];
+            self.frozen_force = vec![Vector3::zeros(); n];
+            self.frozen_torque = vec![Vector3::zeros(); n];
+        }
+    }
+
+    /// True if particle `gid` is asleep.
+    pub fn is_asleep(&self, gid: u32) -> bool {
+        self.asleep.get(self.idx(gid)).is_some_and(|&s| s != 0)
     }
 
     /// Local index of permanent id `gid`.
@@ -156,6 +197,17 @@ impl Particles {
         pu(&mut self.gid, order, tmp_u);
         pu(&mut self.body, order, tmp_u);
         pu(&mut self.tag, order, tmp_u);
+        self.ensure_sleep_arrays();
+        pv(&mut self.frozen_force, order, tmp_v);
+        pv(&mut self.frozen_torque, order, tmp_v);
+        pu(&mut self.quiet, order, tmp_u);
+        {
+            tmp_u.clear();
+            tmp_u.extend(order.iter().map(|&o| self.asleep[o as usize] as u32));
+            for (a, &t) in self.asleep.iter_mut().zip(tmp_u.iter()) {
+                *a = t as u8;
+            }
+        }
         if self.orient.len() == order.len() {
             tmp_q.clear();
             tmp_q.extend(order.iter().map(|&k| self.orient[k as usize]));

@@ -47,6 +47,39 @@ pub struct Params {
     pub reorder: bool,
     /// periodic box; default `None` (no periodic axis)
     pub domain: Option<Domain>,
+    /// sleeping particles (opt-in); default `None` (every particle is always integrated)
+    #[serde(default)]
+    pub sleep: Option<SleepParams>,
+}
+
+/// Sleeping particles ([`Params::sleep`]). A free sphere that has been *quiet* — speed
+/// `|v|` and rim speed `|ω| R` below `speed` and net acceleration `|F|/m` (all contacts,
+/// gravity, loads) below `accel` — for `steps` consecutive steps falls asleep: its velocity
+/// is set to zero, it is not integrated, and its contacts with other sleeping spheres and
+/// with walls at rest are frozen (not evaluated; their force is kept as it was, so the
+/// force balance of every sphere is unchanged). A sleeping sphere wakes when its net
+/// acceleration — the frozen contacts plus everything still evaluated (contacts with awake
+/// spheres, moving walls, gravity, external loads) — exceeds `accel`, or by
+/// [`Simulation::wake`] / [`Simulation::wake_all`] (and [`Simulation::invalidate`]).
+/// Clump members and kinematically driven spheres never sleep.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct SleepParams {
+    /// quiet speed limit for `|v|` and `|ω| R` (m/s); default 1e-5
+    pub speed: f64,
+    /// consecutive quiet steps before falling asleep (-); default 200
+    pub steps: u32,
+    /// acceleration limit `|F|/m` to fall asleep and to stay asleep (m/s²); default 0.1
+    pub accel: f64,
+}
+
+impl Default for SleepParams {
+    fn default() -> Self {
+        Self {
+            speed: 1e-5,
+            steps: 200,
+            accel: 0.1,
+        }
+    }
 }
 
 impl Default for Params {
@@ -64,6 +97,7 @@ impl Default for Params {
             track_orientation: false,
             reorder: true,
             domain: None,
+            sleep: None,
         }
     }
 }
@@ -96,6 +130,10 @@ pub struct State<H> {
     pub neighbors: NeighborList<H>,
     /// true when `particles.force` holds the forces of the current configuration
     pub forces_valid: bool,
+    /// force of the frozen contacts of sleeping spheres on each wall (N), included in
+    /// `Wall::force`
+    #[serde(default)]
+    pub wall_frozen: Vec<V3>,
 }
 
 /// Stage timers and counters of a run.
@@ -118,6 +156,15 @@ pub struct Counters {
     pub contacts: usize,
     /// pairs in the neighbour list
     pub pairs: usize,
+    /// spheres awake after the last step (all of them without [`Params::sleep`])
+    #[serde(default)]
+    pub awake: usize,
+    /// spheres that fell asleep / woke up during the run
+    #[serde(default)]
+    pub slept: u64,
+    /// spheres woken during the run
+    #[serde(default)]
+    pub woken: u64,
 }
 
 impl std::fmt::Display for Counters {
@@ -135,8 +182,8 @@ impl std::fmt::Display for Counters {
         }
         write!(
             f,
-            "steps {}  rebuilds {}  pairs {}  contacts {}",
-            self.steps, self.rebuilds, self.pairs, self.contacts
+            "steps {}  rebuilds {}  pairs {}  contacts {}  awake {}",
+            self.steps, self.rebuilds, self.pairs, self.contacts, self.awake
         )
     }
 }
@@ -205,6 +252,12 @@ pub struct Simulation<M: ContactModel> {
     ext_any: (bool, bool),
     /// upper bound of the largest particle displacement since the last list build (m)
     disp_bound: f64,
+    /// number of sleeping spheres
+    n_asleep: usize,
+    /// incoming pairs of every sphere (row, pair index), CSR by `in_start`; for sleeping
+    in_pairs: Vec<(u32, u32)>,
+    in_start: Vec<u32>,
+    in_valid: bool,
     /// stage timers
     pub counters: Counters,
 }
@@ -260,6 +313,7 @@ impl<M: ContactModel> Simulation<M> {
                 broken_bonds: Vec::new(),
                 neighbors: NeighborList::default(),
                 forces_valid: false,
+                wall_frozen: Vec::new(),
             },
             dt: 0.0,
             dt_crit: f64::INFINITY,
@@ -268,8 +322,14 @@ impl<M: ContactModel> Simulation<M> {
             pool,
             ext_any: (true, true),
             disp_bound: f64::INFINITY,
+            n_asleep: 0,
+            in_pairs: Vec::new(),
+            in_start: Vec::new(),
+            in_valid: false,
             counters: Counters::default(),
         };
+        let sleep = s.params.sleep;
+        s.set_sleep(sleep)?;
         s.update_dt()?;
         Ok(s)
     }
@@ -442,6 +502,7 @@ impl<M: ContactModel> Simulation<M> {
 
     /// Mark the neighbour list and forces stale (after editing particles or walls).
     pub fn invalidate(&mut self) {
+        self.wake_all();
         self.state.forces_valid = false;
         self.state.neighbors.valid = false;
         self.disp_bound = f64::INFINITY;
@@ -456,6 +517,15 @@ impl<M: ContactModel> Simulation<M> {
     pub fn restore_state(&mut self, s: &State<M::History>) {
         self.state.clone_from(s);
         self.disp_bound = f64::INFINITY;
+        self.in_valid = false;
+        self.state.particles.ensure_sleep_arrays();
+        self.n_asleep = self
+            .state
+            .particles
+            .asleep
+            .iter()
+            .filter(|&&a| a != 0)
+            .count();
         if self.state.neighbors.chunks.len() != self.params.threads {
             neighbor::make_chunks(&mut self.state.neighbors, self.params.threads);
         }
@@ -507,6 +577,7 @@ impl<M: ContactModel> Simulation<M> {
             self.params.threads,
         )?;
         self.disp_bound = 0.0;
+        self.in_valid = false;
         self.counters.rebuilds += 1;
         self.counters.pairs = self.state.neighbors.partner.len();
         self.counters.neighbor_search += t0.elapsed();
@@ -691,10 +762,14 @@ impl<M: ContactModel> Simulation<M> {
                 self.rebuild_neighbors()?;
             }
             self.compute_forces(dt);
+            if self.params.sleep.is_some() {
+                self.sleep_update();
+            }
             self.state.time += dt;
             self.state.steps += 1;
             self.counters.steps += 1;
         }
+        self.counters.awake = self.state.particles.len() - self.n_asleep;
         let t2 = Instant::now();
         let (bad, _) = self.kick(0.5 * dt, false, dt);
         self.clumps_kick(0.5 * dt, None);
@@ -730,6 +805,7 @@ impl<M: ContactModel> Simulation<M> {
             t: &p.torque[..n],
             im: &p.inv_mass[..n],
             ii: &p.inv_inertia[..n],
+            asleep: (self.n_asleep > 0 && p.asleep.len() == n).then_some(&p.asleep[..n]),
         };
         let (bad, d2) = match &self.pool {
             Some(pool) => {
@@ -866,6 +942,7 @@ impl<M: ContactModel> Simulation<M> {
                 gravity: self.params.gravity,
                 ext_force: self.ext_any.0,
                 ext_torque: self.ext_any.1,
+                asleep: (self.n_asleep > 0).then_some(&st.particles.asleep[..]),
             };
             let chunks = &nl.chunks;
             if nl.touch.len() != nl.hist.len() {
@@ -915,6 +992,9 @@ impl<M: ContactModel> Simulation<M> {
                 .iter()
                 .map(|b| b.wall[w])
                 .fold(V3::zeros(), |a, b| a + b);
+            if let Some(f) = self.state.wall_frozen.get(w) {
+                wall.force += *f;
+            }
         }
         self.bond_forces(dt);
         self.clump_forces();
@@ -1004,6 +1084,246 @@ impl<M: ContactModel> Simulation<M> {
             }
             c.force = f;
             c.torque = t;
+        }
+    }
+
+    /// Switch sleeping on (or change its parameters) or off (`None` wakes every sphere).
+    pub fn set_sleep(&mut self, sleep: Option<SleepParams>) -> Result<(), DemError> {
+        if let Some(sp) = &sleep {
+            if !(sp.speed.is_finite() && sp.speed > 0.0) {
+                return Err(DemError::InvalidParameter {
+                    name: "sleep.speed",
+                    value: sp.speed,
+                    expected: "a positive finite speed (m/s)",
+                });
+            }
+            if !(sp.accel.is_finite() && sp.accel > 0.0) {
+                return Err(DemError::InvalidParameter {
+                    name: "sleep.accel",
+                    value: sp.accel,
+                    expected: "a positive finite acceleration (m/s²)",
+                });
+            }
+            if sp.steps == 0 {
+                return Err(DemError::InvalidParameter {
+                    name: "sleep.steps",
+                    value: 0.0,
+                    expected: ">= 1",
+                });
+            }
+        } else {
+            self.wake_all();
+        }
+        self.params.sleep = sleep;
+        Ok(())
+    }
+
+    /// Number of sleeping spheres (see [`Params::sleep`]).
+    pub fn asleep_count(&self) -> usize {
+        self.n_asleep
+    }
+
+    /// Wake sphere `gid` (permanent id) if it sleeps: call it after moving a sphere or
+    /// changing its velocity. (External forces wake spheres by themselves: they enter the
+    /// wake test of every step.)
+    pub fn wake(&mut self, gid: u32) {
+        let p = &mut self.state.particles;
+        p.ensure_sleep_arrays();
+        let Some(&li) = p.local_of.get(gid as usize) else {
+            return;
+        };
+        let i = li as usize;
+        if p.asleep.get(i).is_some_and(|&a| a != 0) {
+            self.ensure_incoming();
+            self.set_asleep(i, false);
+        }
+    }
+
+    /// Wake every sphere (also done by [`Simulation::invalidate`]).
+    pub fn wake_all(&mut self) {
+        let p = &mut self.state.particles;
+        p.ensure_sleep_arrays();
+        if self.n_asleep > 0 {
+            for i in 0..p.len() {
+                if p.asleep[i] != 0 {
+                    p.force[i] += p.frozen_force[i];
+                    p.torque[i] += p.frozen_torque[i];
+                }
+                p.asleep[i] = 0;
+                p.quiet[i] = 0;
+                p.frozen_force[i] = V3::zeros();
+                p.frozen_torque[i] = V3::zeros();
+            }
+            self.counters.woken += self.n_asleep as u64;
+        }
+        for f in self.state.wall_frozen.iter_mut() {
+            *f = V3::zeros();
+        }
+        self.n_asleep = 0;
+    }
+
+    /// Sleep transitions after a force evaluation (see [`SleepParams`]).
+    fn sleep_update(&mut self) {
+        let Some(sp) = self.params.sleep else {
+            return;
+        };
+        let p = &mut self.state.particles;
+        p.ensure_sleep_arrays();
+        let n = p.len();
+        let v2 = sp.speed * sp.speed;
+        let a2 = sp.accel * sp.accel;
+        let mut changes: Vec<(usize, bool)> = Vec::new();
+        for i in 0..n {
+            let im = p.inv_mass[i];
+            if im <= 0.0 || p.body[i] != NO_BODY {
+                continue;
+            }
+            if p.asleep[i] != 0 {
+                let f = p.force[i] + p.frozen_force[i];
+                if over(f.norm_squared() * im * im, a2) {
+                    changes.push((i, false));
+                }
+            } else {
+                let r = p.radius[i];
+                // a sphere under an external load is driven: it does not fall asleep
+                let quiet = p.ext_force[i] == V3::zeros()
+                    && p.ext_torque[i] == V3::zeros()
+                    && p.vel[i].norm_squared() < v2
+                    && p.omega[i].norm_squared() * r * r < v2
+                    && p.force[i].norm_squared() * im * im <= a2;
+                if quiet {
+                    p.quiet[i] = p.quiet[i].saturating_add(1);
+                    if p.quiet[i] >= sp.steps {
+                        changes.push((i, true));
+                    }
+                } else {
+                    p.quiet[i] = 0;
+                }
+            }
+        }
+        if changes.is_empty() {
+            return;
+        }
+        self.ensure_incoming();
+        for (i, sleep) in changes {
+            self.set_asleep(i, sleep);
+        }
+    }
+
+    /// Incoming-pair index of the neighbour list (for the sleep bookkeeping).
+    fn ensure_incoming(&mut self) {
+        if self.in_valid {
+            return;
+        }
+        let nl = &self.state.neighbors;
+        let n = self.state.particles.len();
+        self.in_start.clear();
+        self.in_start.resize(n + 1, 0);
+        for &j in &nl.partner {
+            self.in_start[j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.in_start[i + 1] += self.in_start[i];
+        }
+        let mut cur: Vec<u32> = self.in_start[..n].to_vec();
+        self.in_pairs.clear();
+        self.in_pairs.resize(nl.partner.len(), (0, 0));
+        for a in 0..n.min(nl.row_start.len().saturating_sub(1)) {
+            for k in nl.row_start[a] as usize..nl.row_start[a + 1] as usize {
+                let b = nl.partner[k] as usize;
+                self.in_pairs[cur[b] as usize] = (a as u32, k as u32);
+                cur[b] += 1;
+            }
+        }
+        self.in_valid = true;
+    }
+
+    /// Put sphere `i` (local index) to sleep or wake it, freezing / unfreezing its
+    /// contacts with sleeping partners and with walls at rest.
+    fn set_asleep(&mut self, i: usize, sleep: bool) {
+        let st = &mut self.state;
+        let nw = st.walls.len();
+        st.wall_frozen.resize(nw, V3::zeros());
+        let dom = self.params.domain.as_ref().filter(|d| d.any_periodic());
+        let lc = self.model.law_consts();
+        let p = &mut st.particles;
+        let nl = &st.neighbors;
+        if sleep {
+            p.vel[i] = V3::zeros();
+            p.omega[i] = V3::zeros();
+            p.frozen_force[i] = V3::zeros();
+            p.frozen_torque[i] = V3::zeros();
+        } else {
+            p.force[i] += p.frozen_force[i];
+            p.torque[i] += p.frozen_torque[i];
+            p.frozen_force[i] = V3::zeros();
+            p.frozen_torque[i] = V3::zeros();
+        }
+        let sgn = if sleep { 1.0 } else { -1.0 };
+        // pairs of i with sleeping partners: (row a, partner b, pair k)
+        let mut pairs: Vec<(usize, usize, usize)> = Vec::new();
+        if nl.valid && i + 1 < nl.row_start.len() {
+            for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+                pairs.push((i, nl.partner[k] as usize, k));
+            }
+            if self.in_valid && i + 1 < self.in_start.len() {
+                for &(a, k) in
+                    &self.in_pairs[self.in_start[i] as usize..self.in_start[i + 1] as usize]
+                {
+                    pairs.push((a as usize, i, k as usize));
+                }
+            }
+        }
+        for (a, b, k) in pairs {
+            let o = if a == i { b } else { a };
+            if p.asleep[o] == 0 {
+                continue;
+            }
+            let mut h = nl.hist[k];
+            if let Some((g, la, lb)) = pair_geom(p, a, b, dom, &mut h) {
+                let pf = self.model.force_with(&g, &mut h, 0.0, &lc);
+                let fa = pf.ft - g.normal * pf.fn_;
+                let tq = g.normal.cross(&pf.ft);
+                // the frozen contact acts on the sleeper that stays (and, when i falls
+                // asleep, on i)
+                if sleep || o == a {
+                    p.frozen_force[a] += fa * sgn;
+                    p.frozen_torque[a] += tq * (la * sgn);
+                }
+                if sleep || o == b {
+                    p.frozen_force[b] -= fa * sgn;
+                    p.frozen_torque[b] += tq * (lb * sgn);
+                }
+            }
+        }
+        // wall contacts of i with walls at rest
+        let w0 = nl.walls.partition_point(|wp| (wp.p as usize) < i);
+        for wp in nl.walls[w0..].iter().take_while(|wp| wp.p as usize == i) {
+            let w = &st.walls[wp.w as usize];
+            if w.velocity != V3::zeros() {
+                continue;
+            }
+            let mut h = wp.h;
+            if let Some((g, li)) = wall_geom(p, i, w, &mut h) {
+                let pf = self.model.force_with(&g, &mut h, 0.0, &lc);
+                let f = pf.ft - g.normal * pf.fn_;
+                if sleep {
+                    p.frozen_force[i] += f;
+                    p.frozen_torque[i] += g.normal.cross(&pf.ft) * li;
+                }
+                st.wall_frozen[wp.w as usize] -= f * sgn;
+            }
+        }
+        if sleep {
+            p.asleep[i] = 1;
+            p.quiet[i] = 0;
+            self.n_asleep += 1;
+            self.counters.slept += 1;
+        } else {
+            p.asleep[i] = 0;
+            p.quiet[i] = 0;
+            self.n_asleep -= 1;
+            self.counters.woken += 1;
         }
     }
 
@@ -1110,6 +1430,8 @@ struct Ctx<'a, M: ContactModel> {
     gravity: V3,
     ext_force: bool,
     ext_torque: bool,
+    /// sleep flags when some sphere is asleep
+    asleep: Option<&'a [u8]>,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1350,10 +1672,11 @@ fn process_chunk<M: ContactModel>(
         if blk > list.len() {
             list.resize(blk, (0, 0));
         }
-        let m = if ctx.domain.is_some() {
-            overlap_pass::<M, true>(ctx, r0, r1, base, touch, hist, list)
-        } else {
-            overlap_pass::<M, false>(ctx, r0, r1, base, touch, hist, list)
+        let m = match (ctx.domain.is_some(), ctx.asleep.is_some()) {
+            (false, false) => overlap_pass::<M, false, false>(ctx, r0, r1, base, touch, hist, list),
+            (true, false) => overlap_pass::<M, true, false>(ctx, r0, r1, base, touch, hist, list),
+            (false, true) => overlap_pass::<M, false, true>(ctx, r0, r1, base, touch, hist, list),
+            (true, true) => overlap_pass::<M, true, true>(ctx, r0, r1, base, touch, hist, list),
         };
         if ctx.domain.is_some() {
             closed_pass::<M, true>(ctx, c, base, &list[..m], hist, fo, to, spill, &lc);
@@ -1365,6 +1688,13 @@ fn process_chunk<M: ContactModel>(
     }
     for wp in whist.iter_mut() {
         let i = wp.p as usize;
+        let w = &ctx.walls[wp.w as usize];
+        if let Some(sl) = ctx.asleep
+            && sl.get(i).is_some_and(|&v| v != 0)
+            && w.velocity == V3::zeros()
+        {
+            continue; // a sleeper on a wall at rest: frozen
+        }
         if let Some((fc, tc)) = contact_sphere_plane(
             ctx.model,
             ctx.p,
@@ -1388,7 +1718,7 @@ fn process_chunk<M: ContactModel>(
 /// closed, so that an open pair reads its history only in the step it opens (to reset it).
 /// Returns the number of closed contacts.
 #[inline(never)]
-fn overlap_pass<M: ContactModel, const PER: bool>(
+fn overlap_pass<M: ContactModel, const PER: bool, const SLEEP: bool>(
     ctx: &Ctx<'_, M>,
     r0: usize,
     r1: usize,
@@ -1407,6 +1737,7 @@ fn overlap_pass<M: ContactModel, const PER: bool>(
     let touch = &mut touch[k0 - base..k1 - base];
     let nb = part.len();
     let list = &mut list[..nb];
+    let sl = ctx.asleep.unwrap_or(&[]);
     let rows = &ctx.row_start[r0..=r1];
     for (r, w) in rows.windows(2).enumerate() {
         let i = r0 + r;
@@ -1416,8 +1747,12 @@ fn overlap_pass<M: ContactModel, const PER: bool>(
         }
         let xi = pos[i];
         let ri = rad[i];
+        let si = SLEEP && sl.get(i).is_some_and(|&v| v != 0);
         for (k, (&j, t)) in part[a..b].iter().zip(touch[a..b].iter_mut()).enumerate() {
             let j = (j as usize).min(n - 1);
+            if si && sl.get(j).is_some_and(|&v| v != 0) {
+                continue; // two sleepers: the contact is frozen (history and touch kept)
+            }
             let mut d = pos[j] - xi;
             if PER && let Some(dm) = ctx.domain {
                 dm.min_image(&mut d);
@@ -1580,6 +1915,7 @@ struct KickSlices<'a> {
     t: &'a [V3],
     im: &'a [f64],
     ii: &'a [f64],
+    asleep: Option<&'a [u8]>,
 }
 
 impl<'a> KickSlices<'a> {
@@ -1591,6 +1927,13 @@ impl<'a> KickSlices<'a> {
         let (t0, t1) = self.t.split_at(at);
         let (m0, m1) = self.im.split_at(at);
         let (i0, i1) = self.ii.split_at(at);
+        let (s0, s1) = match self.asleep {
+            Some(a) => {
+                let (x, y) = a.split_at(at);
+                (Some(x), Some(y))
+            }
+            None => (None, None),
+        };
         (
             KickSlices {
                 v: v0,
@@ -1600,6 +1943,7 @@ impl<'a> KickSlices<'a> {
                 t: t0,
                 im: m0,
                 ii: i0,
+                asleep: s0,
             },
             KickSlices {
                 v: v1,
@@ -1609,6 +1953,7 @@ impl<'a> KickSlices<'a> {
                 t: t1,
                 im: m1,
                 ii: i1,
+                asleep: s1,
             },
         )
     }
@@ -1638,6 +1983,7 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
         t,
         im,
         ii,
+        asleep,
     } = sl;
     let (w, x, f, t, im, ii) = (
         &mut w[..n],
@@ -1651,7 +1997,7 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
     let (vmax2, jump2) = (kp.vmax2, kp.jump2);
     let mut bad = false;
     let mut v2max = 0.0f64;
-    if kp.cv == 0.0 && kp.al == 0.0 {
+    if kp.cv == 0.0 && kp.al == 0.0 && asleep.is_none() {
         for k in 0..n {
             let (mi, mr) = (im[k], ii[k]);
             let mut dv2 = 0.0;
@@ -1672,7 +2018,11 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
         }
     } else {
         let (cv, al) = (kp.cv, kp.al);
+        let asl = asleep.unwrap_or(&[]);
         for k in 0..n {
+            if asl.get(k).is_some_and(|&a| a != 0) {
+                continue; // asleep: not integrated (v = ω = 0)
+            }
             let (mi, mr) = (im[k], ii[k]);
             let mut dv2 = 0.0;
             if mi > 0.0 {
