@@ -54,6 +54,9 @@ pub enum Vr {
     LoadWidth = 33,
     LoadSpeed = 34,
     LoadX0 = 35,
+    LoadRadius = 36,
+    LoadSpacing = 37,
+    LoadFile = 38,
     Xw = 40,
     Fx = 41,
     Fy = 42,
@@ -390,9 +393,33 @@ pub const VARIABLES: &[Variable] = &[
         Vr::LoadMode as u32,
         "load_mode",
         0,
-        "0 = field input from the tire, 1 = static square plate, 2 = moving rectangle",
+        "0 = field input from the tire, 1 = static rectangular plate, 2 = moving rectangle, 3 = seed 003's twin circular patches (moving with load_speed), 4 = force field read from load_file",
     )
-    .range(0.0, 2.0),
+    .range(0.0, 4.0),
+    p(
+        Vr::LoadRadius,
+        "load_radius",
+        0.109,
+        "m",
+        1e-4,
+        10.0,
+        "Radius of each twin circular patch (load_mode 3; seed 003: 0.109 m at 0.8 MPa, 30 kN)",
+    ),
+    p(
+        Vr::LoadSpacing,
+        "load_spacing",
+        2.0 * 0.109 + 0.10,
+        "m",
+        0.0,
+        10.0,
+        "Lateral centre distance of the twin patches (seed 003: 0.10 m clear, 0.318 m centres)",
+    ),
+    Variable::string_parameter(
+        Vr::LoadFile as u32,
+        "load_file",
+        "",
+        "Force-field file for load_mode 4 (format: pavement::loads docs / README); read at instantiation",
+    ),
     p(
         Vr::LoadPressure,
         "load_pressure",
@@ -785,6 +812,9 @@ pub struct PavementFmu {
     /// ParaView output (not part of the FMU state: frames are files).
     #[serde(skip)]
     vtk: Option<(pavement::vtk::VtkSeries, f64, f64)>,
+    /// The force-field file of load_mode 4 (read at instantiation; a parameter, not state).
+    #[serde(skip)]
+    file: Option<pavement::loads::FieldFile>,
 }
 
 // By hand: a derived `clone_from` would replace the live model instead of restoring into it.
@@ -794,6 +824,7 @@ impl Clone for PavementFmu {
             model: self.model.clone(),
             field: Default::default(),
             vtk: None,
+            file: self.file.clone(),
         }
     }
     fn clone_from(&mut self, source: &Self) {
@@ -838,29 +869,53 @@ impl PavementFmu {
                 }
                 values.f64(Vr::Xw) - self.model.config().specimen_x0
             }
+            4 => {
+                let speed = values.f64(Vr::LoadSpeed);
+                match self.file.as_ref().and_then(|f| f.at(time)) {
+                    Some(f) => {
+                        for (dst, src) in self.field.iter_mut().zip(f) {
+                            dst.copy_from_slice(src);
+                        }
+                    }
+                    None => self.field.iter_mut().for_each(|f| f.fill(0.0)),
+                }
+                values.f64(Vr::LoadX0) + speed * time
+            }
             mode => {
-                // A uniform pressure on a rectangle centred on the grid: node forces are
-                // pressure × the node's tributary area inside the rectangle.
+                // A uniform pressure on a rectangle or on the twin circles centred on the
+                // grid: node forces are pressure × the node's cell area inside the shape.
                 let (lx, ly) = (values.f64(Vr::LoadLength), values.f64(Vr::LoadWidth));
                 let pressure = values.f64(Vr::LoadPressure);
-                let speed = if mode == 2 {
+                let speed = if mode >= 2 {
                     values.f64(Vr::LoadSpeed)
                 } else {
                     0.0
                 };
-                let overlap = |c: f64, d: f64, half: f64| {
-                    ((c + 0.5 * d).min(half) - (c - 0.5 * d).max(-half)).max(0.0)
-                };
-                for iy in 0..ny {
-                    for ix in 0..nx {
-                        let x = (ix as f64 - (nx as f64 - 1.0) / 2.0) * dx;
-                        let y = (iy as f64 - (ny as f64 - 1.0) / 2.0) * dy;
-                        let area = overlap(x, dx, 0.5 * lx) * overlap(y, dy, 0.5 * ly);
-                        self.field[0][iy * nx + ix] = 0.0;
-                        self.field[1][iy * nx + ix] = 0.0;
-                        self.field[2][iy * nx + ix] = -pressure * area;
+                let fz = if mode == 3 {
+                    let shape = pavement::loads::twin_circles(
+                        values.f64(Vr::LoadRadius),
+                        values.f64(Vr::LoadSpacing),
+                    );
+                    pavement::loads::pressure_field(nx, ny, dx, dy, pressure, 8, shape)
+                } else {
+                    // exact cell ∩ rectangle areas
+                    let overlap = |c: f64, d: f64, half: f64| {
+                        ((c + 0.5 * d).min(half) - (c - 0.5 * d).max(-half)).max(0.0)
+                    };
+                    let mut fz = vec![0.0; n];
+                    for iy in 0..ny {
+                        for ix in 0..nx {
+                            let x = (ix as f64 - (nx as f64 - 1.0) / 2.0) * dx;
+                            let y = (iy as f64 - (ny as f64 - 1.0) / 2.0) * dy;
+                            let area = overlap(x, dx, 0.5 * lx) * overlap(y, dy, 0.5 * ly);
+                            fz[iy * nx + ix] = -pressure * area;
+                        }
                     }
-                }
+                    fz
+                };
+                self.field[0].fill(0.0);
+                self.field[1].fill(0.0);
+                self.field[2].copy_from_slice(&fz);
                 values.f64(Vr::LoadX0) + speed * time
             }
         }
@@ -987,10 +1042,34 @@ impl FmuModel for PavementFmu {
                 values.f64(Vr::VtkInterval),
             )),
         };
+        let file = if values.int(Vr::LoadMode) == 4 {
+            let path = values.str(Vr::LoadFile);
+            if path.is_empty() {
+                return Err(ModelError::error(
+                    "load_mode 4 needs a force-field file in load_file".to_string(),
+                ));
+            }
+            let f = pavement::loads::FieldFile::read(std::path::Path::new(path))
+                .map_err(ModelError::error)?;
+            let (nx, ny) = (
+                values.int(Vr::GridNx) as usize,
+                values.int(Vr::GridNy) as usize,
+            );
+            if (f.nx, f.ny) != (nx, ny) {
+                return Err(ModelError::error(format!(
+                    "force-field file {path}: its grid is {} x {} nodes, the FMU's grid_nx x grid_ny is {nx} x {ny}",
+                    f.nx, f.ny
+                )));
+            }
+            Some(f)
+        } else {
+            None
+        };
         let mut m = PavementFmu {
             model: fmi_export::Live::new(config_from(values)?),
             field: Default::default(),
             vtk,
+            file,
         };
         let x = m.load(values, start_time);
         let field = std::mem::take(&mut m.field);

@@ -167,3 +167,80 @@ fn bad_parameters_and_inputs_are_refused_by_name() {
     assert_eq!(i.set_f64(&[Vr::Fz as u32], &fz), ERROR);
     assert!(i.logged(&["'Fz[41]'", "not finite"]));
 }
+
+#[test]
+fn a_force_field_file_drives_the_load_and_a_malformed_one_is_refused() {
+    let f = lib();
+    let dir = std::env::temp_dir().join(format!("pave-field-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // 9 x 9 grid: frame 0 presses 81 N down, frame 2 ms lifts nothing (zero).
+    let mut text = String::from("# test field\ngrid 9 9\nframe 0\n");
+    text.push_str(&"0 0 -1\n".repeat(81));
+    text.push_str("frame 2e-3\n");
+    text.push_str(&"0 0 0\n".repeat(81));
+    let good = dir.join("good.txt");
+    std::fs::write(&good, &text).unwrap();
+    let i = small(&f, "file");
+    assert_eq!(i.set_i32(&[Vr::LoadMode as u32], &[4]), OK);
+    assert_eq!(
+        i.set_str(&[Vr::LoadFile as u32], &[good.to_str().unwrap()]),
+        OK
+    );
+    assert_eq!(i.init(), OK);
+    assert!((i.f64s(&[Vr::AppliedFz as u32])[0] + 81.0).abs() < 1e-9);
+    for k in 0..3 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    // at t = 3 ms the second frame (zero) applies
+    assert_eq!(i.f64s(&[Vr::AppliedFz as u32])[0], 0.0);
+
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, text.replacen("0 0 -1\n", "0 0\n", 1)).unwrap();
+    let i = small(&f, "bad file");
+    assert_eq!(i.set_i32(&[Vr::LoadMode as u32], &[4]), OK);
+    assert_eq!(
+        i.set_str(&[Vr::LoadFile as u32], &[bad.to_str().unwrap()]),
+        OK
+    );
+    assert_eq!(i.init(), ERROR);
+    assert!(i.logged(&["bad.txt", "line 4", "three numbers"]));
+
+    let i = small(&f, "wrong grid");
+    std::fs::write(&bad, text.replace("grid 9 9", "grid 3 27")).unwrap();
+    assert_eq!(i.set_i32(&[Vr::LoadMode as u32], &[4]), OK);
+    assert_eq!(
+        i.set_str(&[Vr::LoadFile as u32], &[bad.to_str().unwrap()]),
+        OK
+    );
+    assert_eq!(i.init(), ERROR);
+    assert!(i.logged(&["3 x 27", "9 x 9"]));
+
+    let i = small(&f, "no file");
+    assert_eq!(i.set_i32(&[Vr::LoadMode as u32], &[4]), OK);
+    assert_eq!(i.init(), ERROR);
+    assert!(i.logged(&["load_file"]));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn twin_circular_patches_carry_pressure_times_their_area() {
+    let f = lib();
+    let i = small(&f, "twin");
+    assert_eq!(i.set_i32(&[Vr::LoadMode as u32], &[3]), OK);
+    // Two 1 cm patches 2 cm apart on the 4 x 4 cm grid at 1e5 Pa.
+    assert_eq!(
+        i.set_f64(
+            &[Vr::LoadRadius as u32, Vr::LoadSpacing as u32],
+            &[0.01, 0.02]
+        ),
+        OK
+    );
+    assert_eq!(i.init(), OK);
+    let applied = i.f64s(&[Vr::AppliedFz as u32])[0];
+    let exact = -1e5 * 2.0 * std::f64::consts::PI * 0.01 * 0.01;
+    assert!(
+        (applied - exact).abs() < 0.02 * exact.abs(),
+        "{applied} vs {exact}"
+    );
+    assert_eq!(i.step(0.0, 1e-3), OK);
+}

@@ -6,6 +6,7 @@
 //! - [`specimen`]: seeded specimen generators with an on-disk cache;
 //! - [`cohesive`]: Burgers contacts that hold tension on the pairs bonded at creation;
 //! - [`layered`]: layered linear elasticity (Burmister) by Hankel transform, Boussinesq;
+//! - [`loads`]: standalone loads (pressure shapes, seed 003's twin patches, field files);
 //! - [`model`]: the specimen in its mould with Burgers contacts, loaded by the grid;
 //! - [`stats`]: contact-force statistics by phase, strong/weak network, per-layer motion;
 //! - [`verify`]: lattice under a circular load vs Boussinesq / layered elasticity;
@@ -14,6 +15,7 @@
 
 pub mod cohesive;
 pub mod layered;
+pub mod loads;
 pub mod mapping;
 pub mod model;
 pub mod specimen;
