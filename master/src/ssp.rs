@@ -1072,7 +1072,10 @@ impl Scene {
                 if !seen.insert(base.clone()) {
                     continue;
                 }
-                if !sources.contains_key(&(ci, base.clone()))
+                // an input the scene gives a value to is deliberately unconnected
+                let bound = c.params.iter().any(|p| p.name == base);
+                if !bound
+                    && !sources.contains_key(&(ci, base.clone()))
                     && !sources.contains_key(&(ci, v.name.clone()))
                 {
                     self.warnings.push(format!(

@@ -288,6 +288,19 @@ fn unconnected_inputs_warn() {
         "{:?}",
         s.warnings
     );
+    // an input the scene gives a value is deliberately unconnected: no warning for it
+    let d = scene(
+        |s| s,
+        "    <ssv:Parameter name=\"x_in\"><ssv:Real value=\"0\"/></ssv:Parameter>\n",
+    );
+    let mut s = Scene::load(d.path()).unwrap();
+    s.check().unwrap();
+    assert!(
+        !s.warnings.iter().any(|w| w.contains("'mass1.x_in'"))
+            && s.warnings.iter().any(|w| w.contains("'mass2.f_in'")),
+        "{:?}",
+        s.warnings
+    );
 }
 
 #[test]

@@ -56,7 +56,10 @@ def cases(quick):
             c.append((f"jacobi+extrap2 h={h:g}", "Jacobi, order 2", [], ["--step", h, "--extrapolation", 2]))
         c.append(("iqn-ils h=4e-4", "iterative (IQN-ILS)", [],
                   ["--step", 4e-4, "--iteration", "iqn-ils", "--extrapolation", 1]))
-    c.append(("adaptive", "adaptive", [], ["--step", 1e-4, "--adaptive", "--extrapolation", 1]))
+    for tol in ([1e-2, 1e-3] if not quick else [1e-2]):
+        c.append((f"adaptive tol={tol:g}", "adaptive", [],
+                  ["--step", 1e-4, "--adaptive", "--extrapolation", 1, "--setting", f"errTolRel={tol:g}",
+                   "--setting", "errTolAbs=1e-4", "--setting", "minStep=1e-5", "--setting", "maxStep=1e-3"]))
     # model resolution at the default coupling settings (Jacobi, order 1, 1e-4 s)
     c.append(("tire mesh 80x5", "model resolution", [("tire.n_circ", 80), ("tire.n_lat", 5)],
               ["--step", 1e-4, "--extrapolation", 1]))
@@ -65,10 +68,14 @@ def cases(quick):
     return c
 
 
+REUSE = False
+
+
 def run_one(master, scene, out, name, braking, sets, args):
     d = out / ("brake" if braking else "free") / name.replace(" ", "_").replace("=", "").replace("+", "_")
     r = sl.run_master(master, scene, d, sl.seed000_sets(SPEED, braking, sets),
-                      list(args) + ["--stop-time", sl.seed000_stop_time(SPEED), "--record", RECORD])
+                      list(args) + ["--stop-time", sl.seed000_stop_time(SPEED), "--record", RECORD],
+                      reuse=REUSE)
     return r
 
 
@@ -137,7 +144,10 @@ def main():
     ap.add_argument("--modes", nargs="+", default=["free", "brake"], choices=["free", "brake"])
     ap.add_argument("--quick", action="store_true", help="fewer steps and algorithms")
     ap.add_argument("--ref-step", type=float, default=2.5e-5)
+    ap.add_argument("--reuse", action="store_true", help="read completed runs of identical commands")
     a = ap.parse_args()
+    global REUSE
+    REUSE = a.reuse
     out = Path(a.out) / "bench_error"
     out.mkdir(parents=True, exist_ok=True)
     master, scene = Path(a.master), Path(a.scene)
@@ -162,8 +172,8 @@ def main():
         for name, family, sets, args in cases(a.quick):
             r = run_one(master, scene, out, name, braking, sets, args)
             if not r.ok:
-                rows.append({"name": name, "family": family, "ok": False, "message": r.message.splitlines()[-1]})
-                print(f"  {name}: FAILED {r.message.splitlines()[-1]}", flush=True)
+                rows.append({"name": name, "family": family, "ok": False, "message": sl.last_line(r.message)})
+                print(f"  {name}: FAILED {sl.last_line(r.message)}", flush=True)
                 continue
             e = errors(r, ref)
             s = r.summary

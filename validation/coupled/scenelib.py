@@ -58,6 +58,12 @@ class Run:
         return read_fields(self.out / "fields.bin")
 
 
+def last_line(message, default="failed without a message"):
+    """The last line of a run's message (the master's `error: ...`)."""
+    lines = [x for x in (message or "").splitlines() if x.strip()]
+    return lines[-1] if lines else default
+
+
 def read_results(path):
     """results.csv -> {name: np.array}; the header is `time [s],comp.var [unit],...`."""
     with open(path, newline="") as f:
@@ -67,27 +73,42 @@ def read_results(path):
     return {n: data[:, k] for k, n in enumerate(names)}
 
 
-def run_master(master, scene, out, sets=(), args=(), quiet=True, timeout=3600):
-    """Runs `master run scene --out out --set k=v ... args`; returns a Run."""
+def run_master(master, scene, out, sets=(), args=(), quiet=True, timeout=3600, reuse=False):
+    """Runs `master run scene --out out --set k=v ... args`; returns a Run. With `reuse`,
+    a completed earlier run of the identical command in `out` is read instead of rerun."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cmd = [str(master), "run", str(scene), "--out", str(out)]
     for k, v in sets:
         cmd += ["--set", f"{k}={v}"]
     cmd += [str(a) for a in args]
+    stamp = out / "command.json"
+    if reuse and stamp.is_file() and (out / "summary.json").is_file():
+        old = json.loads(stamp.read_text())
+        summary = json.loads((out / "summary.json").read_text())
+        if old.get("cmd") == cmd and summary.get("status") == "completed":
+            return Run(out=out, ok=True, wall=old.get("wall", float("nan")), summary=summary)
     if quiet:
         cmd.append("--quiet")
     t0 = time.perf_counter()
+    # not quiet: the master's own progress bar and messages go to the terminal
+    pipe = subprocess.PIPE if quiet else None
     try:
-        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=timeout)
+        p = subprocess.run(cmd, stdout=pipe, stderr=pipe, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         return Run(out=out, ok=False, wall=time.perf_counter() - t0,
                    message=f"no result within the {timeout:g} s time limit (killed)")
     wall = time.perf_counter() - t0
-    msg = "\n".join(line for line in p.stderr.splitlines() if not line.startswith("warning: input"))
     summary = {}
-    if (out / "summary.json").is_file():
+    if (out / "summary.json").is_file() and (out / "summary.json").stat().st_mtime >= time.time() - wall - 1:
         summary = json.loads((out / "summary.json").read_text())
+    if p.stderr is not None:
+        msg = "\n".join(line for line in p.stderr.splitlines() if not line.startswith("warning: input"))
+    else:
+        msg = f"error: {summary['error']}" if summary.get("error") else ""
+    if p.returncode != 0 and not msg:
+        msg = f"master exited with status {p.returncode}"
+    stamp.write_text(json.dumps({"cmd": [c for c in cmd if c != "--quiet"], "wall": wall}))
     return Run(out=out, ok=p.returncode == 0, wall=wall, message=msg.strip(), summary=summary)
 
 

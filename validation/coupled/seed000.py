@@ -271,7 +271,7 @@ def report(out, runs, m, rows, figs, speeds, vtk_frames):
                    f"{LMGC90_S_PER_PARTICLE_STEP / LMGC90_STEP / (sps / x['dem_dt']):.0f}x per simulated s |"
                    if sps else "- | - |"))
         else:
-            lines.append(f"| {name} | failed: {r.message.splitlines()[-1] if r.message else '?'} |"
+            lines.append(f"| {name} | failed: {sl.last_line(r.message) if r.message else '?'} |"
                          + " |" * 11)
     lines += ["", "LMGC90's cost in seed 000: 3.2e-3 s per particle per step (implicit contact dynamics, "
               "5e-5 s step); ours is an explicit step of a few microseconds, so the table gives the ratio per "

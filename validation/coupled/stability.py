@@ -50,7 +50,7 @@ ALGORITHMS = {
 
 def classify(run, algorithm):
     if not run.ok:
-        last = run.message.splitlines()[-1] if run.message else "failed"
+        last = sl.last_line(run.message)
         t_fail = run.col("time")[-1] if (run.out / "results.csv").is_file() and run.has("time") else float("nan")
         return "unstable", float(t_fail), last
     t, fz = run.col("time"), run.col("tire.hub_fz")
