@@ -377,7 +377,7 @@ pub const VARIABLES: &[Variable] = &[
         "rad",
         0.05,
         std::f64::consts::FRAC_PI_2,
-        "Half-angle of the contact-search window",
+        "Floor of the contact-search window half-angle (the window is sized from the deflection and grown when needed)",
     ),
     Variable::structural(
         VR_GRID_NX,

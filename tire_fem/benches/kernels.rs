@@ -1,9 +1,11 @@
 //! Kernel micro-benchmarks: envelope factorisation and solve of the effective Newmark
-//! matrix, and one rolling macro step (contact + frame forces + 2 solves).
+//! matrix, the block-circulant DFT solve of the same matrix, and one rolling macro step
+//! (contact + frame forces + 2 solves).
 //! `cargo bench -p tire_fem --bench kernels`
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use tire_fem::circulant::Circulant;
 use tire_fem::model::Model;
 use tire_fem::{Inputs, Params, Tire};
 
@@ -36,6 +38,14 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             x.copy_from_slice(&rhs);
             f.solve_in_place(black_box(&mut x));
+            black_box(x[0])
+        })
+    });
+    let mut circ = Circulant::new(&model, &a, false, None).unwrap();
+    c.bench_function("circulant_solve_100x7", |b| {
+        b.iter(|| {
+            x.copy_from_slice(&rhs);
+            circ.solve_in_place(black_box(&mut x));
             black_box(x[0])
         })
     });

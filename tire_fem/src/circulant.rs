@@ -803,7 +803,9 @@ mod tests {
     fn circulant_timing() {
         let model = Model::new(&Params::default());
         let a = effective(&model, false);
+        let t0 = std::time::Instant::now();
         let mut circ = Circulant::new(&model, &a, false, None).unwrap();
+        println!("build {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
         let mut f = a.clone();
         f.factorize().unwrap();
         let b: Vec<f64> = (0..model.ndof).map(|i| (i % 17) as f64).collect();

@@ -111,8 +111,11 @@ pub struct Params {
     pub tread_sub: usize,
     /// Tread columns per rib across its width. Default 2, range [1, 8].
     pub tread_cols_per_rib: usize,
-    /// Half-angle of the angular contact-search window around the contact centre [rad].
-    /// Default 0.45 (patch half-angle at 5 kN ≈ 0.27 rad), range (0.05, π/2].
+    /// Floor of the half-angle of the angular contact-search window around the contact
+    /// centre [rad]. The kernel sizes the window every sub-step from the deflection and
+    /// road input (never smaller than this) and grows the floor by 30 % (logged) when
+    /// contact reaches the window edge. Default 0.45 (patch half-angle at 5 kN ≈
+    /// 0.27 rad), range (0.05, π/2].
     pub contact_window: f64,
     // ---- contact-force grid (tire frame) ---------------------------------------------
     /// Grid nodes along x (rolling direction). Default 81, range [2, 4096].

@@ -17,9 +17,12 @@
 //! is rejected with a `Discard`-class error and the state rolled back.
 //!
 //! # Contact
-//! Only tread points of belt elements inside the angular window |α| ≤ `contact_window`
-//! around the bottom are searched. A tread point k is a brush element between the belt
-//! (Catmull–Rom × linear interpolation of 8 nodes) and its tip; undeformed tip P₀, tip
+//! Only tread points of belt elements inside the angular window |α| ≤ α_w around the
+//! bottom are searched; α_w is sized every sub-step from the deflection and road input
+//! (`required_window`, never below the `contact_window` floor) and grown with a log
+//! message when contact reaches its edge (`eval_contact_adaptive`). A tread point k is
+//! a brush element between the belt (Catmull–Rom × linear interpolation of 8 nodes)
+//! and its tip; undeformed tip P₀, tip
 //! on the road s (stuck) with deflection d = s − P₀. Force on the tire
 //! F = A(c_s d + (c_n − c_s)(n·d) n) (n the tilted crown normal), normal load N = F_z.
 //! Stick if |F_h| ≤ μN, else the tip slides (return mapping) until |F_h| = μN.
