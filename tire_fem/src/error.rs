@@ -64,7 +64,7 @@ pub enum TireError {
     /// The road surface (base height plus displacement field) rises above the rim.
     #[error(
         "road penetrates the rim: road height {road_z:.4} m at x-x_w = {x:.4} m is above the \
-         rim bottom {rim_z:.4} m"
+         rim bottom {rim_z:.4} m ({origin})"
     )]
     RoadPenetratesRim {
         /// Road height at the offending point (m).
@@ -73,6 +73,8 @@ pub enum TireError {
         rim_z: f64,
         /// Longitudinal position relative to the wheel centre (m).
         x: f64,
+        /// Which input makes up the road height there (base height, field node).
+        origin: String,
     },
     /// Tread points in contact at the edge of the angular contact-search window.
     #[error(

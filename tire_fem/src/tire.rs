@@ -725,6 +725,10 @@ impl Tire {
                 road_z: inp.road_height,
                 rim_z,
                 x: 0.0,
+                origin: format!(
+                    "input road_height = {:.4} m with hub_z = {:.4} m",
+                    inp.road_height, inp.hub_z
+                ),
             });
         }
         match inp.surface_uz {
@@ -745,15 +749,25 @@ impl Tire {
                         value: *bad,
                     });
                 }
-                for (ix, &v) in f.iter().enumerate() {
+                for (i, &v) in f.iter().enumerate() {
                     if inp.road_height + v >= rim_z {
-                        let (x, _) = self.grid.node_offset(ix % self.grid.nx, ix / self.grid.nx);
+                        let (ix, iy) = (i % self.grid.nx, i / self.grid.nx);
+                        let (x, y) = self.grid.node_offset(ix, iy);
                         // only nodes under the rim matter
                         if x.abs() < self.params.rim_radius {
+                            let (lo, hi) = f
+                                .iter()
+                                .fold((f64::MAX, f64::MIN), |(a, b), &u| (a.min(u), b.max(u)));
                             return Err(TireError::RoadPenetratesRim {
                                 road_z: inp.road_height + v,
                                 rim_z,
                                 x,
+                                origin: format!(
+                                    "road_height {:.4} m + surface_uz[{i}] = {v:.4} m at grid node \
+                                     ({ix}, {iy}), y = {y:.4} m; surface_uz spans {lo:.4} .. \
+                                     {hi:.4} m",
+                                    inp.road_height
+                                ),
                             });
                         }
                     }
@@ -2005,6 +2019,7 @@ fn eval_contact(
                         road_z: zr,
                         rim_z,
                         x: tx - hub.x_w,
+                        origin: format!("at tread point {k}, y = {ty:.4} m"),
                     });
                 }
                 let g = zr - p0[2];

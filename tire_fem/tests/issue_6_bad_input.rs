@@ -143,6 +143,12 @@ fn road_displacement_penetrating_the_rim_is_reported() {
     };
     let e = tire.advance(1e-4, &bad).unwrap_err();
     assert!(matches!(e, TireError::RoadPenetratesRim { .. }), "{e}");
+    // the message names the field node and its value
+    let msg = e.to_string();
+    assert!(
+        msg.contains(&format!("surface_uz[{c}] = 0.1500")) && msg.contains("(40, 20)"),
+        "{msg}"
+    );
     let wrong = vec![0.0; 3];
     let e = tire
         .advance(
