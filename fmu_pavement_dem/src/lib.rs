@@ -135,9 +135,9 @@ pub const VARIABLES: &[Variable] = &[
         Vr::SpecimenKind as u32,
         "specimen",
         1,
-        "0 = simple-cubic lattice (verification), 1 = seed 000 wearing layer",
+        "0 = simple-cubic lattice (verification), 1 = seed 000 wearing layer, 2 = seed 002 three layers (AC-13/AC-20/AC-25, lattice of r_max balls, thicknesses 4/6/8 scaled to 'thickness'), 3 = seed 001 four layers (AC-13/HMAC-20/ATB-25/base 4/6/8/18 scaled)",
     )
-    .range(0.0, 1.0),
+    .range(0.0, 3.0),
     p(
         Vr::Length,
         "length",
@@ -959,10 +959,11 @@ impl PavementFmu {
 
 fn config_from(values: &Values) -> Result<Config, ModelError> {
     let spec = SpecimenSpec {
-        kind: if values.int(Vr::SpecimenKind) == 0 {
-            Kind::Lattice
-        } else {
-            Kind::WearingLayer
+        kind: match values.int(Vr::SpecimenKind) {
+            0 => Kind::Lattice,
+            2 => Kind::Seed002,
+            3 => Kind::Seed001,
+            _ => Kind::WearingLayer,
         },
         length: values.f64(Vr::Length),
         width: values.f64(Vr::Width),

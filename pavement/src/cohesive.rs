@@ -62,13 +62,46 @@ impl BondStrength {
     };
 }
 
-/// Per-contact state: Burgers state plus the bond flag.
+/// Per-contact state: Burgers state plus the bond flag and the bond's material.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct CohesiveState {
     /// Burgers element state (normal force, Kelvin displacement, shear force, shear Kelvin).
     pub b: BurgersState,
     /// True for a pair bonded at specimen creation whose bond is intact.
     pub bonded: bool,
+    /// Index of the bond's material in [`CohesiveBurgers::extra`] plus one (0: the main
+    /// material). Unbonded contacts use the main material.
+    #[serde(default)]
+    pub mat: u8,
+}
+
+/// A further bond material (layered specimens: per layer and phase pair).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BondMaterial {
+    /// Continuum Burgers constants, normal (elastic: Cm, Kk, Ck = 1e20).
+    pub normal: BurgersElement,
+    /// Shear constants.
+    pub shear: BurgersElement,
+    /// Strength (`None`: unbreakable).
+    pub strength: Option<BondStrength>,
+}
+
+impl BondMaterial {
+    /// A linear-elastic bond of modulus `e` (Burgers with no creep and no delay), shear
+    /// through `nu`.
+    pub fn elastic(e: f64, nu: f64, strength: Option<BondStrength>) -> Self {
+        let normal = BurgersElement {
+            km: e,
+            cm: 1e20,
+            kk: 1e20,
+            ck: 1e20,
+        };
+        BondMaterial {
+            normal,
+            shear: normal.scaled(1.0 / (2.0 * (1.0 + nu))),
+            strength,
+        }
+    }
 }
 
 impl History for CohesiveState {
@@ -91,6 +124,8 @@ pub struct CohesiveBurgers {
     pub friction: f64,
     /// Bond strength; `None`: bonds never break by stress.
     pub strength: Option<BondStrength>,
+    /// Further bond materials (`CohesiveState::mat` = index + 1).
+    pub extra: Vec<BondMaterial>,
 }
 
 impl CohesiveBurgers {
@@ -108,6 +143,22 @@ impl CohesiveBurgers {
             reach,
             friction,
             strength,
+            extra: Vec::new(),
+        }
+    }
+
+    /// The constants of a contact's material: (normal, shear, strength).
+    #[inline]
+    fn material(
+        &self,
+        h: &CohesiveState,
+    ) -> (&BurgersElement, &BurgersElement, Option<&BondStrength>) {
+        match h.mat {
+            0 => (&self.normal, &self.shear, self.strength.as_ref()),
+            k => {
+                let m = &self.extra[k as usize - 1];
+                (&m.normal, &m.shear, m.strength.as_ref())
+            }
         }
     }
 
@@ -157,7 +208,8 @@ impl ContactModel for CohesiveBurgers {
             }
             return PairForce::default();
         }
-        let en = self.normal.scaled(l);
+        let (normal, shear, strength) = self.material(h);
+        let en = normal.scaled(l);
         let (a, b, c, d) = coeffs(&en, dt);
         let du = -g.vn * dt;
         let f_old = h.b.fn_;
@@ -168,7 +220,7 @@ impl ContactModel for CohesiveBurgers {
         h.b.uk_n = (b * h.b.uk_n + dt / (2.0 * en.ck) * (f_new + f_old)) / a;
         h.b.fn_ = f_new;
 
-        let es = self.shear.scaled(l);
+        let es = shear.scaled(l);
         let (a, b, c, d) = coeffs(&es, dt);
         let fs_old = h.b.fs;
         let mut fs = (g.vt * dt - h.b.uk_s * (b / a - 1.0) + fs_old * d) / c;
@@ -183,7 +235,7 @@ impl ContactModel for CohesiveBurgers {
         h.b.fs = fs;
 
         if h.bonded
-            && let Some(s) = &self.strength
+            && let Some(s) = strength
         {
             let r = s.radius_mult * self.min_radius(g);
             let area = std::f64::consts::PI * r * r;
@@ -192,8 +244,7 @@ impl ContactModel for CohesiveBurgers {
             if sigma >= s.sigma_c || tau >= s.tau_c {
                 // The mastic bridge fails: from now on an unbonded contact, starting from
                 // rest (it carries compression again once the true spheres touch).
-                h.bonded = false;
-                h.b = BurgersState::default();
+                *h = CohesiveState::default();
                 return PairForce::default();
             }
         }
@@ -203,18 +254,25 @@ impl ContactModel for CohesiveBurgers {
     /// Energy stored in the Maxwell and Kelvin springs (J).
     fn elastic_energy(&self, g: &PairGeom, h: &CohesiveState) -> f64 {
         let (_, l, _) = self.true_geometry(g);
-        let en = self.normal.scaled(l);
-        let es = self.shear.scaled(l);
+        let (normal, shear, _) = self.material(h);
+        let en = normal.scaled(l);
+        let es = shear.scaled(l);
         0.5 * h.b.fn_ * h.b.fn_ / en.km
             + 0.5 * en.kk * h.b.uk_n * h.b.uk_n
             + 0.5 * h.b.fs.norm_squared() / es.km
             + 0.5 * es.kk * h.b.uk_s.norm_squared()
     }
 
-    /// `sqrt(m / K)` with the instantaneous stiffness `K = Km·L`, `L = 2R` (true radius).
+    /// `sqrt(m / K)` with the instantaneous stiffness `K = Km·L`, `L = 2R` (true radius),
+    /// of the stiffest material.
     fn critical_dt(&self, r: f64, m: f64) -> f64 {
         let l = (2.0 * (r - self.reach)).max(1e-300);
-        (m / (self.normal.km * l)).sqrt()
+        let km = self
+            .extra
+            .iter()
+            .map(|x| x.normal.km)
+            .fold(self.normal.km, f64::max);
+        (m / (km * l)).sqrt()
     }
 }
 

@@ -186,11 +186,13 @@ impl Pavement {
         let mut pos = Vec::with_capacity(specimen.pos.len() - pruned);
         let mut radius = Vec::with_capacity(pos.capacity());
         let mut tags = Vec::with_capacity(pos.capacity());
+        let mut clusters = Vec::with_capacity(pos.capacity());
         for (k, &kept) in keep.iter().enumerate() {
             if kept {
                 pos.push(specimen.pos[k]);
                 radius.push(specimen.radius[k]);
                 tags.push(specimen.tag[k]);
+                clusters.push(specimen.cluster.get(k).copied().unwrap_or(u32::MAX));
             }
         }
         let mut p = Particles::default();
@@ -213,13 +215,42 @@ impl Pavement {
             local_damping: params.local_damping,
             ..Params::default()
         };
-        let law = CohesiveBurgers::new(
+        let mut law = CohesiveBurgers::new(
             params.burgers,
             params.nu,
             reach,
             params.friction,
             params.cohesion.and_then(|c| c.strength),
         );
+        // Layered specimens: the seeds' bond materials per layer (mastic, aggregate).
+        let layered = crate::specimen::layer_materials(&specimen.spec.kind, params.nu);
+        if let Some((mastic, _)) = layered.first() {
+            law.normal = mastic.normal;
+            law.shear = mastic.shear;
+            law.strength = mastic.strength;
+        }
+        for (mastic, aggregate) in &layered {
+            law.extra.push(*mastic);
+            law.extra.push(*aggregate);
+        }
+        let layered_count = layered.len();
+        let layer_e: Vec<f64> = layered.iter().map(|(m, _)| m.normal.km).collect();
+        // Material index (CohesiveState::mat) of a bond between two particles (by gid).
+        let bond_mat = |a: usize, b: usize| -> u8 {
+            if layered_count == 0 {
+                return 0;
+            }
+            let (la, lb) = (
+                crate::specimen::layer_of(tags[a]) as usize,
+                crate::specimen::layer_of(tags[b]) as usize,
+            );
+            if clusters[a] != u32::MAX && clusters[a] == clusters[b] {
+                return (2 + 2 * la) as u8;
+            }
+            // mastic of the softer layer at an interface
+            let l = if layer_e[la] <= layer_e[lb] { la } else { lb };
+            (1 + 2 * l) as u8
+        };
         let mut sim = Simulation::new(law, engine, p)?;
         let s = &specimen.spec;
         let bottom_wall = sim.add_wall(Wall::new(
@@ -243,6 +274,7 @@ impl Pavement {
                         (p.pos[j] - p.pos[i]).norm() - (p.radius[i] + p.radius[j]) + 2.0 * reach;
                     if gap < reach {
                         nl.hist[k].bonded = true;
+                        nl.hist[k].mat = bond_mat(p.gid[i] as usize, p.gid[j] as usize);
                     }
                 }
             }
@@ -252,6 +284,12 @@ impl Pavement {
                     let gap = p.pos[i].z + s.thickness - (p.radius[i] - reach);
                     if gap < reach {
                         wp.h.bonded = true;
+                        let g = p.gid[i] as usize;
+                        wp.h.mat = bond_mat(g, g).min(if layered_count == 0 {
+                            0
+                        } else {
+                            (1 + 2 * crate::specimen::layer_of(tags[g])) as u8
+                        });
                     }
                 }
             }

@@ -50,6 +50,102 @@ pub enum Kind {
     Lattice,
     /// Seed 000's wearing layer: radii uniform in [r_min, r_max], settled, trimmed.
     WearingLayer,
+    /// Seed 002's three asphalt layers AC-13 / AC-20 / AC-25 (4 / 6 / 8 cm, scaled to
+    /// `thickness`): a simple-cubic lattice of balls of radius `r_max` (seed 002: 2 mm);
+    /// coarse aggregates (≥ 4.75 mm, Table 2 gradations) as clusters of the lattice balls
+    /// inside randomly placed spheres, mastic as the remaining balls, air voids 3 / 4 / 5 %
+    /// by deleting mastic balls next to aggregates (seed 002's algorithm).
+    Seed002,
+    /// Seed 001's four layers AC-13 4 cm / HMAC-20 6 cm / ATB-25 8 cm / cement-stabilised
+    /// base 18 cm (scaled to `thickness`), built as `Seed002` with the AC-13 / AC-20 /
+    /// AC-25 gradations of seed 002 Table 2 and its air voids for the asphalt layers (seed 001
+    /// gives neither); the base as base balls without voids.
+    Seed001,
+}
+
+/// One layer of a layered specimen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LayerDef {
+    /// Name (seed tables).
+    pub name: &'static str,
+    /// Share of the total thickness (the seed's thickness / total).
+    pub share: f64,
+    /// Passing rates [%] at the sieves 31.5, 26.5, 19, 16, 13.2, 9.5, 4.75 mm (seed 002
+    /// Table 2); `None` for the base (no coarse aggregate clusters).
+    pub passing: Option<[f64; 7]>,
+    /// Air voids [%] (seed 002 Table 1).
+    pub air_voids: f64,
+    /// Asphalt content [%] (seed 002 Table 1).
+    pub asphalt: f64,
+}
+
+/// Bond materials (mastic, intra-aggregate) per layer of a layered kind, from the seeds:
+/// seed 002 Table 3 and text — mastic E = 500 MPa, parallel-bond strengths 1.2 MPa, coarse
+/// aggregate 55 GPa; seed 001 Table 3/4 — 520 / 730 / 400 MPa with 5/6, 5/6, 6/5 MPa
+/// strengths, base 600 MPa contact bonds 1 / 5 MPa. All linear elastic, as in the seeds.
+/// The aggregate clusters' internal bonds are capped at 10× the layer's mastic modulus
+/// (55 GPa would cut the explicit time step ~10× more) and do not break.
+pub fn layer_materials(
+    kind: &Kind,
+    nu: f64,
+) -> Vec<(crate::cohesive::BondMaterial, crate::cohesive::BondMaterial)> {
+    use crate::cohesive::{BondMaterial, BondStrength};
+    let st = |sigma_c: f64, tau_c: f64| {
+        Some(BondStrength {
+            sigma_c,
+            tau_c,
+            radius_mult: 1.0,
+        })
+    };
+    let layer = |e: f64, s: Option<BondStrength>| {
+        (
+            BondMaterial::elastic(e, nu, s),
+            BondMaterial::elastic((10.0 * e).min(55e9), nu, None),
+        )
+    };
+    match kind {
+        Kind::Seed002 => vec![layer(500e6, st(1.2e6, 1.2e6)); 3],
+        Kind::Seed001 => vec![
+            layer(520e6, st(5e6, 6e6)),
+            layer(730e6, st(5e6, 6e6)),
+            layer(400e6, st(6e6, 5e6)),
+            layer(600e6, st(1e6, 5e6)),
+        ],
+        _ => Vec::new(),
+    }
+}
+
+/// Sieve sizes of seed 002 Table 2 [mm].
+pub const SIEVES: [f64; 7] = [31.5, 26.5, 19.0, 16.0, 13.2, 9.5, 4.75];
+const AC13: [f64; 7] = [100.0, 100.0, 100.0, 100.0, 95.0, 76.5, 53.0];
+const AC20: [f64; 7] = [100.0, 100.0, 95.0, 85.0, 71.0, 61.0, 41.0];
+const AC25: [f64; 7] = [100.0, 95.0, 82.5, 74.0, 66.5, 55.0, 38.0];
+
+impl Kind {
+    /// The layers of a layered kind (empty for the single-layer kinds).
+    pub fn layers(&self) -> Vec<LayerDef> {
+        let l = |name, share, passing, air_voids, asphalt| LayerDef {
+            name,
+            share,
+            passing,
+            air_voids,
+            asphalt,
+        };
+        match self {
+            Kind::Seed002 => vec![
+                l("AC-13", 4.0 / 18.0, Some(AC13), 3.0, 6.0),
+                l("AC-20", 6.0 / 18.0, Some(AC20), 4.0, 5.0),
+                l("AC-25", 8.0 / 18.0, Some(AC25), 5.0, 5.0),
+            ],
+            Kind::Seed001 => vec![
+                l("AC-13", 4.0 / 36.0, Some(AC13), 3.0, 6.0),
+                l("HMAC-20", 6.0 / 36.0, Some(AC20), 4.0, 5.0),
+                l("ATB-25", 8.0 / 36.0, Some(AC25), 5.0, 5.0),
+                l("base", 18.0 / 36.0, None, 0.0, 0.0),
+            ],
+            _ => Vec::new(),
+        }
+    }
 }
 
 /// A specimen description (the cache key).
@@ -173,6 +269,10 @@ pub struct Specimen {
     pub radius: Vec<f64>,
     /// Tags (layer · 16 + phase).
     pub tag: Vec<u32>,
+    /// Coarse-aggregate cluster of each particle (`u32::MAX`: none); empty for kinds
+    /// without clusters.
+    #[serde(default)]
+    pub cluster: Vec<u32>,
 }
 
 /// SplitMix64 for radii and jitter (reproducible across platforms).
@@ -204,6 +304,7 @@ impl Specimen {
         match spec.kind {
             Kind::Lattice => Ok(Self::lattice(spec)),
             Kind::WearingLayer => Self::wearing_layer(spec),
+            Kind::Seed002 | Kind::Seed001 => Ok(Self::layered(spec)),
         }
     }
 
@@ -219,6 +320,7 @@ impl Specimen {
             pos: Vec::with_capacity(nx * ny * nz),
             radius: Vec::new(),
             tag: Vec::new(),
+            cluster: Vec::new(),
         };
         for k in 0..nz {
             for j in 0..ny {
@@ -309,6 +411,7 @@ impl Specimen {
             pos: Vec::new(),
             radius: Vec::new(),
             tag: Vec::new(),
+            cluster: Vec::new(),
         };
         // Keep the particles entirely below the layer top (z = 0), in creation order.
         for gid in 0..n as u32 {
@@ -322,6 +425,205 @@ impl Specimen {
         }
         // Shift x, y so the specimen spans [0, length] × [0, width] as built.
         Ok(s)
+    }
+
+    /// Seed 002's generation algorithm on a simple-cubic lattice (see [`Kind::Seed002`]).
+    /// The lattice is bonded in place, so it is at equilibrium by construction (no
+    /// settling: the bonds start unloaded).
+    fn layered(spec: &SpecimenSpec) -> Specimen {
+        let r = spec.r_max;
+        let a = 2.0 * r;
+        let (nx, ny, nz) = (
+            (spec.length / a).floor() as usize,
+            (spec.width / a).floor() as usize,
+            (spec.thickness / a).floor() as usize,
+        );
+        let layers = spec.kind.layers();
+        // Layer of a depth (share boundaries of the total thickness).
+        let mut bounds = Vec::new();
+        let mut acc = 0.0;
+        for l in &layers {
+            acc += l.share * spec.thickness;
+            bounds.push(acc);
+        }
+        let layer_of_depth = |d: f64| {
+            bounds
+                .iter()
+                .position(|&b| d < b)
+                .unwrap_or(layers.len() - 1)
+        };
+        let site = |i: usize, j: usize, k: usize| {
+            Vector3::new(
+                (i as f64 + 0.5) * a,
+                (j as f64 + 0.5) * a,
+                -(k as f64 + 0.5) * a,
+            )
+        };
+        let idx = |i: usize, j: usize, k: usize| (k * ny + j) * nx + i;
+        let n = nx * ny * nz;
+        let mut layer = vec![0u32; n];
+        for k in 0..nz {
+            let l = layer_of_depth((k as f64 + 0.5) * a) as u32;
+            for j in 0..ny {
+                for i in 0..nx {
+                    layer[idx(i, j, k)] = l;
+                }
+            }
+        }
+        let mut cluster = vec![u32::MAX; n];
+        let mut rng = Rng(spec.seed ^ 0x5eed_0002);
+        let mut next_cluster = 0u32;
+        let mut top = 0.0;
+        for (li, l) in layers.iter().enumerate() {
+            let h = l.share * spec.thickness;
+            let (z0, z1) = (top, top + h);
+            top = z1;
+            let Some(passing) = l.passing else { continue };
+            // Coarse aggregate volume share of the mix: mass share retained on 4.75 mm
+            // × aggregate share of the mix (1 − asphalt content) × bulk / apparent
+            // density (2.4 / 2.8, seed 002).
+            let coarse_mass = 1.0 - passing[6] / 100.0;
+            let target = coarse_mass * (1.0 - l.asphalt / 100.0) * 2.4 / 2.8;
+            let volume = spec.length * spec.width * h;
+            // Largest classes first; each class's aggregates as spheres of diameter
+            // uniform in the class, placed at random without overlap (random sequential
+            // addition, 200 tries each), kept inside the layer.
+            let mut placed: Vec<(Vector3<f64>, f64)> = Vec::new();
+            for c in 0..6 {
+                let share = (passing[c] - passing[c + 1]) / 100.0 / coarse_mass.max(1e-12);
+                if share <= 0.0 {
+                    continue;
+                }
+                let (dmax, dmin) = (SIEVES[c] * 1e-3, SIEVES[c + 1] * 1e-3);
+                let mut want = share * target * volume;
+                let mut tries = 0;
+                while want > 0.0 && tries < 20_000 {
+                    tries += 1;
+                    let d = dmin + (dmax - dmin) * rng.next();
+                    let rad = 0.5 * d;
+                    if d > h || d > spec.length || d > spec.width {
+                        continue;
+                    }
+                    let c0 = Vector3::new(
+                        rad + (spec.length - d) * rng.next(),
+                        rad + (spec.width - d) * rng.next(),
+                        -(z0 + rad + (h - d) * rng.next()),
+                    );
+                    if placed.iter().any(|(p, q)| (p - c0).norm() < q + rad) {
+                        continue;
+                    }
+                    placed.push((c0, rad));
+                    want -= std::f64::consts::PI / 6.0 * d * d * d;
+                }
+            }
+            // Lattice balls inside an aggregate sphere form its cluster.
+            for (c0, rad) in &placed {
+                let id = next_cluster;
+                let mut any = false;
+                let lo = |x: f64| ((x / a) - 0.5).floor().max(0.0) as usize;
+                let (i0, i1) = (lo(c0.x - rad), lo(c0.x + rad) + 1);
+                let (j0, j1) = (lo(c0.y - rad), lo(c0.y + rad) + 1);
+                let (k0, k1) = (lo(-c0.z - rad), lo(-c0.z + rad) + 1);
+                for k in k0..=k1.min(nz.saturating_sub(1)) {
+                    for j in j0..=j1.min(ny.saturating_sub(1)) {
+                        for i in i0..=i1.min(nx.saturating_sub(1)) {
+                            let m = idx(i, j, k);
+                            if layer[m] as usize == li && (site(i, j, k) - c0).norm() <= *rad {
+                                cluster[m] = id;
+                                any = true;
+                            }
+                        }
+                    }
+                }
+                if any {
+                    next_cluster += 1;
+                }
+            }
+        }
+        // Air voids: delete mastic balls next to an aggregate ball (then any mastic ball if
+        // those run out), at random, until the layer's void share of sites is reached.
+        let mut keep = vec![true; n];
+        for (li, l) in layers.iter().enumerate() {
+            if l.air_voids <= 0.0 {
+                continue;
+            }
+            let sites: Vec<usize> = (0..n).filter(|&m| layer[m] as usize == li).collect();
+            let want = (l.air_voids / 100.0 * sites.len() as f64).round() as usize;
+            let near_coarse = |m: usize| {
+                let (i, j, k) = (m % nx, (m / nx) % ny, m / (nx * ny));
+                let mut near = false;
+                for (di, dj, dk) in [
+                    (1i64, 0i64, 0i64),
+                    (-1, 0, 0),
+                    (0, 1, 0),
+                    (0, -1, 0),
+                    (0, 0, 1),
+                    (0, 0, -1),
+                ] {
+                    let (ii, jj, kk) = (i as i64 + di, j as i64 + dj, k as i64 + dk);
+                    if ii >= 0
+                        && jj >= 0
+                        && kk >= 0
+                        && (ii as usize) < nx
+                        && (jj as usize) < ny
+                        && (kk as usize) < nz
+                    {
+                        near |= cluster[idx(ii as usize, jj as usize, kk as usize)] != u32::MAX;
+                    }
+                }
+                near
+            };
+            let mut first: Vec<usize> = sites
+                .iter()
+                .copied()
+                .filter(|&m| cluster[m] == u32::MAX && near_coarse(m))
+                .collect();
+            let mut rest: Vec<usize> = sites
+                .iter()
+                .copied()
+                .filter(|&m| cluster[m] == u32::MAX && !near_coarse(m))
+                .collect();
+            // Fisher–Yates with the specimen's generator
+            for list in [&mut first, &mut rest] {
+                for q in (1..list.len()).rev() {
+                    let w = (rng.next() * (q + 1) as f64) as usize;
+                    list.swap(q, w.min(q));
+                }
+            }
+            for &m in first.iter().chain(&rest).take(want) {
+                keep[m] = false;
+            }
+        }
+        let mut s = Specimen {
+            spec: spec.clone(),
+            pos: Vec::new(),
+            radius: Vec::new(),
+            tag: Vec::new(),
+            cluster: Vec::new(),
+        };
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let m = idx(i, j, k);
+                    if !keep[m] {
+                        continue;
+                    }
+                    let li = layer[m] as usize;
+                    let phase = if layers[li].passing.is_none() {
+                        Phase::Base
+                    } else if cluster[m] != u32::MAX {
+                        Phase::Coarse
+                    } else {
+                        Phase::Mastic
+                    };
+                    s.pos.push(site(i, j, k));
+                    s.radius.push(r);
+                    s.tag.push(tag(li as u32, phase));
+                    s.cluster.push(cluster[m]);
+                }
+            }
+        }
+        s
     }
 
     /// The cache file for a spec in `dir`.
@@ -375,6 +677,9 @@ impl Specimen {
                 bytes.extend_from_slice(&x.to_bits().to_le_bytes());
             }
             bytes.extend_from_slice(&t.to_le_bytes());
+        }
+        for c in &self.cluster {
+            bytes.extend_from_slice(&c.to_le_bytes());
         }
         fnv1a(&bytes)
     }
@@ -504,6 +809,76 @@ mod tests {
         assert_eq!(third, CacheOutcome::Generated);
         assert_eq!(e, c);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn seed_002_layers_have_their_voids_aggregates_and_phases_and_are_cached() {
+        let spec = SpecimenSpec {
+            kind: Kind::Seed002,
+            length: 0.06,
+            width: 0.06,
+            thickness: 0.045,
+            r_min: 0.002,
+            r_max: 0.002,
+            ..SpecimenSpec::default()
+        };
+        let a = Specimen::generate(&spec).unwrap();
+        assert_eq!(a, Specimen::generate(&spec).unwrap(), "reproducible");
+        let other = Specimen::generate(&SpecimenSpec {
+            seed: 2,
+            ..spec.clone()
+        })
+        .unwrap();
+        assert_ne!(a.checksum(), other.checksum(), "the seed matters");
+        let (n, nz) = (15usize, 11usize);
+        // planes per layer by centre depth: 0.2, 0.6 | 1.0 .. 2.2 | 2.6 .. 4.2 cm
+        let planes = [2usize, 4, 5];
+        assert_eq!(planes.iter().sum::<usize>(), nz);
+        for (l, ld) in Kind::Seed002.layers().iter().enumerate() {
+            let count = |ph: Phase| a.tag.iter().filter(|&&t| t == tag(l as u32, ph)).count();
+            let sites = n * n * planes[l];
+            let kept = count(Phase::Mastic) + count(Phase::Coarse);
+            let voids = 100.0 * (1.0 - kept as f64 / sites as f64);
+            assert!(
+                (voids - ld.air_voids).abs() < 0.3,
+                "layer {l}: voids {voids} %"
+            );
+            assert!(
+                count(Phase::Coarse) > sites / 5,
+                "layer {l}: coarse {}",
+                count(Phase::Coarse)
+            );
+            assert!(count(Phase::Mastic) > sites / 4);
+        }
+        // every coarse ball belongs to a cluster, no mastic ball does
+        for (t, c) in a.tag.iter().zip(&a.cluster) {
+            assert_eq!(phase_of(*t) == Phase::Coarse as u32, *c != u32::MAX);
+        }
+        let dir =
+            std::env::temp_dir().join(format!("pavement-layered-test-{}", std::process::id()));
+        let (b, first) = Specimen::load_or_generate(&spec, &dir).unwrap();
+        let (c, second) = Specimen::load_or_generate(&spec, &dir).unwrap();
+        assert_eq!(
+            (first, second),
+            (CacheOutcome::Generated, CacheOutcome::Loaded)
+        );
+        assert_eq!(b, c);
+        assert_eq!(a, c);
+        let _ = std::fs::remove_dir_all(&dir);
+        // seed 001: four layers, the base without aggregates or voids
+        let s1 = Specimen::generate(&SpecimenSpec {
+            kind: Kind::Seed001,
+            thickness: 0.09,
+            ..spec
+        })
+        .unwrap();
+        let base = s1.tag.iter().filter(|&&t| t == tag(3, Phase::Base)).count();
+        assert_eq!(
+            base,
+            n * n * 11,
+            "base: 18/36 of 9 cm = 4.5 cm = 11 planes, no voids"
+        );
+        assert!(s1.tag.iter().all(|&t| layer_of(t) < 4));
     }
 
     #[test]

@@ -193,3 +193,151 @@ impl Pavement {
         self.simulation().state.particles.position(gid) - self.initial_positions()[gid as usize]
     }
 }
+
+/// Bond modulus given to a `Lattice` specimen by [`calibrate_layers`] [Pa].
+pub const LATTICE_TEST_MODULUS: f64 = 5e8;
+
+/// The calibrated elastic constants of one layer from the virtual confined-compression
+/// test ([`calibrate_layers`]).
+#[derive(Debug, Clone)]
+pub struct LayerModulus {
+    /// Layer index.
+    pub layer: usize,
+    /// Lattice planes of the layer used for the strain.
+    pub planes: (usize, usize),
+    /// Constrained (oedometric) modulus M = σ_v/ε_v [Pa].
+    pub constrained: f64,
+    /// Lateral stress ratio K0 = σ_h/σ_v on the frictionless side walls.
+    pub k0: f64,
+    /// Poisson ratio ν = K0/(1+K0).
+    pub nu: f64,
+    /// Young's modulus E = M (1+ν)(1−2ν)/(1−ν) [Pa].
+    pub e: f64,
+}
+
+/// Virtual test: the specimen in its mould with frictionless side walls under a uniform
+/// pressure `p` on its whole top, gravity off, static state by local damping 0.7. Per
+/// layer: vertical strain between its top and bottom lattice planes (mean particle
+/// displacement per plane) and lateral stress from the side-wall contacts of its particles;
+/// hence M, K0, ν, E of the layer as built (bonds, packing, voids, aggregates). For
+/// lattice-based specimens (seed 002 / 001 kinds; a `Lattice` is given elastic bonds of
+/// modulus [`LATTICE_TEST_MODULUS`], whose affine value the test must return).
+pub fn calibrate_layers(specimen: &Specimen, p: f64) -> Result<Vec<LayerModulus>, String> {
+    let s = &specimen.spec;
+    let a = 2.0 * s.r_max;
+    let params = PavementParams {
+        burgers: BurgersElement {
+            km: LATTICE_TEST_MODULUS,
+            cm: 1e20,
+            kk: 1e20,
+            ck: 1e20,
+        },
+        gravity: false,
+        local_damping: 0.7,
+        friction: 0.0,
+        cohesion: Some(Cohesion {
+            min_bonds: 0,
+            ..Cohesion::for_r_min(s.r_min)
+        }),
+        ..PavementParams::default()
+    };
+    // Full-cover grid: one node per s/2 cell over the footprint.
+    let (nx, ny) = (
+        (s.length / (0.5 * a)).round() as usize,
+        (s.width / (0.5 * a)).round() as usize,
+    );
+    let grid = Grid {
+        nx,
+        ny,
+        dx: s.length / nx as f64,
+        dy: s.width / ny as f64,
+        y_centre: 0.5 * s.width,
+    };
+    let mut pave = Pavement::new(specimen, params, grid).map_err(|e| e.to_string())?;
+    let fz = vec![-p * grid.dx * grid.dy; nx * ny];
+    let zero = vec![0.0; nx * ny];
+    pave.set_field(0.5 * s.length, &zero, &zero, &fz);
+    let e_max = crate::specimen::layer_materials(&s.kind, 0.35)
+        .iter()
+        .map(|(m, _)| m.normal.km)
+        .fold(1e8, f64::max);
+    let wave = s.thickness / (e_max / s.density).sqrt();
+    let plane_of = |z: f64| ((-z / a) - 0.5).round().max(0.0) as usize;
+    let nz = (s.thickness / a).floor() as usize;
+    let mean_uz = |pave: &Pavement| {
+        let pp = &pave.simulation().state.particles;
+        let mut sum = vec![0.0; nz];
+        let mut cnt = vec![0usize; nz];
+        for (g, x0) in pave.initial_positions().iter().enumerate() {
+            let k = plane_of(x0.z).min(nz - 1);
+            sum[k] += pp.position(g as u32).z - x0.z;
+            cnt[k] += 1;
+        }
+        sum.iter()
+            .zip(&cnt)
+            .map(|(s, &c)| if c > 0 { s / c as f64 } else { 0.0 })
+            .collect::<Vec<f64>>()
+    };
+    let mut last = 0.0;
+    for _ in 0..60 {
+        pave.advance(10.0 * wave).map_err(|e| e.to_string())?;
+        let u = mean_uz(&pave);
+        if ((u[0] - last) / u[0]).abs() < 1e-4 {
+            break;
+        }
+        last = u[0];
+    }
+    let u = mean_uz(&pave);
+    // Layer of each plane (from the particles' tags).
+    let nl = s.kind.layers().len().max(1);
+    let mut plane_layer = vec![usize::MAX; nz];
+    for (x0, t) in pave.initial_positions().iter().zip(pave_tags(&pave)) {
+        let k = plane_of(x0.z).min(nz - 1);
+        plane_layer[k] = plane_layer[k].min(crate::specimen::layer_of(t) as usize);
+    }
+    let forces = pave.simulation().contact_forces();
+    let pp = &pave.simulation().state.particles;
+    let mut out = Vec::new();
+    for l in 0..nl {
+        let planes: Vec<usize> = (0..nz).filter(|&k| plane_layer[k] == l).collect();
+        let (Some(&k0), Some(&k1)) = (planes.first(), planes.last()) else {
+            continue;
+        };
+        if k1 <= k0 {
+            continue;
+        }
+        let strain = (u[k1] - u[k0]) / ((k1 - k0) as f64 * a); // compression: u[k0] < u[k1]
+        let constrained = p / strain.abs().max(1e-300);
+        // side walls are walls 1..=4 (model.rs); their normal force on this layer's planes
+        let mut fh = 0.0;
+        for cf in forces
+            .iter()
+            .filter(|c| c.wall.is_some_and(|w| (1..=4).contains(&w)))
+        {
+            let k = plane_of(pave.initial_positions()[cf.i as usize].z).min(nz - 1);
+            if (k0..=k1).contains(&k) {
+                fh += cf.force.norm();
+            }
+        }
+        let _ = pp;
+        let h = (k1 - k0 + 1) as f64 * a;
+        let sigma_h = fh / (2.0 * (s.length + s.width) * h);
+        let k0r = sigma_h / p;
+        let nu = k0r / (1.0 + k0r);
+        let e = constrained * (1.0 + nu) * (1.0 - 2.0 * nu) / (1.0 - nu);
+        out.push(LayerModulus {
+            layer: l,
+            planes: (k0, k1),
+            constrained,
+            k0: k0r,
+            nu,
+            e,
+        });
+    }
+    Ok(out)
+}
+
+fn pave_tags(pave: &Pavement) -> Vec<u32> {
+    let p = &pave.simulation().state.particles;
+    (0..pave.len() as u32).map(|g| p.tag[p.idx(g)]).collect()
+}
