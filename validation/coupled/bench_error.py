@@ -178,21 +178,22 @@ def main():
             e = errors(r, ref)
             s = r.summary
             rows.append({"name": name, "family": family, "ok": True, "wall": s["wall_time_s"]["total"],
+                         "cpu": r.cpu,
                          "e_bottom": e[0], "e_hub": e[1], "e_field": e[2], "e_bottom_1ms": e[3],
                          "steps": s["steps"],
                          "rejected": s["rejected_steps"], "iterations": s["iterations"],
                          "h_min": s["h_min_used"], "h_max": s["h_max_used"]})
-            print(f"  {name}: wall {rows[-1]['wall']:.1f} s, e_bottom {e[0]:.2e} (1 ms mean {e[3]:.2e}), "
+            print(f"  {name}: CPU {r.cpu:.1f} s, wall {rows[-1]['wall']:.1f} s, e_bottom {e[0]:.2e} (1 ms mean {e[3]:.2e}), "
                   f"e_hub {e[1]:.2e}, e_field {e[2]:.2e}", flush=True)
         ok = [x for x in rows if x["ok"]]
-        pts = [(x["wall"], err_of(x)) for x in ok]
+        pts = [(x["cpu"], err_of(x)) for x in ok]
         front = {ok[i]["name"] for i in pareto(pts)}
         # fixed-step Jacobi (order 0) vs the fastest run of any other setting, at 1 % error
         jac = [x for x in ok if x["family"] == "Jacobi, order 0" and err_of(x) <= 0.01]
         oth = [x for x in ok if x["family"] not in ("Jacobi, order 0", "model resolution")
                and err_of(x) <= 0.01]
-        best_j = min(jac, key=lambda x: x["wall"]) if jac else None
-        best_o = min(oth, key=lambda x: x["wall"]) if oth else None
+        best_j = min(jac, key=lambda x: x["cpu"]) if jac else None
+        best_o = min(oth, key=lambda x: x["cpu"]) if oth else None
         result["modes"][mode] = {"reference": {"wall": ref.summary["wall_time_s"]["total"],
                                                "self_error_vs_2h": ref_self}, "runs": rows,
                                  "pareto": sorted(front),
@@ -203,20 +204,20 @@ def main():
                f"{ref.summary['wall_time_s']['total']:.1f} s wall. Its own error (h = {2 * a.ref_step:g} s against it): "
                f"bottom {ref_self[0]:.2e} (1 ms mean {ref_self[3]:.2e}), hub {ref_self[1]:.2e}, "
                f"field {ref_self[2]:.2e}.", "",
-               "| run | wall [s] | e_bottom | e_bottom, 1 ms mean | e_hub | e_field | steps (rejected) | iterations | Pareto |",
-               "|---|---|---|---|---|---|---|---|---|"]
+               "| run | CPU [s] | wall [s] | e_bottom | e_bottom, 1 ms mean | e_hub | e_field | steps (rejected) | iterations | Pareto |",
+               "|---|---|---|---|---|---|---|---|---|---|"]
         for x in rows:
             if x["ok"]:
-                md.append(f"| {x['name']} | {x['wall']:.1f} | {x['e_bottom']:.2e} | {x['e_bottom_1ms']:.2e} | "
+                md.append(f"| {x['name']} | {x['cpu']:.1f} | {x['wall']:.1f} | {x['e_bottom']:.2e} | {x['e_bottom_1ms']:.2e} | "
                           f"{x['e_hub']:.2e} | "
                           f"{x['e_field']:.2e} | {x['steps']} ({x['rejected']}) | {x['iterations']} | "
                           f"{'*' if x['name'] in front else ''} |")
             else:
-                md.append(f"| {x['name']} | failed: {x['message']} | | | | | | | |")
+                md.append(f"| {x['name']} | failed: {x['message']} | | | | | | | | |")
         if best_j and best_o:
             md += ["", f"At 1 % error (max of e_bottom 1 ms mean, e_hub): fastest fixed-step Jacobi `{best_j['name']}` "
-                   f"{best_j['wall']:.1f} s; fastest other `{best_o['name']}` {best_o['wall']:.1f} s: "
-                   f"speed-up {best_j['wall'] / best_o['wall']:.2f}x (goal 5x)."]
+                   f"{best_j['cpu']:.1f} CPU-s; fastest other `{best_o['name']}` {best_o['cpu']:.1f} CPU-s: "
+                   f"speed-up {best_j['cpu'] / best_o['cpu']:.2f}x (goal 5x)."]
         else:
             md += ["", "At 1 % error: " + ("no fixed-step Jacobi run reached it" if not best_j else
                                            "no other setting reached it") + "."]
@@ -224,12 +225,12 @@ def main():
         ax = axes[0][mi]
         for fam in dict.fromkeys(x["family"] for x in ok):
             xs = [x for x in ok if x["family"] == fam]
-            ax.loglog([x["wall"] for x in xs], [err_of(x) for x in xs], "o-", label=fam)
+            ax.loglog([x["cpu"] for x in xs], [err_of(x) for x in xs], "o-", label=fam)
         fr = sorted((p for p, x in zip(pts, ok) if x["name"] in front))
         if fr:
             ax.loglog(*zip(*fr), "k--", lw=0.8, label="Pareto front")
         ax.axhline(0.01, color="grey", lw=0.5)
-        ax.set(title=f"{mode}, {SPEED:g} m/s", xlabel="wall time [s]", ylabel="max(e_bottom 1 ms mean, e_hub)")
+        ax.set(title=f"{mode}, {SPEED:g} m/s", xlabel="CPU time of the run [s]", ylabel="max(e_bottom 1 ms mean, e_hub)")
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "bench_error.png", dpi=120)

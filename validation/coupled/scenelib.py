@@ -7,6 +7,7 @@ master's own message (the results it wrote up to the failure stay readable).
 
 import csv
 import json
+import resource
 import subprocess
 import sys
 import time
@@ -40,6 +41,7 @@ class Run:
     ok: bool
     wall: float
     message: str = ""
+    cpu: float = float("nan")  # user + system CPU seconds of the master process
     summary: dict = field(default_factory=dict)
     _cols: dict = field(default_factory=dict)
 
@@ -87,10 +89,12 @@ def run_master(master, scene, out, sets=(), args=(), quiet=True, timeout=3600, r
         old = json.loads(stamp.read_text())
         summary = json.loads((out / "summary.json").read_text())
         if old.get("cmd") == cmd and summary.get("status") == "completed":
-            return Run(out=out, ok=True, wall=old.get("wall", float("nan")), summary=summary)
+            return Run(out=out, ok=True, wall=old.get("wall", float("nan")), summary=summary,
+                       cpu=old.get("cpu", float("nan")))
     if quiet:
         cmd.append("--quiet")
     t0 = time.perf_counter()
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     # not quiet: the master's own progress bar and messages go to the terminal
     pipe = subprocess.PIPE if quiet else None
     try:
@@ -99,6 +103,8 @@ def run_master(master, scene, out, sets=(), args=(), quiet=True, timeout=3600, r
         return Run(out=out, ok=False, wall=time.perf_counter() - t0,
                    message=f"no result within the {timeout:g} s time limit (killed)")
     wall = time.perf_counter() - t0
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
     summary = {}
     if (out / "summary.json").is_file() and (out / "summary.json").stat().st_mtime >= time.time() - wall - 1:
         summary = json.loads((out / "summary.json").read_text())
@@ -108,8 +114,8 @@ def run_master(master, scene, out, sets=(), args=(), quiet=True, timeout=3600, r
         msg = f"error: {summary['error']}" if summary.get("error") else ""
     if p.returncode != 0 and not msg:
         msg = f"master exited with status {p.returncode}"
-    stamp.write_text(json.dumps({"cmd": [c for c in cmd if c != "--quiet"], "wall": wall}))
-    return Run(out=out, ok=p.returncode == 0, wall=wall, message=msg.strip(), summary=summary)
+    stamp.write_text(json.dumps({"cmd": [c for c in cmd if c != "--quiet"], "wall": wall, "cpu": cpu}))
+    return Run(out=out, ok=p.returncode == 0, wall=wall, message=msg.strip(), summary=summary, cpu=cpu)
 
 
 def seed000_sets(speed, braking, extra=()):
