@@ -865,42 +865,64 @@ impl Tire {
         let mut kt = self.static_k.take().unwrap_or_else(|| self.model.k.clone());
         let mut ok = false;
         let mut last = f64::INFINITY;
+        // The tangent K + Σ (stick tangent of the points in contact) depends only on
+        // which tread points are in contact (the stick tangent uses the reference
+        // normals), so its factor is reused exactly while that set does not change.
+        let mut factored_set: Option<Vec<u32>> = None;
+        let mut set: Vec<u32> = Vec::new();
         for _it in 0..80 {
             let required =
                 self.required_window(&self.state.u, self.state.hub_z, self.state.road_height);
-            kt.copy_from(&self.model.k);
-            self.fc.iter_mut().for_each(|v| *v = 0.0);
-            let hub = Hub {
-                x_w: self.state.x_w,
-                z: self.state.hub_z,
-                theta: self.state.u[rim],
-            };
-            let road = Road {
-                q: self.state.road_height,
-                uz: &self.uz,
-                has_field: self.has_field,
-                grid: self.grid,
-                x_w: self.state.x_w,
-            };
-            let t0 = Instant::now();
-            let res = eval_contact_adaptive(
-                &self.model,
-                &self.params,
-                &self.state.u,
-                hub,
-                &road,
-                &self.state.tips,
-                &mut self.points,
-                &mut self.fc,
-                Some(&mut kt),
-                &mut self.window,
-                required,
-                self.state.time,
-            );
-            self.counters.t_contact += t0.elapsed().as_secs_f64();
-            if let Err(e) = res {
-                self.static_k = Some(kt);
-                return Err(e);
+            // contact forces; the point set decides whether the tangent must be rebuilt
+            let mut refactor = true;
+            for pass in 0..2 {
+                self.fc.iter_mut().for_each(|v| *v = 0.0);
+                let hub = Hub {
+                    x_w: self.state.x_w,
+                    z: self.state.hub_z,
+                    theta: self.state.u[rim],
+                };
+                let road = Road {
+                    q: self.state.road_height,
+                    uz: &self.uz,
+                    has_field: self.has_field,
+                    grid: self.grid,
+                    x_w: self.state.x_w,
+                };
+                let tangent = if pass == 1 {
+                    kt.copy_from(&self.model.k);
+                    Some(&mut kt)
+                } else {
+                    None
+                };
+                let t0 = Instant::now();
+                let res = eval_contact_adaptive(
+                    &self.model,
+                    &self.params,
+                    &self.state.u,
+                    hub,
+                    &road,
+                    &self.state.tips,
+                    &mut self.points,
+                    &mut self.fc,
+                    tangent,
+                    &mut self.window,
+                    required,
+                    self.state.time,
+                );
+                self.counters.t_contact += t0.elapsed().as_secs_f64();
+                if let Err(e) = res {
+                    self.static_k = Some(kt);
+                    return Err(e);
+                }
+                if pass == 0 {
+                    set.clear();
+                    set.extend(self.points.iter().map(|p| p.k));
+                    refactor = factored_set.as_ref() != Some(&set);
+                    if !refactor {
+                        break;
+                    }
+                }
             }
             // steady-rolling inertia and damping of the spin ω (explicit, lagged by one
             // Newton iteration): the deformation is fixed in space, so the belt moves
@@ -961,18 +983,21 @@ impl Tire {
                 self.rhs[i] = self.fc[i] - self.tmp[i];
             }
             self.rhs[rim] = 0.0;
-            kt.set_identity_row(rim);
-            let t0 = Instant::now();
-            if let Err((row, pivot)) = kt.factorize() {
-                self.static_k = Some(kt);
-                return Err(TireError::Factorization {
-                    row,
-                    pivot,
-                    what: "static tangent",
-                });
+            if refactor {
+                kt.set_identity_row(rim);
+                let t0 = Instant::now();
+                if let Err((row, pivot)) = kt.factorize() {
+                    self.static_k = Some(kt);
+                    return Err(TireError::Factorization {
+                        row,
+                        pivot,
+                        what: "static tangent",
+                    });
+                }
+                self.counters.factorizations += 1;
+                self.counters.t_factor += t0.elapsed().as_secs_f64();
+                factored_set = Some(set.clone());
             }
-            self.counters.factorizations += 1;
-            self.counters.t_factor += t0.elapsed().as_secs_f64();
             kt.solve_in_place(&mut self.rhs);
             let mut dmax = 0.0f64;
             for i in 0..n {
