@@ -1284,15 +1284,21 @@ impl<M: ContactModel> Simulation<M> {
                 let pf = self.model.force_with(&g, &mut h, 0.0, &lc);
                 let fa = pf.ft - g.normal * pf.fn_;
                 let tq = g.normal.cross(&pf.ft);
+                let mr = if M::ROLLING {
+                    self.model
+                        .rolling_moment(&g, pf.fn_, &V3::zeros(), &mut h, 0.0)
+                } else {
+                    V3::zeros()
+                };
                 // the frozen contact acts on the sleeper that stays (and, when i falls
                 // asleep, on i)
                 if sleep || o == a {
                     p.frozen_force[a] += fa * sgn;
-                    p.frozen_torque[a] += tq * (la * sgn);
+                    p.frozen_torque[a] += (tq * la + mr) * sgn;
                 }
                 if sleep || o == b {
                     p.frozen_force[b] -= fa * sgn;
-                    p.frozen_torque[b] += tq * (lb * sgn);
+                    p.frozen_torque[b] += (tq * lb - mr) * sgn;
                 }
             }
         }
@@ -1308,8 +1314,14 @@ impl<M: ContactModel> Simulation<M> {
                 let pf = self.model.force_with(&g, &mut h, 0.0, &lc);
                 let f = pf.ft - g.normal * pf.fn_;
                 if sleep {
+                    let mr = if M::ROLLING {
+                        self.model
+                            .rolling_moment(&g, pf.fn_, &V3::zeros(), &mut h, 0.0)
+                    } else {
+                        V3::zeros()
+                    };
                     p.frozen_force[i] += f;
-                    p.frozen_torque[i] += g.normal.cross(&pf.ft) * li;
+                    p.frozen_torque[i] += g.normal.cross(&pf.ft) * li + mr;
                 }
                 st.wall_frozen[wp.w as usize] -= f * sgn;
             }
@@ -1601,7 +1613,11 @@ fn contact_sphere_plane<M: ContactModel>(
     let (g, li) = wall_geom(p, i, w, h)?;
     let PairForce { fn_, ft } = m.force_with(&g, h, dt, lc);
     let f = ft - g.normal * fn_;
-    Some((f, g.normal.cross(&ft) * li))
+    let mut t = g.normal.cross(&ft) * li;
+    if M::ROLLING {
+        t += m.rolling_moment(&g, fn_, &p.omega[i], h, dt);
+    }
+    Some((f, t))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1864,8 +1880,21 @@ fn closed_pass<M: ContactModel, const PER: bool>(
         let pf = ctx.model.force2(&g, &mut hh, dt, lc);
         let fc = pf.ft - nrm.scale(pf.fn_);
         let tq = nrm.cross(&pf.ft);
-        let ti = tq.scale(li);
-        let tj = tq.scale(lj);
+        let mut ti = tq.scale(li);
+        let mut tj = tq.scale(lj);
+        if M::ROLLING {
+            let ij = [(i0, j0), (i1, j1)];
+            let mut mr = [V3::zeros(); 2];
+            for (l, (hl, &(i, j))) in hh.iter_mut().zip(&ij).enumerate() {
+                let wr = om[i] - om[j];
+                mr[l] = ctx
+                    .model
+                    .rolling_moment(&g.lane(l), pf.fn_.lane(l), &wr, hl, dt);
+            }
+            let m2 = V2::from_pair(&mr[0], &mr[1]);
+            ti += m2;
+            tj -= m2;
+        }
         hist[k0] = hh[0];
         let lanes = if two { 2 } else { 1 };
         for (l, (i, j)) in [(i0, j0), (i1, j1)].into_iter().enumerate().take(lanes) {

@@ -14,12 +14,14 @@
 mod burgers;
 mod granular;
 pub mod lanes;
+mod rolling;
 
 pub use burgers::{Burgers, BurgersElement, BurgersState};
 pub use granular::{
     Frictionless, Granular, Hertz, HertzMindlin, Hooke, LinearSpringDashpot, Mindlin, NoDamping,
     Restitution, TangentialSpring,
 };
+pub use rolling::{RollingResistance, RollingState};
 
 use lanes::{PairForce2, PairGeom2};
 use nalgebra::Vector3;
@@ -100,6 +102,24 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug + Clone {
     /// Force of a closed contact (overlap > 0). `h` is the history (already projected on
     /// the tangent plane by the engine); `dt` the time step (s).
     fn force(&self, g: &PairGeom, h: &mut Self::History, dt: f64) -> PairForce;
+
+    /// True for laws with a rolling moment ([`ContactModel::rolling_moment`]); default false.
+    const ROLLING: bool = false;
+
+    /// Rolling moment on i (N·m) of a closed contact with normal force `fn_` (N) and
+    /// relative angular velocity `w_rel = ω_i − ω_j` (rad/s; `ω_i` for a wall), called by
+    /// the engine after the force when [`ContactModel::ROLLING`] is true; default zero.
+    #[inline(always)]
+    fn rolling_moment(
+        &self,
+        _g: &PairGeom,
+        _fn: f64,
+        _w_rel: &Vector3<f64>,
+        _h: &mut Self::History,
+        _dt: f64,
+    ) -> Vector3<f64> {
+        Vector3::zeros()
+    }
 
     /// Constants for [`ContactModel::force_with`]; default all zero.
     fn law_consts(&self) -> LawConsts {
