@@ -87,7 +87,7 @@ const fn int(
 }
 
 /// Number of `tire_fem::Params` fields exposed as parameters (value references 1..).
-pub const N_PARAMS: usize = 44;
+pub const N_PARAMS: usize = 45;
 
 /// The variable table.
 pub const VARIABLES: &[Variable] = &[
@@ -452,6 +452,15 @@ pub const VARIABLES: &[Variable] = &[
         0.0,
         1e5,
         "Damping of the belt's rigid translation relative to the hub (vertical/longitudinal)",
+    ),
+    real(
+        42,
+        "preroll_time",
+        0.06,
+        "s",
+        0.0,
+        1.0,
+        "Pre-roll of the initialization at speed > 0 (hub held): steady rolling tread and spin at t = 0",
     ),
     Variable::int_parameter(
         Vr::DriveMode as u32,

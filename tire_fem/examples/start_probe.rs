@@ -1,6 +1,7 @@
 //! Start of a rolling run from the static equilibrium: hub forces over the first
 //! steps (the start transient), free rolling or a slip k.
 //! `cargo run --release -p tire_fem --example start_probe -- [speed] [free|k] [steps]`
+//! (parameter overrides as JSON in `TIRE_PARAMS`, e.g. `{"preroll_time":0}`)
 use tire_fem::{DriveMode, Inputs, Params, Tire};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -8,7 +9,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let speed: f64 = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(30.0);
     let mode = args.get(2).cloned().unwrap_or_else(|| "free".into());
     let steps: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(300);
-    let p = Params::default();
+    let mut pv = serde_json::to_value(Params::default())?;
+    if let Ok(s) = std::env::var("TIRE_PARAMS") {
+        let o: serde_json::Value = serde_json::from_str(&s)?;
+        for (k, x) in o.as_object().ok_or("object expected")? {
+            pv[k] = x.clone();
+        }
+    }
+    let p: Params = serde_json::from_value(pv)?;
     let r0 = p.radius;
     let mut tire = Tire::new(p)?;
     let (drive_mode, slip) = if mode == "free" {
@@ -23,7 +31,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         slip,
         ..Inputs::default()
     };
+    let c = std::time::Instant::now();
     let o = tire.initialize(&inp)?;
+    println!("initialize {:.3} s wall", c.elapsed().as_secs_f64());
     println!(
         "t 0  Fz {:8.1}  Fx {:8.1}  omega {:.3}",
         o.hub_fz, o.hub_fx, o.omega
@@ -47,5 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!("max |Fx| {fxmax:.1} N, Fz {fzmin:.1} .. {fzmax:.1} N");
+    let o = tire.outputs();
+    println!("end: Fx {:.1} N, Fz {:.1} N", o.hub_fx, o.hub_fz);
     Ok(())
 }

@@ -139,6 +139,12 @@ pub struct Params {
     /// 1 = "fast mode": one solve per sub-step with the contact and frame forces of
     /// the predictor (semi-explicit; stable while c_n A ≪ a₀ m, i.e. h ≲ 1e-4 s).
     pub max_iterations: usize,
+    /// Pre-roll time of `initialize` at speed > 0 [s]: after the equilibrium, the tire
+    /// rolls this long at the start inputs with the hub held, so the tread deflection of
+    /// rolling and (torque mode) the free-rolling spin are established before t = 0;
+    /// then time, x_w and the tread tips are shifted back. 0 = start from the
+    /// equilibrium with steady-rolling belt rates only. Default 0.06, range [0, 1].
+    pub preroll_time: f64,
 }
 
 impl Default for Params {
@@ -188,6 +194,7 @@ impl Default for Params {
             newmark_dissipation: 0.05,
             tolerance: 1e-8,
             max_iterations: 40,
+            preroll_time: 0.06,
         }
     }
 }
@@ -492,6 +499,12 @@ impl Params {
             1,
             1000,
             "1 <= max_iterations <= 1000",
+        )?;
+        check(
+            "preroll_time",
+            p.preroll_time,
+            (0.0..=1.0).contains(&p.preroll_time),
+            "0 <= preroll_time <= 1 s",
         )?;
         Ok(())
     }

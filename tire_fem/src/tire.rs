@@ -834,6 +834,7 @@ impl Tire {
         // final equilibrium with the full steady-rolling inertia and damping
         self.static_solve(omega, true)?;
         self.set_steady_rolling_rates(omega);
+        self.preroll(inp)?;
         self.compute_outputs()?;
         self.state.initialized = true;
         Ok(&self.out)
@@ -852,6 +853,45 @@ impl Tire {
         steady_rates(&self.model, &st.u, omega, &mut st.v, &mut st.a);
         st.v[rim] = omega;
         st.a[rim] = 0.0;
+    }
+
+    /// Rolls the tire for `preroll_time` at the start inputs with the hub held (speed >
+    /// 0), so the tread deflection of rolling and the spin of the drive mode are
+    /// established, then shifts time, x_w and the tips back to where they were: the
+    /// returned state is a rolling state at t = t₀, x_w = x₀.
+    fn preroll(&mut self, inp: &Inputs) -> Result<()> {
+        let tp = self.params.preroll_time;
+        if inp.speed <= 0.0 || tp <= 0.0 {
+            return Ok(());
+        }
+        let h = self.params.max_substep;
+        let n = (tp / h).ceil() as usize;
+        let (t0, x0, vz) = (self.state.time, self.state.x_w, self.state.hub_vz);
+        self.state.hub_vz = 0.0;
+        let sub = SubInputs {
+            hub_z: inp.hub_z,
+            hub_vz: 0.0,
+            hub_az: 0.0,
+            speed: inp.speed,
+            accel_x: 0.0,
+            q: inp.road_height,
+            mode: inp.drive_mode,
+            slip: inp.slip,
+            torque: inp.drive_torque,
+        };
+        for _ in 0..n {
+            self.substep_robust(h, sub, 0)?;
+        }
+        let dx = self.state.x_w - x0;
+        for t in self.state.tips.iter_mut().filter(|t| t.active) {
+            t.x -= dx;
+        }
+        self.state.x_w = x0;
+        self.state.time = t0;
+        self.state.hub_vz = vz;
+        self.state.hub_accel = [0.0; 2];
+        // contact points at the shifted tips (outputs and the next step start from them)
+        self.refresh_contact()
     }
 
     /// Static equilibrium at the current hub position; tips stick from the committed
