@@ -114,6 +114,9 @@ pub struct Settings {
     pub power_rel: f64,
     /// Error estimate of the adaptive controller.
     pub error_estimate: ErrorEstimate,
+    /// Largest magnitude any coupling signal may reach; beyond it the run stops with a
+    /// divergence error naming the signal and the time (default: no limit).
+    pub divergence_limit: f64,
 }
 
 impl Default for Settings {
@@ -145,6 +148,7 @@ impl Default for Settings {
             power_abs: 1.0,
             power_rel: 1e-3,
             error_estimate: ErrorEstimate::Extrapolation,
+            divergence_limit: f64::INFINITY,
         }
     }
 }
@@ -1100,6 +1104,20 @@ impl Master {
                 return Err(Error::Simulation {
                     time: t_new,
                     message: format!("output {} is not finite", self.sys.signals[s].name),
+                });
+            }
+        }
+        for &s in &self.coupling {
+            if let Some(x) = self.vals[s]
+                .iter()
+                .find(|x| x.abs() > self.set.divergence_limit)
+            {
+                return Err(Error::Simulation {
+                    time: t_new,
+                    message: format!(
+                        "diverged: coupling signal {} = {x:e} exceeds divergenceLimit {:e}",
+                        self.sys.signals[s].name, self.set.divergence_limit
+                    ),
                 });
             }
         }

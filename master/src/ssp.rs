@@ -80,6 +80,8 @@ pub struct SceneSettings {
     pub power_rel: Option<f64>,
     /// `errorEstimate` = extrapolation | energy | both.
     pub error_estimate: Option<ErrorEstimate>,
+    /// `divergenceLimit`: largest magnitude a coupling signal may reach.
+    pub divergence_limit: Option<f64>,
 }
 
 impl SceneSettings {
@@ -166,6 +168,9 @@ impl SceneSettings {
         }
         if other.error_estimate.is_some() {
             self.error_estimate = other.error_estimate;
+        }
+        if other.divergence_limit.is_some() {
+            self.divergence_limit = other.divergence_limit;
         }
         self.power_bonds.extend(other.power_bonds);
     }
@@ -337,6 +342,7 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         "powerTolAbs",
         "powerTolRel",
         "errorEstimate",
+        "divergenceLimit",
     ];
     for (k, _) in &el.attrs {
         if !known.contains(&k.as_str()) {
@@ -435,6 +441,7 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         power_abs: f64_attr(file, el, "powerTolAbs")?,
         power_rel: f64_attr(file, el, "powerTolRel")?,
         error_estimate,
+        divergence_limit: f64_attr(file, el, "divergenceLimit")?,
     })
 }
 
@@ -1380,6 +1387,7 @@ impl Scene {
             power_abs: s.power_abs.unwrap_or(d.power_abs),
             power_rel: s.power_rel.unwrap_or(d.power_rel),
             error_estimate: s.error_estimate.unwrap_or(d.error_estimate),
+            divergence_limit: s.divergence_limit.unwrap_or(d.divergence_limit),
         })
     }
 }

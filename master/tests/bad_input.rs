@@ -432,6 +432,26 @@ fn cli_run_check_info_and_failure_exit_codes() {
         err.contains("errTolRel=\"abc\": expected a number"),
         "{err}"
     );
+    // divergenceLimit: the coupling force of the oscillator (x0 = 1) is far beyond 0.5
+    let o = Command::new(exe)
+        .args([
+            "run",
+            "--quiet",
+            "--setting",
+            "divergenceLimit=0.5",
+            "--out",
+        ])
+        .arg(d.path().join("out_diverged"))
+        .arg(d.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("diverged: coupling signal mass1.")
+            && err.contains("exceeds divergenceLimit 5e-1"),
+        "{err}"
+    );
     // bad --set values are named
     for (set, want) in [
         ("nobody.x=1", "no component 'nobody'"),
