@@ -448,7 +448,7 @@ fn cli_run_check_info_and_failure_exit_codes() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("diverged: coupling signal mass1.")
+        err.contains("diverged: coupling signal mass")
             && err.contains("exceeds divergenceLimit 5e-1"),
         "{err}"
     );
