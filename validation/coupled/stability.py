@@ -6,7 +6,8 @@ rolling / full braking for each coupling algorithm on the quarter car + FEM tire
 unstable; --with-dem adds a few runs of the full seed 000 scene). Each run is classified:
 
   stable                 completed, hub-force oscillation not growing
-  unstable (t = ...)     the run failed (FMU error/NaN, the master's message kept) or the
+  unstable (t = ...)     the master stopped it (a coupling signal beyond divergenceLimit =
+                         1e5, an FMU error or a non-finite value; its message kept) or the
                          hub-force deviation from its static value grew above both 3x its
                          first-quarter amplitude and 50 % of the static load; t = first time
                          that happened (detected here from the recorded history)
@@ -22,6 +23,7 @@ Usage: python validation/coupled/stability.py --master target/release/master --o
 import argparse
 import json
 import platform
+import re
 import sys
 import time
 from pathlib import Path
@@ -37,6 +39,7 @@ import scenelib as sl  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 STATIC_LOAD = 5000.0
+DIVERGENCE_LIMIT = 1e5  # [N] the master stops a run when a coupling signal passes it (20x the load)
 TREAD_DEFAULT = 2.5e8  # tire_fem default tread_normal_stiffness [N/m^3]
 ALGORITHMS = {
     "jacobi-0": ["--extrapolation", 0],
@@ -51,7 +54,11 @@ ALGORITHMS = {
 def classify(run, algorithm):
     if not run.ok:
         last = sl.last_line(run.message)
-        t_fail = run.col("time")[-1] if (run.out / "results.csv").is_file() and run.has("time") else float("nan")
+        m = re.search(r"stopped at t = ([0-9.eE+-]+)", last)
+        if m:
+            t_fail = float(m.group(1))
+        else:
+            t_fail = run.col("time")[-1] if (run.out / "results.csv").is_file() and run.has("time") else float("nan")
         return "unstable", float(t_fail), last
     t, fz = run.col("time"), run.col("tire.hub_fz")
     if not np.all(np.isfinite(fz)):
@@ -95,7 +102,8 @@ def main():
                             continue  # adaptive starts from the largest step and finds its own
                         name = f"k{f_t:g}_v{v:g}_{'brake' if braking else 'free'}_{alg}_h{h:g}"
                         sets = sl.seed000_sets(v, braking, [("tire.tread_normal_stiffness", TREAD_DEFAULT * f_t)])
-                        extra = ["--step", h, "--stop-time", a.stop, "--record", "tire.hub_fz tire.hub_fx car.z1"]
+                        extra = ["--step", h, "--stop-time", a.stop, "--record", "tire.hub_fz tire.hub_fx car.z1",
+                                 "--setting", f"divergenceLimit={DIVERGENCE_LIMIT:g}"]
                         r = sl.run_master(master, rigid, out / "runs" / name, sets, list(args) + extra,
                                           timeout=a.timeout)
                         cls, t_det, why = classify(r, alg)
