@@ -97,12 +97,77 @@ impl Circulant {
         prescribed: bool,
         translation: Option<f64>,
     ) -> Option<Self> {
+        let blocks = Self::order_blocks(model, a, prescribed, translation)?;
+        let (nc, nw) = (model.nc, model.nw);
+        let m = 3 * nw;
+        let dphi = model.dphi;
+        let tau = std::f64::consts::TAU;
+        let sc: Vec<(f64, f64)> = (0..nc).map(|i| (i as f64 * dphi).sin_cos()).collect();
+        let tw: Vec<(f64, f64)> = (0..nc)
+            .map(|j| {
+                let (s, c) = (tau * j as f64 / nc as f64).sin_cos();
+                (c, -s)
+            })
+            .collect();
+        let mut factors = Vec::with_capacity(blocks.len());
+        let mut dims = Vec::with_capacity(blocks.len());
+        for sm in blocks {
+            let dim = (sm.len() as f64).sqrt().round() as usize;
+            // explicit inverse from the Cholesky factor: the solve becomes a symmetric
+            // mat-vec (independent axpys, no triangular dependency chain)
+            let l = cholesky_real(&sm, dim)?;
+            let mut inv = vec![0.0; dim * dim];
+            let mut e = vec![0.0; dim];
+            for q in 0..dim {
+                e.iter_mut().for_each(|v| *v = 0.0);
+                e[q] = 1.0;
+                chol_solve_real(&l, dim, &mut e);
+                inv[q * dim..(q + 1) * dim].copy_from_slice(&e);
+            }
+            factors.push(inv);
+            dims.push(dim);
+        }
+        Some(Self {
+            nc,
+            nw,
+            m,
+            sc,
+            tw,
+            radices: radices_of(nc),
+            half_radices: radices_of(nc / 2),
+            factors,
+            dims,
+            rim_coupled: !prescribed,
+            rim: model.rim_dof,
+            re: vec![0.0; nc * m],
+            im: vec![0.0; nc * m],
+            re2: vec![0.0; nc * m],
+            im2: vec![0.0; nc * m],
+            tre: vec![0.0; 16 * m],
+            tim: vec![0.0; 16 * m],
+            yr: vec![0.0; m + 1],
+            yi: vec![0.0; m + 1],
+            zr: vec![0.0; m + 1],
+            zi: vec![0.0; m + 1],
+            y2: vec![0.0; 2 * m + 2],
+        })
+    }
+
+    /// The real symmetric order blocks Sₙ = Dᴴ Âₙ D (row-major, n = 0..=N_c/2; order 0
+    /// includes the rim row unless `prescribed`) of the belt part of `a`, or `None` if
+    /// `a` is not block-circulant (see [`Circulant::new`]). Used by `new` and for modal
+    /// analysis per Fourier order.
+    pub fn order_blocks(
+        model: &Model,
+        a: &Envelope,
+        prescribed: bool,
+        translation: Option<f64>,
+    ) -> Option<Vec<Vec<f64>>> {
         let nc = model.nc;
         let nw = model.nw;
         let m = 3 * nw;
         let rim = model.rim_dof;
         let dphi = model.dphi;
-        let sc: Vec<(f64, f64)> = (0..nc).map(|i| (i as f64 * dphi).sin_cos()).collect();
         let tau = std::f64::consts::TAU;
         let tw: Vec<(f64, f64)> = (0..nc)
             .map(|j| {
@@ -273,44 +338,11 @@ impl Circulant {
             if imax > 1e-10 * smax {
                 return None;
             }
-            // explicit inverse from the Cholesky factor: the solve becomes a symmetric
-            // mat-vec (independent axpys, no triangular dependency chain)
-            let l = cholesky_real(&sm, dim)?;
-            let mut inv = vec![0.0; dim * dim];
-            let mut e = vec![0.0; dim];
-            for q in 0..dim {
-                e.iter_mut().for_each(|v| *v = 0.0);
-                e[q] = 1.0;
-                chol_solve_real(&l, dim, &mut e);
-                inv[q * dim..(q + 1) * dim].copy_from_slice(&e);
-            }
-            factors.push(inv);
+            factors.push(sm);
             dims.push(dim);
         }
-        Some(Self {
-            nc,
-            nw,
-            m,
-            sc,
-            tw,
-            radices: radices_of(nc),
-            half_radices: radices_of(nc / 2),
-            factors,
-            dims,
-            rim_coupled,
-            rim,
-            re: vec![0.0; nc * m],
-            im: vec![0.0; nc * m],
-            re2: vec![0.0; nc * m],
-            im2: vec![0.0; nc * m],
-            tre: vec![0.0; 16 * m],
-            tim: vec![0.0; 16 * m],
-            yr: vec![0.0; m + 1],
-            yi: vec![0.0; m + 1],
-            zr: vec![0.0; m + 1],
-            zi: vec![0.0; m + 1],
-            y2: vec![0.0; 2 * m + 2],
-        })
+        debug_assert_eq!(dims.len(), factors.len());
+        Some(factors)
     }
 
     /// Solves A x = b in place (`b` holds x on return).
