@@ -1153,10 +1153,29 @@ impl Master {
         (e, dmax)
     }
 
+    /// Extrapolation error: the largest over coupling signals of `|y − p| / (abs + rel·|y|)`
+    /// for scalars, and for fields (arrays) the same with RMS norms over the elements, so
+    /// that a field's error is measured against the field, not per node (a contact-force
+    /// field has nodes entering and leaving contact, whose own relative error is O(1)).
     fn err_norm(&self, pred: &[f64], y: &[f64]) -> f64 {
         let mut e: f64 = 0.0;
-        for (p, v) in pred.iter().zip(y) {
-            e = e.max((v - p).abs() / (self.set.err_abs + self.set.err_rel * v.abs().max(p.abs())));
+        for &s in &self.coupling {
+            let o = self.coupling_offset[s];
+            let n = self.sys.signals[s].len;
+            let (p, v) = (&pred[o..o + n], &y[o..o + n]);
+            if n == 1 {
+                let (p, v) = (p[0], v[0]);
+                e = e.max(
+                    (v - p).abs() / (self.set.err_abs + self.set.err_rel * v.abs().max(p.abs())),
+                );
+            } else {
+                let rms = |f: &dyn Fn(usize) -> f64| {
+                    ((0..n).map(|i| f(i).powi(2)).sum::<f64>() / n as f64).sqrt()
+                };
+                let diff = rms(&|i| v[i] - p[i]);
+                let size = rms(&|i| v[i]).max(rms(&|i| p[i]));
+                e = e.max(diff / (self.set.err_abs + self.set.err_rel * size));
+            }
         }
         e
     }
