@@ -103,6 +103,10 @@ pub enum Vr {
     Friction = 96,
     Bonds = 97,
     Pruned = 98,
+    Sleep = 99,
+    SleepSpeed = 100,
+    SleepAccel = 101,
+    Asleep = 102,
 }
 
 impl From<Vr> for u32 {
@@ -332,6 +336,30 @@ pub const VARIABLES: &[Variable] = &[
         "Particles with fewer bonds are left out as loose chips",
     )
     .range(0.0, 12.0),
+    Variable::bool_parameter(
+        Vr::Sleep as u32,
+        "sleep",
+        false,
+        "Sleeping particles: at rest and unloaded they are not integrated until a load or neighbour wakes them (no speed-up measured on the 0.3 m seed-000 layer: the pass wakes it all)",
+    ),
+    p(
+        Vr::SleepSpeed,
+        "sleep_speed",
+        1e-5,
+        "m/s",
+        1e-12,
+        1e3,
+        "Sleep: quiet speed limit",
+    ),
+    p(
+        Vr::SleepAccel,
+        "sleep_accel",
+        0.1,
+        "m/s2",
+        1e-12,
+        1e6,
+        "Sleep: acceleration limit to fall and stay asleep",
+    ),
     p(
         Vr::Friction,
         "friction",
@@ -583,6 +611,11 @@ pub const VARIABLES: &[Variable] = &[
     )
     .lazy(),
     Variable::int_output(
+        Vr::Asleep as u32,
+        "asleep",
+        "Particles asleep (0 without sleeping)",
+    ),
+    Variable::int_output(
         Vr::Pruned as u32,
         "pruned",
         "Specimen particles left out as loose chips (fewer than min_bonds bonds)",
@@ -732,6 +765,9 @@ pub struct Config {
     gravity: bool,
     local_damping: f64,
     friction: f64,
+    /// (quiet speed, acceleration limit) of sleeping, if on
+    #[serde(default)]
+    sleep: Option<(f64, f64)>,
     /// (gap as a fraction of r_min, tension, shear, bond bottom, min bonds)
     cohesion: Option<(f64, f64, f64, bool, u32)>,
     grid: (usize, usize, f64, f64, f64),
@@ -768,6 +804,11 @@ impl fmi_export::Kernel for PavementKernel {
             gravity: config.gravity,
             local_damping: config.local_damping,
             friction: config.friction,
+            sleep: config.sleep.map(|(speed, accel)| dem_engine::SleepParams {
+                speed,
+                accel,
+                ..dem_engine::SleepParams::default()
+            }),
             cohesion: config
                 .cohesion
                 .map(|(gap, sigma, tau, bottom, min_bonds)| Cohesion {
@@ -933,7 +974,7 @@ impl PavementFmu {
         let bottom = pave.bottom_force();
         let tracked = pave.tracked_displacement();
         let applied = pave.applied_force();
-        let (n, dt, pruned) = (pave.len(), pave.dt(), pave.pruned());
+        let (n, dt, pruned, asleep) = (pave.len(), pave.dt(), pave.pruned(), pave.asleep());
         values.f64s_mut(Vr::SurfaceUx).copy_from_slice(&a);
         values.f64s_mut(Vr::SurfaceUy).copy_from_slice(&b);
         values.f64s_mut(Vr::SurfaceUz).copy_from_slice(&c);
@@ -953,6 +994,7 @@ impl PavementFmu {
         }
         values.set_int(Vr::Particles, n as i64);
         values.set_int(Vr::Pruned, pruned as i64);
+        values.set_int(Vr::Asleep, asleep as i64);
         Ok(())
     }
 }
@@ -1002,6 +1044,9 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
         gravity: values.bool(Vr::Gravity),
         local_damping: values.f64(Vr::LocalDamping),
         friction: values.f64(Vr::Friction),
+        sleep: values
+            .bool(Vr::Sleep)
+            .then(|| (values.f64(Vr::SleepSpeed), values.f64(Vr::SleepAccel))),
         cohesion: values.bool(Vr::Cohesion).then(|| {
             (
                 values.f64(Vr::BondGap),

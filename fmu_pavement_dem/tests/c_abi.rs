@@ -244,3 +244,35 @@ fn twin_circular_patches_carry_pressure_times_their_area() {
     );
     assert_eq!(i.step(0.0, 1e-3), OK);
 }
+
+#[test]
+fn sleeping_particles_fall_asleep_unloaded_and_wake_under_the_load() {
+    let f = lib();
+    let i = small(&f, "sleep");
+    // no gravity, no load: the bonded lattice is at rest and falls asleep
+    assert_eq!(
+        i.set_bool(&[Vr::Sleep as u32, Vr::Gravity as u32], &[true, false]),
+        OK
+    );
+    // the field input (zero until set), grid centred on the specimen
+    assert_eq!(i.set_i32(&[Vr::LoadMode as u32], &[0]), OK);
+    assert_eq!(i.set_f64(&[Vr::Xw as u32], &[0.03]), OK);
+    assert_eq!(i.init(), OK);
+    for k in 0..5 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    let (st, v) = i.get_i32(&[Vr::Particles as u32, Vr::Asleep as u32], 2);
+    assert_eq!(st, OK);
+    assert!(v[0] > 0);
+    assert_eq!(v[1], v[0], "all asleep at rest: {v:?}");
+    // a load wakes the loaded particles
+    assert_eq!(i.set_f64(&[Vr::Fz as u32], &[-1.0; 81]), OK);
+    assert_eq!(i.step(5e-3, 1e-3), OK);
+    let (_, v) = i.get_i32(&[Vr::Particles as u32, Vr::Asleep as u32], 2);
+    assert!(
+        v[1] < v[0],
+        "{} of {} still asleep under the load",
+        v[1],
+        v[0]
+    );
+}

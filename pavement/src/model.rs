@@ -80,6 +80,10 @@ pub struct PavementParams {
     /// Mastic bonds: Burgers contacts that hold tension between the pairs closer than a
     /// gap when the model is built (see [`crate::cohesive`]). `None`: cohesionless.
     pub cohesion: Option<Cohesion>,
+    /// Sleeping particles (dem_engine `Params::sleep`): particles at rest and unloaded
+    /// are not integrated until a load or a neighbour wakes them. `None`: all awake.
+    /// Frozen contacts keep their force, so the Burgers creep of sleeping pairs pauses.
+    pub sleep: Option<dem_engine::SleepParams>,
 }
 
 /// Bonding of the specimen's pairs at creation.
@@ -124,6 +128,7 @@ impl Default for PavementParams {
             local_damping: 0.7,
             friction: 0.5,
             cohesion: None,
+            sleep: None,
         }
     }
 }
@@ -213,6 +218,7 @@ impl Pavement {
             dt_safety: params.dt_safety,
             threads: params.threads,
             local_damping: params.local_damping,
+            sleep: params.sleep,
             ..Params::default()
         };
         let mut law = CohesiveBurgers::new(
@@ -410,6 +416,15 @@ impl Pavement {
             p.ext_force[i] = self.force[k];
             p.ext_torque[i] = self.torque[k];
         }
+        if self.sim.params().sleep.is_some() {
+            // a loaded particle is driven: wake it now (its neighbours follow through the
+            // engine's acceleration test)
+            for k in 0..self.surface.len() {
+                if self.force[k] != Vector3::zeros() || self.torque[k] != Vector3::zeros() {
+                    self.sim.wake(self.surface[k]);
+                }
+            }
+        }
     }
 
     /// Total external force currently applied to the particles [N].
@@ -519,6 +534,11 @@ impl Pavement {
     /// The node → particle map of the last `set_field`.
     pub fn map(&self) -> &SurfaceMap {
         &self.map
+    }
+
+    /// Particles currently asleep (0 without sleeping).
+    pub fn asleep(&self) -> usize {
+        self.sim.asleep_count()
     }
 
     /// Specimen particles left out of the model as loose chips.

@@ -89,3 +89,46 @@ fn rollback_replays_identically() {
     pave.advance(2e-3).unwrap();
     assert_eq!((pave.bottom_force(), pave.tracked_displacement()), first);
 }
+
+#[test]
+fn a_whole_pass_of_a_moving_random_field_delivers_its_impulse_to_round_off() {
+    let specimen = lattice();
+    let g = grid();
+    let mut pave = Pavement::new(&specimen, PavementParams::default(), g).unwrap();
+    let n = g.len();
+    let mut state = 12345u64;
+    let mut rnd = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (h, speed): (f64, f64) = (2.5e-4, 30.0);
+    let (mut field, mut delivered) = (dem_engine::Vector3::zeros(), dem_engine::Vector3::zeros());
+    let mut scale = 0.0;
+    let mut nodes = Vec::new();
+    // from fully off the specimen (x_w = -0.03) to fully off again (0.11)
+    let steps = ((0.14 / speed) / h).round() as usize;
+    for k in 0..steps {
+        let x_w = -0.03 + speed * k as f64 * h;
+        let fx: Vec<f64> = (0..n).map(|_| 5.0 * rnd()).collect();
+        let fy: Vec<f64> = (0..n).map(|_| 5.0 * rnd()).collect();
+        let fz: Vec<f64> = (0..n).map(|_| -10.0 * (rnd() + 0.5)).collect();
+        pave.set_field(x_w, &fx, &fy, &fz);
+        g.nodes(x_w, &mut nodes);
+        for (q, r) in nodes.iter().enumerate() {
+            if r.x >= 0.0 && r.x <= 0.08 && r.y >= 0.0 && r.y <= 0.08 {
+                let f = dem_engine::Vector3::new(fx[q], fy[q], fz[q]);
+                field += f * h;
+                scale += f.norm() * h;
+            }
+        }
+        delivered += pave.applied_force() * h;
+        pave.advance(h).unwrap();
+    }
+    assert!(scale > 0.0);
+    assert!(
+        (field - delivered).norm() <= 1e-12 * scale,
+        "field impulse {field:?} vs delivered {delivered:?}"
+    );
+}
