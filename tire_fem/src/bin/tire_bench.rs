@@ -1,5 +1,5 @@
-//! Speed benchmark of the tire kernel (issue 6): free rolling at 30 m/s on a rigid
-//! flat road at 5 kN, macro step 1e-4 s, one core. Prints time per macro step, per belt
+//! Speed benchmark of the tire kernel (issue 6): free rolling (and the locked wheel)
+//! at 30 m/s on a rigid flat road at 5 kN, macro step 1e-4 s, one core. Prints time per macro step, per belt
 //! node, the real-time factor and the stage breakdown, for the default mesh and two
 //! coarser meshes side by side.
 //!
@@ -16,17 +16,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or(1000);
     let dt = 1e-4;
     let speed = 30.0;
-    // (N_c, N_w, max_iterations, envelope solver)
+    // (N_c, N_w, max_iterations, envelope solver, locked wheel k = −1)
     let meshes = [
-        (100usize, 7usize, 40usize, false),
-        (100, 7, 40, true),
-        (80, 5, 40, false),
-        (50, 5, 40, false),
-        (100, 7, 1, false),
-        (50, 5, 1, false),
+        (100usize, 7usize, 40usize, false, false),
+        (100, 7, 40, true, false),
+        (80, 5, 40, false, false),
+        (50, 5, 40, false, false),
+        (100, 7, 1, false, false),
+        (50, 5, 1, false, false),
+        (100, 7, 40, false, true),
+        (100, 7, 1, false, true),
     ];
     println!(
-        "tire_fem benchmark: free rolling {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up"
+        "tire_fem benchmark: free rolling (L: locked wheel) {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up"
     );
     println!(
         "{:>10} {:>6} {:>9} {:>11} {:>11} {:>12} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
@@ -44,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "map%",
         "other%"
     );
-    for (nc, nw, max_iterations, envelope) in meshes {
+    for (nc, nw, max_iterations, envelope, locked) in meshes {
         let p = Params {
             n_circ: nc,
             n_lat: nw,
@@ -57,6 +59,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let inp = Inputs {
             hub_z: r0 - 0.0319,
             speed,
+            drive_mode: if locked {
+                tire_fem::DriveMode::Slip
+            } else {
+                tire_fem::DriveMode::Torque
+            },
+            slip: if locked { -1.0 } else { 0.0 },
             ..Inputs::default()
         };
         tire.initialize(&inp)?;
@@ -84,13 +92,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!(
             "{:>10} {:>6} {:>9} {:>11.1} {:>11.1} {:>12.1} {:>10.3} {:>8.2} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
             format!(
-                "{nc}x{nw}{}{}",
+                "{nc}x{nw}{}{}{}",
                 if max_iterations == 1 { "f" } else { "" },
                 if tire.uses_circulant_solver() {
                     ""
                 } else {
                     "e"
-                }
+                },
+                if locked { "L" } else { "" }
             ),
             tire.model().ndof,
             tire.solve_entries(),
@@ -110,7 +119,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "RT factor = simulated time / CPU time of the thread (> 1: faster than real time); \
          suffix f = fast mode (max_iterations = 1), e = envelope (skyline) solver instead of \
-         the block-circulant DFT solve; stage shares are of wall time"
+         the block-circulant DFT solve, L = locked wheel (k = -1) instead of free rolling; \
+         stage shares are of wall time"
     );
     Ok(())
 }
