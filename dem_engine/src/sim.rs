@@ -2024,6 +2024,7 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
     );
     let (h, dt) = (kp.h, kp.dt);
     let (vmax2, jump2) = (kp.vmax2, kp.jump2);
+    let drift = kp.drift;
     let mut bad = false;
     let mut v2max = 0.0f64;
     if kp.cv == 0.0 && kp.al == 0.0 && asleep.is_none() {
@@ -2037,6 +2038,9 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
             }
             if mr > 0.0 {
                 w[k] += t[k] * (mr * h);
+            }
+            if drift {
+                x[k] += v[k] * dt;
             }
             let v2 = v[k].norm_squared();
             let w2 = w[k].norm_squared();
@@ -2082,17 +2086,15 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
                 }
                 w[k] += te * (mr * h);
             }
+            if drift {
+                x[k] += v[k] * dt;
+            }
             let v2 = v[k].norm_squared();
             let w2 = w[k].norm_squared();
             bad |= (dv2 > jump2) | over(v2, vmax2) | over(w2, f64::MAX);
             if v2 > v2max {
                 v2max = v2;
             }
-        }
-    }
-    if kp.drift {
-        for k in 0..n {
-            x[k] += v[k] * dt;
         }
     }
     (bad, v2max)
