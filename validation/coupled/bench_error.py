@@ -74,7 +74,7 @@ REUSE = False
 def run_one(master, scene, out, name, braking, sets, args):
     d = out / ("brake" if braking else "free") / name.replace(" ", "_").replace("=", "").replace("+", "_")
     r = sl.run_master(master, scene, d, sl.seed000_sets(SPEED, braking, sets),
-                      list(args) + ["--stop-time", sl.seed000_stop_time(SPEED), "--record", RECORD],
+                      ["--stop-time", sl.seed000_stop_time(SPEED), "--record", RECORD] + list(args),
                       reuse=REUSE)
     return r
 
@@ -170,6 +170,9 @@ def main():
         ref_self = errors(ref2, ref)
         rows = []
         for name, family, sets, args in cases(a.quick):
+            if any(k.startswith("pavement.") for k, _ in sets):
+                # a new specimen: generate and cache it first, so the timing is the run's
+                run_one(master, scene, out, name + " warm-up", braking, sets, ["--stop-time", 1e-4])
             r = run_one(master, scene, out, name, braking, sets, args)
             if not r.ok:
                 rows.append({"name": name, "family": family, "ok": False, "message": sl.last_line(r.message)})
