@@ -165,11 +165,32 @@ fn far_spheres_sleep_loaded_region_stays_awake_result_matches_all_awake() {
 }
 
 #[test]
-fn wake_and_invalid_sleep_parameters() {
+fn wake_rollback_and_invalid_sleep_parameters() {
     let mut sim = settled_bed();
     sim.set_sleep(Some(SleepParams::default())).unwrap();
     sim.advance(0.01).unwrap();
     assert!(sim.asleep_count() > 0, "the settled bed sleeps");
+    // rollback and JSON round trip are exact with sleepers, frozen contacts and a load
+    // that wakes some of them
+    let i = sim.state.particles.idx(0);
+    sim.state.particles.ext_force[i] = Vector3::new(0.0, 0.0, -1e-3);
+    let snap = sim.save_state();
+    let json = sim.state_to_json().unwrap();
+    let pos = |s: &Simulation<HertzMindlin>| -> Vec<Vector3<f64>> {
+        (0..s.state.particles.len() as u32)
+            .map(|g| s.state.particles.position(g))
+            .collect()
+    };
+    sim.advance(0.005).unwrap();
+    let (a, na) = (pos(&sim), sim.asleep_count());
+    sim.restore_state(&snap);
+    sim.advance(0.005).unwrap();
+    assert_eq!(pos(&sim), a, "restore: bitwise identical");
+    assert_eq!(sim.asleep_count(), na);
+    sim.state_from_json(&json).unwrap();
+    sim.advance(0.005).unwrap();
+    assert_eq!(pos(&sim), a, "JSON: bitwise identical");
+    assert!(!sim.state.particles.is_asleep(0), "the loaded sphere woke");
     let g = (0..sim.state.particles.len() as u32)
         .find(|&g| sim.state.particles.is_asleep(g))
         .unwrap();
