@@ -6,6 +6,13 @@
 //! grid_ny × grid_nx, x fastest), hub forces and moment, patch size and pressures,
 //! wheel position x_w. Parameter names are the field names of `tire_fem::Params`;
 //! a test checks that the table and `Params::default()` agree field by field.
+//!
+//! ParaView output: String parameter `vtk_dir` (empty = off, the default) and
+//! `vtk_interval` [s] (default 1e-3). The folder is created at initialization (an error
+//! there names it); a frame (`tread_k.vtk`, `belt_k.vtk`, `field_k.vtk` + `tread.pvd`,
+//! `belt.pvd`, `field.pvd`, see `tire_fem::vtk`) is written at initialization and at the
+//! first `doStep` end at or after each start + k·interval; a write error is an FMU
+//! `Error` naming the file. A restored earlier state drops the frames after it.
 
 use fmi_export::{FmuModel, Log, ModelError, ModelInfo, Values, VarType, Variable};
 use serde::{Deserialize, Serialize};
@@ -26,6 +33,8 @@ pub enum Vr {
     Time = 0,
     DriveMode = 70,
     SurfaceCoupled = 71,
+    VtkDir = 72,
+    VtkInterval = 73,
     HubZ = 100,
     HubVz = 101,
     Speed = 102,
@@ -475,6 +484,20 @@ pub const VARIABLES: &[Variable] = &[
         false,
         "Use the surface_uz input (false: rigid road)",
     ),
+    Variable::string_parameter(
+        Vr::VtkDir as u32,
+        "vtk_dir",
+        "",
+        "Folder for ParaView frames (legacy VTK + tread.pvd, belt.pvd, field.pvd): tread points with pressure, forces, stick/slip, rib; belt nodes with velocity; contact field (empty: none)",
+    ),
+    Variable::parameter(
+        Vr::VtkInterval as u32,
+        "vtk_interval",
+        1e-3,
+        "Time between ParaView frames (a frame at initialization, then at the first doStep end at or after each start + k*interval)",
+    )
+    .unit("s")
+    .range(1e-7, 1e6),
     Variable::input(
         Vr::HubZ as u32,
         "hub_z",
@@ -670,6 +693,44 @@ impl fmi_export::Kernel for TireKernel {
 #[derive(Debug, Serialize, Deserialize)]
 pub struct TireFmu {
     tire: fmi_export::Live<TireKernel>,
+    /// ParaView output (not part of the FMU state: frames are files).
+    #[serde(skip)]
+    vtk: Option<Frames>,
+}
+
+/// The ParaView series and its schedule.
+#[derive(Debug)]
+struct Frames {
+    series: tire_fem::VtkSeries,
+    start: f64,
+    interval: f64,
+    next: f64,
+}
+
+fn vtk_error(e: tire_fem::TireError) -> ModelError {
+    ModelError::error(format!("vtk_dir output: {e}"))
+}
+
+impl Frames {
+    /// Writes a frame at communication time `now` if its time has come; `from` is the
+    /// start of the step (earlier frames than `from` after a rollback are dropped).
+    fn at(&mut self, from: f64, now: f64, tire: &Tire) -> Result<(), ModelError> {
+        let eps = 1e-9 * self.interval;
+        if self.series.last_time().is_some_and(|t| t > from + eps) {
+            self.series.discard_after(from + eps).map_err(vtk_error)?;
+            self.next = self
+                .series
+                .last_time()
+                .map_or(self.start, |t| t + self.interval);
+        }
+        if now < self.next - eps {
+            return Ok(());
+        }
+        while self.next <= now + eps {
+            self.next += self.interval;
+        }
+        self.series.write(now, tire).map_err(vtk_error)
+    }
 }
 
 // By hand: a derived `clone_from` would replace the live tire instead of restoring into it.
@@ -677,6 +738,7 @@ impl Clone for TireFmu {
     fn clone(&self) -> Self {
         TireFmu {
             tire: self.tire.clone(),
+            vtk: None,
         }
     }
     fn clone_from(&mut self, source: &Self) {
@@ -787,26 +849,44 @@ impl FmuModel for TireFmu {
     };
     const VARIABLES: &'static [Variable] = VARIABLES;
 
-    fn initialize(
-        values: &mut Values,
-        _start_time: f64,
-        log: &dyn Log,
-    ) -> Result<Self, ModelError> {
+    fn initialize(values: &mut Values, start_time: f64, log: &dyn Log) -> Result<Self, ModelError> {
+        let vtk = match values.str(Vr::VtkDir) {
+            "" => None,
+            dir => {
+                let interval = values.f64(Vr::VtkInterval);
+                if !(interval > 0.0 && interval.is_finite()) {
+                    return Err(ModelError::error(format!(
+                        "vtk_interval = {interval} s is invalid: expected > 0"
+                    )));
+                }
+                Some(Frames {
+                    series: tire_fem::VtkSeries::new(std::path::Path::new(dir))
+                        .map_err(vtk_error)?,
+                    start: start_time,
+                    interval,
+                    next: start_time,
+                })
+            }
+        };
         let mut m = TireFmu {
             tire: fmi_export::Live::new(params_from_values(values)?),
+            vtk,
         };
         let tire = m.tire.get()?;
         let r = tire.initialize(&inputs(values)).map(|_| ());
         forward_messages(tire, log);
         r.map_err(kernel_error)?;
         Self::write_outputs(tire, values);
+        if let Some(f) = m.vtk.as_mut() {
+            f.at(start_time, start_time, tire)?;
+        }
         Ok(m)
     }
 
     fn do_step(
         &mut self,
         values: &mut Values,
-        _time: f64,
+        time: f64,
         step: f64,
         log: &dyn Log,
     ) -> Result<(), ModelError> {
@@ -815,7 +895,10 @@ impl FmuModel for TireFmu {
         forward_messages(tire, log);
         r.map_err(kernel_error)?;
         Self::write_outputs(tire, values);
-        Ok(())
+        match self.vtk.as_mut() {
+            Some(f) => f.at(time, time + step, tire),
+            None => Ok(()),
+        }
     }
 }
 

@@ -150,3 +150,72 @@ fn bad_input_is_refused_with_its_cause() {
         "{messages:?}"
     );
 }
+
+/// Point count of a legacy-VTK file's `POINTS` line (the header is text).
+fn vtk_points(path: &std::path::Path) -> usize {
+    let b = std::fs::read(path).unwrap();
+    let text = String::from_utf8_lossy(&b[..200.min(b.len())]).into_owned();
+    let line = text.lines().find(|l| l.starts_with("POINTS ")).unwrap();
+    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+#[test]
+fn paraview_frames_at_the_interval_and_none_by_default() {
+    let f = lib();
+    let dir = std::env::temp_dir().join(format!("fmu-tire-vtk-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let dir_s = dir.to_string_lossy().into_owned();
+    let i = f.instantiate("vtk", token());
+    assert_eq!(i.get_str(&[Vr::VtkDir as u32]), (OK, vec![String::new()]));
+    assert_eq!(i.f64s(&[Vr::VtkInterval as u32]), vec![1e-3]);
+    assert_eq!(i.set_str(&[Vr::VtkDir as u32], &[&dir_s]), OK);
+    assert_eq!(i.set_f64(&[Vr::VtkInterval as u32], &[3e-4]), OK);
+    assert_eq!(
+        i.set_f64(&[Vr::Speed as u32, Vr::HubZ as u32], &[20.0, 0.285]),
+        OK
+    );
+    assert_eq!(i.init(), OK);
+    let h = 1e-4;
+    for k in 0..5 {
+        assert_eq!(i.step(k as f64 * h, h), OK);
+    }
+    // rollback to 0.3 ms and redo: the frames after it are replaced, not duplicated
+    let state = i.get_state();
+    for k in 5..10 {
+        assert_eq!(i.step(k as f64 * h, h), OK);
+    }
+    assert_eq!(i.set_state(&state), OK);
+    for k in 5..10 {
+        assert_eq!(i.step(k as f64 * h, h), OK);
+    }
+    let pvd = std::fs::read_to_string(dir.join("tread.pvd")).unwrap();
+    assert_eq!(
+        pvd.matches("<DataSet").count(),
+        4,
+        "frames at 0, 0.3, 0.6, 0.9 ms: {pvd}"
+    );
+    assert!(pvd.contains("file=\"tread_00003.vtk\""), "{pvd}");
+    assert!(!dir.join("tread_00004.vtk").exists());
+    assert_eq!(vtk_points(&dir.join("tread_00003.vtk")), 100 * 4 * 10);
+    assert_eq!(vtk_points(&dir.join("belt_00003.vtk")), 100 * 7);
+    assert_eq!(vtk_points(&dir.join("field_00003.vtk")), NODES);
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // off by default: no folder, no file
+    let i = f.instantiate("novtk", token());
+    assert_eq!(i.init(), OK);
+    assert_eq!(i.step(0.0, h), OK);
+}
+
+#[test]
+fn a_bad_vtk_folder_is_an_error_at_initialization() {
+    let f = lib();
+    let file = std::env::temp_dir().join(format!("fmu-tire-vtk-file-{}", std::process::id()));
+    std::fs::write(&file, "not a folder").unwrap();
+    let bad = file.join("frames").to_string_lossy().into_owned();
+    let i = f.instantiate("badvtk", token());
+    assert_eq!(i.set_str(&[Vr::VtkDir as u32], &[&bad]), OK);
+    assert_eq!(i.init(), ERROR);
+    assert!(i.logged(&["vtk_dir", "frames"]), "{:?}", i.messages());
+    let _ = std::fs::remove_file(&file);
+}

@@ -120,6 +120,14 @@ pub enum TireError {
         /// Which matrix.
         what: &'static str,
     },
+    /// Writing an output file failed (ParaView frames of [`crate::vtk`]).
+    #[error("writing {path}: {message}")]
+    Io {
+        /// The file or folder.
+        path: String,
+        /// The operating-system error.
+        message: String,
+    },
     /// A state passed to `set_state` does not match the mesh.
     #[error("state does not match the model: {what}")]
     StateMismatch {

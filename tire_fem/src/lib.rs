@@ -26,8 +26,13 @@ pub mod grid;
 pub mod model;
 pub mod params;
 pub mod tire;
+pub mod vtk;
 
 pub use error::{Result, TireError};
 pub use grid::{ContactField, ContactGrid};
 pub use params::Params;
-pub use tire::{ContactPointInfo, Counters, DriveMode, Inputs, Outputs, State, Tip, Tire};
+pub use tire::{
+    BeltNodeState, ContactPointInfo, Counters, DriveMode, Inputs, Outputs, State, Tip, Tire,
+    TreadPointState,
+};
+pub use vtk::VtkSeries;

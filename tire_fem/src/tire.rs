@@ -245,6 +245,34 @@ pub struct ContactPointInfo {
     pub sliding: bool,
 }
 
+/// A tread point for output ([`Tire::tread_states`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TreadPointState {
+    /// Tip position in the road (pavement) frame [m].
+    pub position: [f64; 3],
+    /// Force of the point on the road [N] (z < 0 presses down; zero when free).
+    pub force_on_road: [f64; 3],
+    /// Contact area of the point [m²].
+    pub area: f64,
+    /// In contact.
+    pub contact: bool,
+    /// Sliding (|F_h| = μN); `false` when sticking or free.
+    pub sliding: bool,
+    /// Rib index (0 = leftmost, y < 0).
+    pub rib: usize,
+}
+
+/// A belt node for output ([`Tire::belt_states`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BeltNodeState {
+    /// Position in the road frame [m].
+    pub position: [f64; 3],
+    /// Velocity in the road frame [m/s].
+    pub velocity: [f64; 3],
+    /// Radial displacement in the belt frame (> 0 outwards) [m].
+    pub radial_displacement: f64,
+}
+
 #[derive(Debug, Clone)]
 struct Factor {
     h: f64,
@@ -543,6 +571,89 @@ impl Tire {
             area: self.model.tread[p.k as usize].area,
             sliding: p.sliding,
         })
+    }
+
+    /// All tread points at the committed state (for output, e.g. [`crate::vtk`]), in
+    /// tread-point order k = (station·tread_sub + sub)·n_cols + col, written into `out`
+    /// (cleared first). A point in contact sits at its tip on the road; a free point at
+    /// its undeformed tip (base interpolated from the belt, axis rotated with the belt
+    /// surface, as in the contact search). Costs one pass over all tread points: call it
+    /// at output times only.
+    pub fn tread_states(&self, out: &mut Vec<TreadPointState>) {
+        out.clear();
+        let m = &self.model;
+        let st = &self.state;
+        let u = &st.u;
+        let (s, c) = st.u[m.rim_dof].sin_cos();
+        let cpr = self.params.tread_cols_per_rib.max(1);
+        out.extend(m.tread.iter().enumerate().map(|(k, tp)| {
+            let mut ub = [0.0; 3];
+            let mut psi = 0.0;
+            let et = tp.tangent;
+            for q in 0..8 {
+                let nd = 3 * tp.nodes[q] as usize;
+                for r in 0..3 {
+                    ub[r] += tp.weights[q] * u[nd + r];
+                }
+                psi += tp.dweights[q] * (-et[2] * u[nd] + et[0] * u[nd + 2]);
+            }
+            let hp = tp.depth * psi;
+            let t0 = [
+                tp.tip_ref[0] + ub[0] - hp * et[0],
+                tp.tip_ref[1] + ub[1],
+                tp.tip_ref[2] + ub[2] - hp * et[2],
+            ];
+            let col = k % m.n_cols;
+            TreadPointState {
+                position: [
+                    st.x_w + c * t0[0] + s * t0[2],
+                    t0[1],
+                    st.hub_z - s * t0[0] + c * t0[2],
+                ],
+                force_on_road: [0.0; 3],
+                area: tp.area,
+                contact: false,
+                sliding: false,
+                rib: col / cpr,
+            }
+        }));
+        for p in &self.points {
+            let o = &mut out[p.k as usize];
+            o.position = [p.tip.x, p.tip.y, p.z];
+            o.force_on_road = [-p.f[0], -p.f[1], -p.f[2]];
+            o.contact = true;
+            o.sliding = p.sliding;
+        }
+    }
+
+    /// Belt nodes at the committed state in the road (pavement) frame, node index
+    /// station·n_lat + row, written into `out` (cleared first): position
+    /// x_hub + Q(θ)(X + u) and velocity (v, 0, v_z,hub) + Q(θ)(u̇ + ω e_y × (X + u)).
+    pub fn belt_states(&self, out: &mut Vec<BeltNodeState>) {
+        out.clear();
+        let m = &self.model;
+        let st = &self.state;
+        let theta = st.u[m.rim_dof];
+        let omega = st.v[m.rim_dof];
+        out.extend(m.xref.iter().enumerate().map(|(a, x)| {
+            let u = &st.u[3 * a..3 * a + 3];
+            let ud = &st.v[3 * a..3 * a + 3];
+            let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
+            let p = rot(theta, r);
+            let w = rot(theta, [ud[0] + omega * r[2], ud[1], ud[2] - omega * r[0]]);
+            let rx = (x[0] * x[0] + x[2] * x[2]).sqrt().max(f64::MIN_POSITIVE);
+            BeltNodeState {
+                position: [st.x_w + p[0], p[1], st.hub_z + p[2]],
+                velocity: [st.speed + w[0], w[1], st.hub_vz + w[2]],
+                radial_displacement: (u[0] * x[0] + u[2] * x[2]) / rx,
+            }
+        }));
+    }
+
+    /// Surface displacement field of the last step on the contact grid [m] (`None` on a
+    /// rigid road).
+    pub fn surface_uz(&self) -> Option<&[f64]> {
+        self.has_field.then_some(&self.uz[..])
     }
 
     /// Σ m a of the belt nodes in the ground frame at the committed state [N],
