@@ -191,6 +191,29 @@ fn wake_rollback_and_invalid_sleep_parameters() {
     sim.advance(0.005).unwrap();
     assert_eq!(pos(&sim), a, "JSON: bitwise identical");
     assert!(!sim.state.particles.is_asleep(0), "the loaded sphere woke");
+    // two threads: sleeping works there too and is bitwise reproducible
+    let two = |snap: &dem_engine::State<_>| {
+        let prm = Params {
+            threads: 2,
+            ..sim.params().clone()
+        };
+        let mut s2 = Simulation::new(sim.model.clone(), prm, sim.state.particles.clone()).unwrap();
+        s2.restore_state(snap);
+        s2.advance(0.005).unwrap();
+        (pos(&s2), s2.asleep_count())
+    };
+    let (p1, n1) = two(&snap);
+    let (p2, n2) = two(&snap);
+    assert_eq!(p1, p2, "two threads: bitwise reproducible");
+    assert_eq!(n1, n2);
+    assert!(n1 > 0, "sleepers with two threads");
+    let dmax = p1
+        .iter()
+        .zip(&a)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
+    println!("two threads vs one: {n1} vs {na} asleep, max position difference {dmax:.1e} m");
+    assert!(dmax < 1e-3 * R, "two threads agree with one");
     let g = (0..sim.state.particles.len() as u32)
         .find(|&g| sim.state.particles.is_asleep(g))
         .unwrap();
