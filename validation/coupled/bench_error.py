@@ -71,10 +71,11 @@ def cases(quick):
 REUSE = False
 
 
-def run_one(master, scene, out, name, braking, sets, args):
+def run_one(master, scene, out, name, braking, sets, args, stop=None):
     d = out / ("brake" if braking else "free") / name.replace(" ", "_").replace("=", "").replace("+", "_")
+    stop = sl.seed000_stop_time(SPEED) if stop is None else stop
     r = sl.run_master(master, scene, d, sl.seed000_sets(SPEED, braking, sets),
-                      ["--stop-time", sl.seed000_stop_time(SPEED), "--record", RECORD] + list(args),
+                      ["--stop-time", stop, "--record", RECORD] + list(args),
                       reuse=REUSE)
     return r
 
@@ -172,7 +173,7 @@ def main():
         for name, family, sets, args in cases(a.quick):
             if any(k.startswith("pavement.") for k, _ in sets):
                 # a new specimen: generate and cache it first, so the timing is the run's
-                run_one(master, scene, out, name + " warm-up", braking, sets, ["--stop-time", 1e-4])
+                run_one(master, scene, out, name + " warm-up", braking, sets, [], stop=1e-4)
             r = run_one(master, scene, out, name, braking, sets, args)
             if not r.ok:
                 rows.append({"name": name, "family": family, "ok": False, "message": sl.last_line(r.message)})
