@@ -151,12 +151,19 @@ fn bad_input_is_refused_with_its_cause() {
     );
 }
 
-/// Point count of a legacy-VTK file's `POINTS` line (the header is text).
+/// Point count of a legacy-VTK file from its `POINTS` or `DIMENSIONS` line (the
+/// header is text).
 fn vtk_points(path: &std::path::Path) -> usize {
     let b = std::fs::read(path).unwrap();
-    let text = String::from_utf8_lossy(&b[..200.min(b.len())]).into_owned();
-    let line = text.lines().find(|l| l.starts_with("POINTS ")).unwrap();
-    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    let text = String::from_utf8_lossy(&b[..300.min(b.len())]).into_owned();
+    if let Some(l) = text.lines().find(|l| l.starts_with("POINTS ")) {
+        return l.split_whitespace().nth(1).unwrap().parse().unwrap();
+    }
+    let l = text.lines().find(|l| l.starts_with("DIMENSIONS ")).unwrap();
+    l.split_whitespace()
+        .skip(1)
+        .map(|d| d.parse::<usize>().unwrap())
+        .product()
 }
 
 #[test]
@@ -188,6 +195,8 @@ fn paraview_frames_at_the_interval_and_none_by_default() {
     for k in 5..10 {
         assert_eq!(i.step(k as f64 * h, h), OK);
     }
+    // the collections are complete once the instance is freed
+    drop(i);
     let pvd = std::fs::read_to_string(dir.join("tread.pvd")).unwrap();
     assert_eq!(
         pvd.matches("<DataSet").count(),

@@ -2,24 +2,28 @@
 //! folder, collected in `.pvd` time series.
 //!
 //! Per frame k (5-digit number) three files:
-//! - `tread_k.vtk`: every tread point (vertices) at its tip in the road frame, with
+//! - `tread_k.vtk`: every tread point (one poly-vertex cell) at its tip in the road frame, with
 //!   `pressure` [Pa] (normal force / point area), `normal_force` [N] (vertical force on
 //!   the road, ≥ 0), `shear_force` [N] (horizontal force of the tread on the road, x/y,
 //!   z = 0), `contact_state` (0 free, 1 sticking, 2 sliding) and `rib` (0 = leftmost,
-//!   y < 0);
+//!   y < 0), both unsigned char;
 //! - `belt_k.vtk`: the belt nodes as a quad surface (station × row) with `velocity`
 //!   [m/s] in the road frame and `radial_displacement` [m] (belt frame, > 0 outwards);
-//! - `field_k.vtk`: the contact grid as a quad surface at the road height (base height
-//!   plus surface displacement) with the contact `force` on the pavement per node [N]
-//!   and `pressure` = −F_z/(dx dy) [Pa].
+//! - `field_k.vtk`: the contact grid (STRUCTURED_POINTS at the road base height q, x
+//!   fastest, as the `Fx/Fy/Fz` outputs) with the contact `force` on the pavement per
+//!   node [N], the nodal `pressure` = −F_z/(dx dy) [Pa] (tributary cell; with the tread
+//!   columns 10.5 mm apart on the 5 mm grid it peaks at ≈ 2× the tread pressure) and
+//!   the pavement `surface_uz` [m] (apply
+//!   "Warp By Scalar" to see the displaced surface).
 //!
-//! `tread.pvd`, `belt.pvd` and `field.pvd` list the frames with their times; each frame
-//! appends one line to them (O(1) per frame). Positions are written as doubles, point
+//! `tread.pvd`, `belt.pvd` and `field.pvd` list the frames with their times; they are
+//! kept open and brought up to date at the first frame, every 16 frames, on
+//! [`VtkSeries::flush`] and when the series is dropped (appending: O(1) per frame). Positions are written as doubles, point
 //! data as floats. A frame is built in a reused buffer and written with one call per
 //! file; nothing is done between frames, so a series costs nothing in the step loop
 //! except at frame times. I/O errors are [`TireError::Io`] naming the file.
 
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
@@ -49,6 +53,19 @@ pub struct VtkSeries {
     buf: Vec<u8>,
     tread: Vec<TreadPointState>,
     belt: Vec<BeltNodeState>,
+    /// Open `.pvd` files (order of `SERIES`); empty = to be rewritten from `times`.
+    pvd: Vec<File>,
+    /// Frames listed in the `.pvd` files on disk (the rest is pending).
+    listed: usize,
+}
+
+/// Pending frames after which the collections are brought up to date.
+const FLUSH_EVERY: usize = 16;
+
+impl Drop for VtkSeries {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
 }
 
 impl VtkSeries {
@@ -68,6 +85,8 @@ impl VtkSeries {
             buf: Vec::new(),
             tread: Vec::new(),
             belt: Vec::new(),
+            pvd: Vec::new(),
+            listed: 0,
         })
     }
 
@@ -99,6 +118,17 @@ impl VtkSeries {
             return Ok(());
         }
         self.times.truncate(keep);
+        if keep < self.listed {
+            self.rewrite_pvds()
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Writes the three collections from `times` and keeps them open for appending.
+    fn rewrite_pvds(&mut self) -> Result<()> {
+        self.pvd.clear();
+        let mut open = Vec::with_capacity(SERIES.len());
         for name in SERIES {
             let mut s = String::from(PVD_HEAD);
             for (k, t) in self.times.iter().enumerate() {
@@ -106,8 +136,13 @@ impl VtkSeries {
             }
             s.push_str(PVD_TAIL);
             let path = self.dir.join(format!("{name}.pvd"));
-            std::fs::write(&path, s).map_err(|e| io_err(&path, e))?;
+            let f = File::create(&path)
+                .and_then(|mut f| f.write_all(s.as_bytes()).map(|_| f))
+                .map_err(|e| io_err(&path, e))?;
+            open.push(f);
         }
+        self.pvd = open;
+        self.listed = self.times.len();
         Ok(())
     }
 
@@ -117,21 +152,22 @@ impl VtkSeries {
         tire.tread_states(&mut self.tread);
         tire.belt_states(&mut self.belt);
         let mut buf = std::mem::take(&mut self.buf);
-        let r = (|| {
-            tread_vtk(&mut buf, t, &self.tread);
-            self.write_file(&format!("tread_{k:05}.vtk"), &buf)?;
+        tread_vtk(&mut buf, t, &self.tread);
+        let mut r = self.write_file(&format!("tread_{k:05}.vtk"), &buf);
+        if r.is_ok() {
             belt_vtk(&mut buf, t, &self.belt, tire.model().nc, tire.model().nw);
-            self.write_file(&format!("belt_{k:05}.vtk"), &buf)?;
+            r = self.write_file(&format!("belt_{k:05}.vtk"), &buf);
+        }
+        if r.is_ok() {
             field_vtk(&mut buf, t, tire);
-            self.write_file(&format!("field_{k:05}.vtk"), &buf)?;
-            for name in SERIES {
-                self.append_pvd(name, k, t)?;
-            }
-            Ok(())
-        })();
+            r = self.write_file(&format!("field_{k:05}.vtk"), &buf);
+        }
         self.buf = buf;
         r?;
         self.times.push(t);
+        if k == 0 || self.times.len() - self.listed >= FLUSH_EVERY {
+            self.flush()?;
+        }
         Ok(())
     }
 
@@ -142,23 +178,33 @@ impl VtkSeries {
             .map_err(|e| io_err(&path, e))
     }
 
-    /// Appends frame k to `<name>.pvd`: the closing tags are overwritten by the new line
-    /// and written again (the file is created at frame 0).
-    fn append_pvd(&self, name: &str, k: usize, t: f64) -> Result<()> {
-        let path = self.dir.join(format!("{name}.pvd"));
-        let line = pvd_line(name, k, t);
-        let r = if k == 0 {
-            std::fs::write(&path, format!("{PVD_HEAD}{line}{PVD_TAIL}"))
-        } else {
-            OpenOptions::new()
-                .write(true)
-                .open(&path)
-                .and_then(|mut f| {
-                    f.seek(SeekFrom::End(-(PVD_TAIL.len() as i64)))?;
-                    f.write_all(format!("{line}{PVD_TAIL}").as_bytes())
-                })
-        };
-        r.map_err(|e| io_err(&path, e))
+    /// Brings the `.pvd` collections up to date with the frames written (they are
+    /// updated at the first frame, then every 16 frames, and when the series is
+    /// dropped): the closing tags are overwritten by the new lines and written again.
+    pub fn flush(&mut self) -> Result<()> {
+        if self.listed == self.times.len() && !self.pvd.is_empty() {
+            return Ok(());
+        }
+        if self.pvd.len() != SERIES.len() {
+            return self.rewrite_pvds();
+        }
+        for (name, f) in SERIES.iter().zip(&mut self.pvd) {
+            let mut text = String::new();
+            for (k, t) in self.times.iter().enumerate().skip(self.listed) {
+                text.push_str(&pvd_line(name, k, *t));
+            }
+            text.push_str(PVD_TAIL);
+            let r = f
+                .seek(SeekFrom::End(-(PVD_TAIL.len() as i64)))
+                .and_then(|_| f.write_all(text.as_bytes()));
+            if let Err(e) = r {
+                // rewritten from `times` at the next attempt
+                self.pvd.clear();
+                return Err(io_err(&self.dir.join(format!("{name}.pvd")), e));
+            }
+        }
+        self.listed = self.times.len();
+        Ok(())
     }
 }
 
@@ -200,14 +246,12 @@ fn scalars(buf: &mut Vec<u8>, name: &str, vals: impl Iterator<Item = f64>) {
     buf.push(b'\n');
 }
 
-fn int_scalars(buf: &mut Vec<u8>, name: &str, vals: impl Iterator<Item = i32>) {
+fn byte_scalars(buf: &mut Vec<u8>, name: &str, vals: impl Iterator<Item = u8>) {
     text(
         buf,
-        &format!("SCALARS {name} int 1\nLOOKUP_TABLE default\n"),
+        &format!("SCALARS {name} unsigned_char 1\nLOOKUP_TABLE default\n"),
     );
-    for v in vals {
-        buf.extend_from_slice(&v.to_be_bytes());
-    }
+    buf.extend(vals);
     buf.push(b'\n');
 }
 
@@ -237,9 +281,10 @@ fn tread_vtk(buf: &mut Vec<u8>, t: f64, tread: &[TreadPointState]) {
     let n = tread.len();
     header(buf, "tread points", t, n);
     points(buf, tread.iter().map(|p| p.position));
-    text(buf, &format!("VERTICES {n} {}\n", 2 * n));
+    // one poly-vertex cell with all points (half the size of n single vertices)
+    text(buf, &format!("VERTICES 1 {}\n", n + 1));
+    buf.extend_from_slice(&(n as i32).to_be_bytes());
     for i in 0..n {
-        buf.extend_from_slice(&1i32.to_be_bytes());
         buf.extend_from_slice(&(i as i32).to_be_bytes());
     }
     buf.push(b'\n');
@@ -261,7 +306,7 @@ fn tread_vtk(buf: &mut Vec<u8>, t: f64, tread: &[TreadPointState]) {
             .iter()
             .map(|p| [p.force_on_road[0], p.force_on_road[1], 0.0]),
     );
-    int_scalars(
+    byte_scalars(
         buf,
         "contact_state",
         tread.iter().map(|p| match (p.contact, p.sliding) {
@@ -270,7 +315,7 @@ fn tread_vtk(buf: &mut Vec<u8>, t: f64, tread: &[TreadPointState]) {
             (true, true) => 2,
         }),
     );
-    int_scalars(buf, "rib", tread.iter().map(|p| p.rib as i32));
+    byte_scalars(buf, "rib", tread.iter().map(|p| p.rib.min(255) as u8));
 }
 
 fn belt_vtk(buf: &mut Vec<u8>, t: f64, belt: &[BeltNodeState], nc: usize, nw: usize) {
@@ -299,29 +344,23 @@ fn field_vtk(buf: &mut Vec<u8>, t: f64, tire: &Tire) {
     let uz = tire.surface_uz();
     let (nx, ny) = (g.nx, g.ny);
     let n = nx * ny;
-    header(buf, "contact field", t, n);
-    points(
-        buf,
-        (0..n).map(|i| {
-            let (ix, iy) = (i % nx, i / nx);
-            [
-                st.x_w + (ix as f64 - 0.5 * (nx - 1) as f64) * g.dx,
-                (iy as f64 - 0.5 * (ny - 1) as f64) * g.dy,
-                st.road_height + uz.map_or(0.0, |u| u[i]),
-            ]
-        }),
+    buf.clear();
+    let (x0, y0) = (
+        st.x_w - 0.5 * (nx - 1) as f64 * g.dx,
+        -0.5 * (ny - 1) as f64 * g.dy,
     );
-    let mut q = Vec::with_capacity((nx - 1) * (ny - 1));
-    for iy in 0..ny - 1 {
-        for ix in 0..nx - 1 {
-            let i = iy * nx + ix;
-            q.push([i, i + 1, i + 1 + nx, i + nx]);
-        }
-    }
-    quads(buf, &q);
+    text(
+        buf,
+        &format!(
+            "# vtk DataFile Version 3.0\ntirepave tire contact field t = {t:e} s\nBINARY\n\
+             DATASET STRUCTURED_POINTS\nDIMENSIONS {nx} {ny} 1\nORIGIN {x0:e} {y0:e} {:e}\n\
+             SPACING {:e} {:e} 1\nPOINT_DATA {n}\n",
+            st.road_height, g.dx, g.dy
+        ),
+    );
     let f = &tire.outputs().field;
-    text(buf, &format!("POINT_DATA {n}\n"));
     vectors(buf, "force", (0..n).map(|i| [f.fx[i], f.fy[i], f.fz[i]]));
     let cell = g.dx * g.dy;
     scalars(buf, "pressure", f.fz.iter().map(|fz| -fz / cell));
+    scalars(buf, "surface_uz", (0..n).map(|i| uz.map_or(0.0, |u| u[i])));
 }

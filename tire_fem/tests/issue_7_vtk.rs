@@ -16,6 +16,10 @@ struct Vtk {
     cells: HashMap<String, (usize, Vec<i32>)>,
     /// Point-data arrays (vectors flattened, 3 per point).
     data: HashMap<String, Vec<f64>>,
+    /// STRUCTURED_POINTS geometry.
+    dims: [usize; 3],
+    origin: [f64; 3],
+    spacing: [f64; 3],
 }
 
 fn parse(path: &Path) -> Vtk {
@@ -33,7 +37,11 @@ fn parse(path: &Path) -> Vtk {
         ..Vtk::default()
     };
     assert_eq!(line(&mut pos), "BINARY");
-    assert_eq!(line(&mut pos), "DATASET POLYDATA");
+    let dataset = line(&mut pos);
+    assert!(
+        dataset == "DATASET POLYDATA" || dataset == "DATASET STRUCTURED_POINTS",
+        "{dataset}"
+    );
     let mut n = 0usize;
     let f32s = |b: &[u8], at: usize, k: usize| -> Vec<f64> {
         (0..k)
@@ -67,20 +75,21 @@ fn parse(path: &Path) -> Vtk {
                 pos += 4 * size;
                 v.cells.insert(w[0].to_string(), (cells, idx));
             }
+            "DIMENSIONS" => {
+                n = w[1..].iter().map(|d| d.parse::<usize>().unwrap()).product();
+                v.dims = [1, 2, 3].map(|i| w[i].parse().unwrap());
+            }
+            "ORIGIN" => v.origin = [1, 2, 3].map(|i| w[i].parse().unwrap()),
+            "SPACING" => v.spacing = [1, 2, 3].map(|i| w[i].parse().unwrap()),
             "POINT_DATA" => assert_eq!(w[1].parse::<usize>().unwrap(), n),
             "SCALARS" => {
                 assert_eq!(line(&mut pos), "LOOKUP_TABLE default");
                 let vals = match w[2] {
                     "float" => f32s(&b, pos, n),
-                    "int" => (0..n)
-                        .map(|i| {
-                            i32::from_be_bytes(b[pos + 4 * i..pos + 4 * i + 4].try_into().unwrap())
-                                as f64
-                        })
-                        .collect(),
+                    "unsigned_char" => b[pos..pos + n].iter().map(|&c| c as f64).collect(),
                     t => panic!("type {t}"),
                 };
-                pos += 4 * n;
+                pos += if w[2] == "float" { 4 * n } else { n };
                 v.data.insert(w[1].to_string(), vals);
             }
             "VECTORS" => {
@@ -135,7 +144,10 @@ fn braking_frames_parse_back_with_the_outputs_forces() {
     let tread = parse(&dir.join("tread_00000.vtk"));
     assert!(tread.title.contains("t = 2e-3"), "{}", tread.title);
     assert_eq!(tread.points.len(), ntread);
-    assert_eq!(tread.cells["VERTICES"].0, ntread);
+    assert_eq!(tread.cells["VERTICES"].0, 1);
+    let verts = &tread.cells["VERTICES"].1;
+    assert_eq!(verts[0] as usize, ntread);
+    assert!(verts[1..].iter().enumerate().all(|(i, &v)| v as usize == i));
     let state = &tread.data["contact_state"];
     let in_contact = state.iter().filter(|&&s| s > 0.0).count();
     assert_eq!(in_contact, out.contact_points);
@@ -207,7 +219,18 @@ fn braking_frames_parse_back_with_the_outputs_forces() {
 
     let field = parse(&dir.join("field_00000.vtk"));
     let g = tire.grid();
-    assert_eq!(field.points.len(), g.nx * g.ny);
+    assert_eq!(field.dims, [g.nx, g.ny, 1]);
+    assert!((field.origin[0] - (out.x_w - 0.2)).abs() < 1e-12 && field.origin[2] == 0.0);
+    assert!((field.origin[1] + 0.1).abs() < 1e-12, "{:?}", field.origin);
+    assert_eq!(field.spacing[..2], [g.dx, g.dy]);
+    assert!(field.data["surface_uz"].iter().all(|&u| u == 0.0));
+    // nodal pressure on the tributary cell dx·dy integrates to the load
+    let load: f64 = field.data["pressure"].iter().sum::<f64>() * g.dx * g.dy;
+    assert!(
+        (load + out.contact_force[2]).abs() < 1e-5 * load,
+        "{load} vs {:?}",
+        out.contact_force
+    );
     let fz: f64 = (0..g.nx * g.ny)
         .map(|i| field.data["force"][3 * i + 2])
         .sum();
@@ -264,6 +287,9 @@ fn collections_list_the_frames_and_drop_them_after_a_rollback() {
             .matches("<DataSet")
             .count()
     };
+    // listed at the first frame, the rest on flush
+    assert_eq!(count("belt.pvd"), 1);
+    series.flush().unwrap();
     assert_eq!(
         (count("tread.pvd"), count("belt.pvd"), count("field.pvd")),
         (4, 4, 4)
@@ -273,10 +299,27 @@ fn collections_list_the_frames_and_drop_them_after_a_rollback() {
     assert_eq!(series.len(), 2);
     assert_eq!(count("belt.pvd"), 2);
     series.write(3e-4, &tire).unwrap();
+    drop(series);
     let pvd = std::fs::read_to_string(dir.join("a/b/belt.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count(), 3);
     assert!(pvd.contains("timestep=\"3e-4\" part=\"0\" file=\"belt_00002.vtk\""));
     assert!(pvd.ends_with("</Collection>\n</VTKFile>\n"), "{pvd}");
+    // 40 frames: listed at 1, 17, 33; the rest on drop
+    let dir2 = dir.join("c");
+    let mut series = VtkSeries::new(&dir2).unwrap();
+    for k in 0..40 {
+        series.write(k as f64, &tire).unwrap();
+    }
+    let n = |d: &Path| {
+        std::fs::read_to_string(d.join("field.pvd"))
+            .unwrap()
+            .matches("<DataSet")
+            .count()
+    };
+    assert_eq!(n(&dir2), 33);
+    series.discard_after(35.0).unwrap();
+    drop(series);
+    assert_eq!(n(&dir2), 36);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
