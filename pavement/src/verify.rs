@@ -341,3 +341,159 @@ fn pave_tags(pave: &Pavement) -> Vec<u32> {
     let p = &pave.simulation().state.particles;
     (0..pave.len() as u32).map(|g| p.tag[p.idx(g)]).collect()
 }
+
+/// Result of [`layered_circular_load`].
+#[derive(Debug, Clone)]
+pub struct LayeredCheck {
+    /// Particles.
+    pub particles: usize,
+    /// The layered-elastic system used (per-layer calibrated E, ν; rigid base).
+    pub system: LayeredSystem,
+    /// Pressure (applied force / π a²) [Pa] and radius [m].
+    pub load: (f64, f64),
+    /// Mean deflection of the top-plane particles within 1.5 spacings of the axis, and the
+    /// layered-elastic value at depth s/2 [m], down positive.
+    pub deflection: (f64, f64),
+    /// (depth, DEM σ_zz averaged over the columns within 1.5 spacings of the axis,
+    /// layered σ_zz on the axis) at every plane interface [m, Pa].
+    pub stress: Vec<(f64, f64, f64)>,
+}
+
+/// A lattice-based (layered) specimen under a uniform pressure `p` on a circle of radius
+/// `a` centred on its top, static (local damping 0.7, gravity off), against the layered
+/// elastic solution with each layer's calibrated modulus `moduli` (from
+/// [`calibrate_layers`] on the same specimen) on a rigid bonded base. Layer thicknesses are
+/// those of the specimen's lattice planes.
+pub fn layered_circular_load(
+    specimen: &Specimen,
+    moduli: &[LayerModulus],
+    a: f64,
+    p: f64,
+) -> Result<LayeredCheck, String> {
+    let s = &specimen.spec;
+    let sp = 2.0 * s.r_max;
+    let nz = (s.thickness / sp).floor() as usize;
+    let params = PavementParams {
+        gravity: false,
+        local_damping: 0.7,
+        cohesion: Some(Cohesion {
+            min_bonds: 0,
+            ..Cohesion::for_r_min(s.r_min)
+        }),
+        ..PavementParams::default()
+    };
+    let d = 0.25 * sp;
+    let m = 2 * ((a / d).ceil() as usize + 1) + 1;
+    let grid = Grid {
+        nx: m,
+        ny: m,
+        dx: d,
+        dy: d,
+        y_centre: 0.5 * s.width,
+    };
+    let mut pave = Pavement::new(specimen, params, grid).map_err(|e| e.to_string())?;
+    let fz = crate::loads::pressure_field(m, m, d, d, p, 16, |x, y| x * x + y * y < a * a);
+    let zero = vec![0.0; m * m];
+    pave.set_field(0.5 * s.length, &zero, &zero, &fz);
+    let pressure = -pave.applied_force().z / (std::f64::consts::PI * a * a);
+    let centre = Vector3::new(0.5 * s.length, 0.5 * s.width, 0.0);
+    let rho = 1.5 * sp;
+    let plane_of = |z: f64| ((-z / sp) - 0.5).round().max(0.0) as usize;
+    let near: Vec<u32> = (0..pave.len() as u32)
+        .filter(|&g| {
+            let c = pave.initial_positions()[g as usize];
+            (c.x - centre.x).hypot(c.y - centre.y) <= rho
+        })
+        .collect();
+    let top: Vec<u32> = near
+        .iter()
+        .copied()
+        .filter(|&g| plane_of(pave.initial_positions()[g as usize].z) == 0)
+        .collect();
+    let deflect = |pave: &Pavement| {
+        -top.iter()
+            .map(|&g| pave.tracked_displacement_of(g).z)
+            .sum::<f64>()
+            / top.len().max(1) as f64
+    };
+    let e_max = moduli.iter().map(|l| l.e).fold(1e8, f64::max);
+    let wave = s.thickness / (10.0 * e_max / s.density).sqrt();
+    let mut last = 0.0;
+    for _ in 0..60 {
+        pave.advance(10.0 * wave).map_err(|e| e.to_string())?;
+        let w = deflect(&pave);
+        if ((w - last) / w).abs() < 1e-4 {
+            break;
+        }
+        last = w;
+    }
+    let w = deflect(&pave);
+    // layers from the specimen's planes
+    let tags = pave_tags(&pave);
+    let mut plane_layer = vec![usize::MAX; nz];
+    for (x0, t) in pave.initial_positions().iter().zip(&tags) {
+        let k = plane_of(x0.z).min(nz - 1);
+        plane_layer[k] = plane_layer[k].min(crate::specimen::layer_of(*t) as usize);
+    }
+    let mut layers = Vec::new();
+    for l in moduli {
+        let planes = plane_layer.iter().filter(|&&x| x == l.layer).count();
+        layers.push(Layer {
+            e: l.e,
+            nu: l.nu.clamp(0.0, 0.49),
+            h: planes as f64 * sp,
+        });
+    }
+    let system = LayeredSystem {
+        layers,
+        base: Base::Rigid,
+    };
+    system.validate()?;
+    let deflection = (w, system.axis(pressure, a, 0.5 * sp, 400.0).uz);
+    // stress at plane interfaces: vertical contact forces between planes k, k+1 of the
+    // columns near the axis, over their cells
+    let forces = pave.simulation().contact_forces();
+    let near_set: std::collections::HashSet<u32> = near.iter().copied().collect();
+    let cells = {
+        let mut cols = std::collections::HashSet::new();
+        for &g in &near {
+            let c = pave.initial_positions()[g as usize];
+            cols.insert(((c.x / sp) as i64, (c.y / sp) as i64));
+        }
+        cols.len()
+    };
+    let mut sum = vec![0.0; nz];
+    for cf in &forces {
+        let Some(j) = cf.j else { continue };
+        if !(near_set.contains(&cf.i) && near_set.contains(&j)) {
+            continue;
+        }
+        let (zi, zj) = (
+            pave.initial_positions()[cf.i as usize].z,
+            pave.initial_positions()[j as usize].z,
+        );
+        let (ki, kj) = (plane_of(zi), plane_of(zj));
+        if ki.abs_diff(kj) != 1 || cf.normal.z.abs() < 0.9 {
+            continue;
+        }
+        // force on the upper particle, vertical
+        let up = if ki < kj { cf.force.z } else { -cf.force.z };
+        sum[ki.min(kj)] += up;
+    }
+    let mut stress = Vec::new();
+    for (k, f) in sum.iter().enumerate().take(nz - 1) {
+        let z = (k + 1) as f64 * sp;
+        stress.push((
+            z,
+            -f / (cells as f64 * sp * sp),
+            system.axis(pressure, a, z, 400.0).szz,
+        ));
+    }
+    Ok(LayeredCheck {
+        particles: pave.len(),
+        system,
+        load: (pressure, a),
+        deflection,
+        stress,
+    })
+}
