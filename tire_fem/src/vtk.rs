@@ -64,7 +64,9 @@ const FLUSH_EVERY: usize = 16;
 
 impl Drop for VtkSeries {
     fn drop(&mut self) {
-        let _ = self.flush();
+        if !self.times.is_empty() {
+            let _ = self.flush();
+        }
     }
 }
 
