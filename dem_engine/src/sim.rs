@@ -1245,7 +1245,7 @@ impl<M: ContactModel> Simulation<M> {
         let nw = st.walls.len();
         st.wall_frozen.resize(nw, V3::zeros());
         let dom = self.params.domain.as_ref().filter(|d| d.any_periodic());
-        let lc = self.model.law_consts();
+        let lc = self.model.law_consts_dt(0.0);
         let p = &mut st.particles;
         let nl = &st.neighbors;
         if sleep {
@@ -1674,7 +1674,7 @@ fn process_chunk<M: ContactModel>(
         wall, list, spill, ..
     } = buf;
     let mut contacts = 0usize;
-    let lc = ctx.model.law_consts();
+    let lc = ctx.model.law_consts_dt(ctx.dt);
     let hist = &mut hist[..npairs];
     let touch = &mut touch[..npairs];
     let mut r0 = c.row0;

@@ -1,6 +1,6 @@
 //! Burgers viscoelastic contact (Maxwell in series with Kelvin–Voigt) in normal and shear.
 
-use super::{ContactModel, History, PairForce, PairGeom};
+use super::{ContactModel, History, LawConsts, PairForce, PairGeom};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -65,7 +65,7 @@ impl BurgersElement {
     /// `A = 1 + Kk dt/(2Ck)`, `B = 1 − Kk dt/(2Ck)`, `C = 1/Km + dt/(2Cm) + dt/(2 Ck A)`,
     /// `D = 1/Km − dt/(2Cm) − dt/(2 Ck A)`.
     #[inline]
-    fn coeffs(&self, dt: f64) -> (f64, f64, f64, f64) {
+    pub fn coeffs(&self, dt: f64) -> (f64, f64, f64, f64) {
         let a = 1.0 + self.kk * dt / (2.0 * self.ck);
         let b = 1.0 - self.kk * dt / (2.0 * self.ck);
         let e = dt / (2.0 * self.ck * a);
@@ -127,11 +127,10 @@ impl Burgers {
     }
 }
 
-impl ContactModel for Burgers {
-    type History = BurgersState;
-
-    #[inline]
-    fn force(&self, g: &PairGeom, h: &mut BurgersState, dt: f64) -> PairForce {
+impl Burgers {
+    /// The update written with the scaled element (reference form of `force_with`).
+    #[cfg(test)]
+    fn force_reference(&self, g: &PairGeom, h: &mut BurgersState, dt: f64) -> PairForce {
         let l = g.length;
         let en = self.normal.scaled(l);
         let (a, b, c, d) = en.coeffs(dt);
@@ -157,6 +156,62 @@ impl ContactModel for Burgers {
         h.fs = fs;
         PairForce { fn_: f_new, ft: fs }
     }
+}
+
+impl ContactModel for Burgers {
+    type History = BurgersState;
+
+    #[inline]
+    fn force(&self, g: &PairGeom, h: &mut BurgersState, dt: f64) -> PairForce {
+        self.force_with(g, h, dt, &self.law_consts_dt(dt))
+    }
+
+    /// Per element (normal, shear) and unit contact length (the constants scale with the
+    /// length L = R_i + R_j: `C = C₁/L`, `D = D₁/L`, `dt/(2 Ck A) = e₁/L`; A, B do not
+    /// depend on L): `B/A − 1`, `1/C₁`, `D₁/C₁`, `B/A`, `e₁`; `c[10]` = dt. The update is then
+    /// `F ← (Δu − (B/A − 1) u_k) L/C₁ + (D₁/C₁) F`, `u_k ← (B/A) u_k + (e₁/L)(F_new + F_old)`:
+    /// one division per contact (1/L) instead of fourteen.
+    fn law_consts_dt(&self, dt: f64) -> LawConsts {
+        let mut c = [0.0; 12];
+        for (k, e) in [self.normal, self.shear].iter().enumerate() {
+            let a = 1.0 + e.kk * dt / (2.0 * e.ck);
+            let b = 1.0 - e.kk * dt / (2.0 * e.ck);
+            let e1 = dt / (2.0 * e.ck * a);
+            let c1 = 1.0 / e.km + dt / (2.0 * e.cm) + e1;
+            let d1 = 1.0 / e.km - dt / (2.0 * e.cm) - e1;
+            c[5 * k..5 * k + 5].copy_from_slice(&[b / a - 1.0, 1.0 / c1, d1 / c1, b / a, e1]);
+        }
+        c[10] = dt;
+        LawConsts { c }
+    }
+
+    #[inline]
+    fn force_with(&self, g: &PairGeom, h: &mut BurgersState, dt: f64, lc: &LawConsts) -> PairForce {
+        if lc.c[10] != dt {
+            return self.force_with(g, h, dt, &self.law_consts_dt(dt));
+        }
+        let c = &lc.c;
+        let l = g.length;
+        let inv_l = 1.0 / l;
+        let du = -g.vn * dt;
+        let f_old = h.fn_;
+        let f_new = (du - c[0] * h.uk_n) * (l * c[1]) + c[2] * f_old;
+        h.uk_n = c[3] * h.uk_n + (c[4] * inv_l) * (f_new + f_old);
+        h.fn_ = f_new;
+        let dus = g.vt * dt;
+        let fs_old = h.fs;
+        let mut fs = (dus - h.uk_s * c[5]) * (l * c[6]) + fs_old * c[7];
+        if let Some(mu) = self.friction {
+            let cap = mu * f_new.max(0.0);
+            let m = fs.norm();
+            if m > cap && m > 0.0 {
+                fs *= cap / m;
+            }
+        }
+        h.uk_s = h.uk_s * c[8] + (fs + fs_old) * (c[9] * inv_l);
+        h.fs = fs;
+        PairForce { fn_: f_new, ft: fs }
+    }
 
     /// Energy stored in the Maxwell and Kelvin springs (J).
     fn elastic_energy(&self, g: &PairGeom, h: &BurgersState) -> f64 {
@@ -171,5 +226,42 @@ impl ContactModel for Burgers {
     /// `sqrt(m / K)` with the instantaneous contact stiffness `K = Km·L`, `L = 2R`.
     fn critical_dt(&self, r: f64, m: f64) -> f64 {
         (m / (self.normal.km * 2.0 * r)).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hoisted_update_equals_the_scaled_element_form() {
+        let mut m = Burgers::new(BurgersElement::SEED_000, 0.35);
+        m.friction = Some(0.5);
+        let dt = 1.3e-6;
+        let mut h1 = BurgersState::default();
+        let mut h2 = h1;
+        let mut worst = 0.0f64;
+        for k in 0..2000 {
+            let s = k as f64 * 0.01;
+            let g = PairGeom {
+                normal: Vector3::z(),
+                overlap: 1e-5,
+                r_eff: 1e-3,
+                m_eff: 1e-5,
+                length: 2e-3 * (1.0 + 0.3 * s.sin()),
+                vn: -1e-2 * (3.0 * s).cos(),
+                vt: Vector3::new(1e-2 * s.cos(), 5e-3 * (2.0 * s).sin(), 0.0),
+            };
+            let a = m.force(&g, &mut h1, dt);
+            let b = m.force_reference(&g, &mut h2, dt);
+            let scale = b.fn_.abs().max(b.ft.norm()).max(1e-30);
+            worst = worst
+                .max((a.fn_ - b.fn_).abs() / scale)
+                .max((a.ft - b.ft).norm() / scale);
+        }
+        assert!(
+            worst < 1e-9,
+            "hoisted form vs scaled-element form: {worst:e}"
+        );
     }
 }

@@ -336,9 +336,9 @@ impl<N: NormalLaw, D: DampingLaw, T: TangentialLaw> ContactModel for Granular<N,
             Some(ratio) if self.damping.sqrt_law() && ratio >= 0.0 => ratio.sqrt(),
             _ => -1.0,
         };
-        LawConsts {
-            c: [r, 0.0, 0.0, 0.0],
-        }
+        let mut c = [0.0; 12];
+        c[0] = r;
+        LawConsts { c }
     }
 
     #[inline(always)]

@@ -91,7 +91,7 @@ impl History for Vector3<f64> {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct LawConsts {
     /// law-defined values
-    pub c: [f64; 4],
+    pub c: [f64; 12],
 }
 
 /// A complete contact law used by the engine for sphere–sphere and sphere–wall contacts.
@@ -124,6 +124,12 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug + Clone {
     /// Constants for [`ContactModel::force_with`]; default all zero.
     fn law_consts(&self) -> LawConsts {
         LawConsts::default()
+    }
+
+    /// Constants for [`ContactModel::force_with`] at time step `dt` (the engine calls this
+    /// once per force evaluation); default [`ContactModel::law_consts`].
+    fn law_consts_dt(&self, _dt: f64) -> LawConsts {
+        self.law_consts()
     }
 
     /// [`ContactModel::force`] with the constants of [`ContactModel::law_consts`] (the

@@ -66,6 +66,10 @@ impl<M: ContactModel> ContactModel for RollingResistance<M> {
         self.inner.law_consts()
     }
 
+    fn law_consts_dt(&self, dt: f64) -> LawConsts {
+        self.inner.law_consts_dt(dt)
+    }
+
     #[inline(always)]
     fn force_with(
         &self,
