@@ -117,6 +117,10 @@ pub struct Settings {
     /// Largest magnitude any coupling signal may reach; beyond it the run stops with a
     /// divergence error naming the signal and the time (default: no limit).
     pub divergence_limit: f64,
+    /// Signal indices whose extrapolation error controls adaptive steps (None: every
+    /// coupling signal). Signals in other units (forces in N beside positions in m) or
+    /// noisy fields can be left out this way.
+    pub error_signals: Option<Vec<usize>>,
 }
 
 impl Default for Settings {
@@ -149,6 +153,7 @@ impl Default for Settings {
             power_rel: 1e-3,
             error_estimate: ErrorEstimate::Extrapolation,
             divergence_limit: f64::INFINITY,
+            error_signals: None,
         }
     }
 }
@@ -455,6 +460,15 @@ impl Master {
         for &s in &coupling {
             coupling_offset[s] = off;
             off += sys.signals[s].len;
+        }
+        if let Some(es) = &set.error_signals
+            && es
+                .iter()
+                .any(|&s| s >= sys.signals.len() || coupling_offset[s] == usize::MAX)
+        {
+            return Err(Error::Usage(
+                "errorSignals must name connected outputs".into(),
+            ));
         }
         for &(f, v) in &set.power_bonds {
             let ok = f < sys.signals.len()
@@ -1159,7 +1173,8 @@ impl Master {
     /// field has nodes entering and leaving contact, whose own relative error is O(1)).
     fn err_norm(&self, pred: &[f64], y: &[f64]) -> f64 {
         let mut e: f64 = 0.0;
-        for &s in &self.coupling {
+        let signals = self.set.error_signals.as_ref().unwrap_or(&self.coupling);
+        for &s in signals {
             let o = self.coupling_offset[s];
             let n = self.sys.signals[s].len;
             let (p, v) = (&pred[o..o + n], &y[o..o + n]);

@@ -82,6 +82,9 @@ pub struct SceneSettings {
     pub error_estimate: Option<ErrorEstimate>,
     /// `divergenceLimit`: largest magnitude a coupling signal may reach.
     pub divergence_limit: Option<f64>,
+    /// `errorSignals`: the coupling signals (`comp.var`, space-separated) whose
+    /// extrapolation error controls adaptive steps (default: all).
+    pub error_signals: Option<Vec<String>>,
 }
 
 impl SceneSettings {
@@ -171,6 +174,9 @@ impl SceneSettings {
         }
         if other.divergence_limit.is_some() {
             self.divergence_limit = other.divergence_limit;
+        }
+        if other.error_signals.is_some() {
+            self.error_signals = other.error_signals;
         }
         self.power_bonds.extend(other.power_bonds);
     }
@@ -343,6 +349,7 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         "powerTolRel",
         "errorEstimate",
         "divergenceLimit",
+        "errorSignals",
     ];
     for (k, _) in &el.attrs {
         if !known.contains(&k.as_str()) {
@@ -442,6 +449,9 @@ pub fn parse_settings(file: &Path, el: &Element) -> Result<SceneSettings> {
         power_rel: f64_attr(file, el, "powerTolRel")?,
         error_estimate,
         divergence_limit: f64_attr(file, el, "divergenceLimit")?,
+        error_signals: el
+            .attr("errorSignals")
+            .map(|l| l.split_whitespace().map(str::to_string).collect()),
     })
 }
 
@@ -1333,6 +1343,22 @@ impl Scene {
             settings.error_estimate = self.settings.error_estimate.unwrap_or(ErrorEstimate::Both);
         }
         settings.power_bonds = bonds;
+        if let Some(names) = &self.settings.error_signals {
+            let mut idx = Vec::new();
+            for n in names {
+                let i = signals
+                    .iter()
+                    .position(|s| &s.name == n)
+                    .filter(|&i| conns.iter().any(|c: &Connection| c.signal == i))
+                    .ok_or_else(|| {
+                        Error::Usage(format!(
+                            "errorSignals: '{n}' is not a connected output of the scene"
+                        ))
+                    })?;
+                idx.push(i);
+            }
+            settings.error_signals = Some(idx);
+        }
         Ok((
             System {
                 units,
@@ -1388,6 +1414,7 @@ impl Scene {
             power_rel: s.power_rel.unwrap_or(d.power_rel),
             error_estimate: s.error_estimate.unwrap_or(d.error_estimate),
             divergence_limit: s.divergence_limit.unwrap_or(d.divergence_limit),
+            error_signals: None,
         })
     }
 }

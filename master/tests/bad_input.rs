@@ -452,6 +452,32 @@ fn cli_run_check_info_and_failure_exit_codes() {
             && err.contains("exceeds divergenceLimit 5e-1"),
         "{err}"
     );
+    // errorSignals: a connected output controls adaptive steps; anything else is named
+    for (sig, ok) in [("mass1.x", true), ("mass1.nothing", false)] {
+        let o = Command::new(exe)
+            .args([
+                "run",
+                "--quiet",
+                "--adaptive",
+                "--stop-time",
+                "0.2",
+                "--setting",
+            ])
+            .arg(format!("errorSignals={sig}"))
+            .arg("--out")
+            .arg(d.path().join("out_error_signals"))
+            .arg(d.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.success(), ok, "{sig}: {err}");
+        if !ok {
+            assert!(
+                err.contains("errorSignals: 'mass1.nothing' is not a connected output"),
+                "{err}"
+            );
+        }
+    }
     // bad --set values are named
     for (set, want) in [
         ("nobody.x=1", "no component 'nobody'"),
