@@ -2243,14 +2243,43 @@ fn eval_contact(
                     let det = khh[0][0] * khh[1][1] - khh[0][1] * khh[1][0];
                     let d0 = d;
                     let f0 = fk;
-                    let mut delta = [0.0, 0.0];
-                    for _ in 0..4 {
-                        let ntr = force(&[d0[0] + delta[0], d0[1] + delta[1], d0[2]])[2].max(0.0);
-                        let target = [p.mu * ntr * eh[0] - f0[0], p.mu * ntr * eh[1] - f0[1]];
-                        delta = [
-                            (khh[1][1] * target[0] - khh[0][1] * target[1]) / det,
-                            (-khh[1][0] * target[0] + khh[0][0] * target[1]) / det,
-                        ];
+                    // The force is linear in the slide δ: F_h = F_h0 + K_hh δ and
+                    // N = N0 + g·δ with g = A (c_n − c_s) n_z (n_x, n_y) (a tilted tread
+                    // axis couples the slide into the normal force), so the return
+                    // condition F_h = μ N e_h is the 2×2 system
+                    // (K_hh − μ e_h gᵀ) δ = μ N0 e_h − F_h0, solved exactly.
+                    let gk = area * (kn - ks) * nrm[2];
+                    let g = [gk * nrm[0], gk * nrm[1]];
+                    let a = [
+                        [
+                            khh[0][0] - p.mu * eh[0] * g[0],
+                            khh[0][1] - p.mu * eh[0] * g[1],
+                        ],
+                        [
+                            khh[1][0] - p.mu * eh[1] * g[0],
+                            khh[1][1] - p.mu * eh[1] * g[1],
+                        ],
+                    ];
+                    let target = [p.mu * f0[2] * eh[0] - f0[0], p.mu * f0[2] * eh[1] - f0[1]];
+                    let det_a = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+                    let mut delta = [
+                        (a[1][1] * target[0] - a[0][1] * target[1]) / det_a,
+                        (-a[1][0] * target[0] + a[0][0] * target[1]) / det_a,
+                    ];
+                    let n_new = f0[2] + g[0] * delta[0] + g[1] * delta[1];
+                    if !(det_a.abs() > 1e-12 * det.abs() && n_new >= 0.0 && delta[0].is_finite()) {
+                        // degenerate (the slide would release the point): the fixed
+                        // point on the clamped normal force
+                        delta = [0.0, 0.0];
+                        for _ in 0..4 {
+                            let ntr =
+                                force(&[d0[0] + delta[0], d0[1] + delta[1], d0[2]])[2].max(0.0);
+                            let target = [p.mu * ntr * eh[0] - f0[0], p.mu * ntr * eh[1] - f0[1]];
+                            delta = [
+                                (khh[1][1] * target[0] - khh[0][1] * target[1]) / det,
+                                (-khh[1][0] * target[0] + khh[0][0] * target[1]) / det,
+                            ];
+                        }
                     }
                     d = [d0[0] + delta[0], d0[1] + delta[1], d0[2]];
                     tip.x = tx + delta[0];

@@ -190,9 +190,9 @@ fn braking_frames_parse_back_with_the_outputs_forces() {
         // rib 0 is on the left (y < 0), rib 4 on the right
         assert!((rib - 2.0) * p[1] >= 0.0, "rib {rib} at y = {}", p[1]);
     }
-    // |F_h| ≤ μN: the kernel's return mapping (4 fixed passes, the normal force of a
-    // tilted tread axis changes with the slide) meets the cone to ≈ 1e-3 (measured)
-    assert!(cone > 0.99 && cone < 1.005, "max |F_h|/μN = {cone}");
+    // sliding points lie on the Coulomb cone |F_h| = μN (exact return mapping; the
+    // file holds floats)
+    assert!((cone - 1.0).abs() < 1e-6, "max |F_h|/μN = {cone}");
     let belt = parse(&dir.join("belt_00000.vtk"));
     // free tips lie on the tread surface: the top tip is a tread depth above the top
     // belt node, which is pushed out by the flattening below (ring theory) by w_top
