@@ -56,10 +56,15 @@ def cases(quick):
             c.append((f"jacobi+extrap2 h={h:g}", "Jacobi, order 2", [], ["--step", h, "--extrapolation", 2]))
         c.append(("iqn-ils h=4e-4", "iterative (IQN-ILS)", [],
                   ["--step", 4e-4, "--iteration", "iqn-ils", "--extrapolation", 1]))
-    for tol in ([1e-2, 1e-3] if not quick else [1e-2]):
-        c.append((f"adaptive tol={tol:g}", "adaptive", [],
+    # adaptive: the step follows the extrapolation error of the hub signals (and of the
+    # contact-force field); the pavement's surface field is left out (its nodes off the
+    # patch carry only noise of ~1e-8 m)
+    for tol, signals in ([(1e-2, "tire.hub_fz car.hub_z"), (1e-3, "tire.hub_fz car.hub_z"),
+                          (1e-2, "tire.hub_fz car.hub_z tire.Fz")] if not quick else [(1e-2, "tire.hub_fz car.hub_z")]):
+        c.append((f"adaptive tol={tol:g} on {signals.replace('tire.', '').replace('car.', '')}", "adaptive", [],
                   ["--step", 1e-4, "--adaptive", "--extrapolation", 1, "--setting", f"errTolRel={tol:g}",
-                   "--setting", "errTolAbs=1e-4", "--setting", "minStep=1e-5", "--setting", "maxStep=1e-3"]))
+                   "--setting", "errTolAbs=1e-6", "--setting", "minStep=1e-5", "--setting", "maxStep=1e-3",
+                   "--setting", f"errorSignals={signals}"]))
     # model resolution at the default coupling settings (Jacobi, order 1, 1e-4 s)
     c.append(("tire mesh 80x5", "model resolution", [("tire.n_circ", 80), ("tire.n_lat", 5)],
               ["--step", 1e-4, "--extrapolation", 1]))
