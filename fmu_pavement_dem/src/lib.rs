@@ -3,8 +3,12 @@
 //!
 //! Input: the tire's contact-force field on the grid (`Fx`, `Fy`, `Fz`, grid_ny ×
 //! grid_nx, x fastest, force on the pavement) at wheel position `x_w` (road frame);
-//! or, standalone, a load generated inside the FMU (`load_mode`: 1 = static square
-//! plate, 2 = moving rectangle). Outputs: the surface displacement at the grid nodes,
+//! or, standalone, a load generated inside the FMU (`load_mode`: 1 = static rectangular
+//! plate, 2 = moving rectangle, 3 = seed 003's twin circular patches, 4 = a force field
+//! read from `load_file`, format in `pavement::loads`). Specimens (`specimen`): lattice,
+//! seed 000 wearing layer (default), seed 002 three layers, seed 001 four layers. By
+//! default the contacts bonded at creation hold tension (cohesive Burgers, no local
+//! damping; `cohesion`, `bond_*`). Outputs: the surface displacement at the grid nodes,
 //! the force on the bottom boundary (seed 000 Fig. 10), the tracked surface particle's
 //! displacement (Fig. 12), the load actually applied.
 //!

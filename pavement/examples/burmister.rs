@@ -1,8 +1,8 @@
 //! A layered specimen under a circular load against layered elasticity (Burmister) with
 //! each layer's calibrated modulus (virtual test on the same specimen first).
 //!
-//! `cargo run --release -p pavement --example burmister -- [002|001] [length] [thickness] [a]`
-//! (defaults 002, 0.1 m, 0.09 m, a = 0.012 m).
+//! `cargo run --release -p pavement --example burmister -- [002|001] [length] [thickness] [a] [p]`
+//! (defaults 002, 0.1 m, 0.09 m, a = 0.012 m, p = 0.7 MPa).
 
 use pavement::specimen::{Kind, Specimen, SpecimenSpec};
 use pavement::verify::{calibrate_layers, layered_circular_load};
@@ -15,7 +15,7 @@ fn main() {
         Kind::Seed002
     };
     let num = |k: usize, d: f64| args.get(k).and_then(|a| a.parse().ok()).unwrap_or(d);
-    let (l, t, a) = (num(1, 0.1), num(2, 0.09), num(3, 0.012));
+    let (l, t, a, p) = (num(1, 0.1), num(2, 0.09), num(3, 0.012), num(4, 0.7e6));
     let spec = SpecimenSpec {
         kind,
         length: l,
@@ -38,7 +38,9 @@ fn main() {
         );
     }
     println!("calibration {:.0} s", t0.elapsed().as_secs_f64());
-    let r = layered_circular_load(&sp, &cal, a, 0.7e6).expect("load");
+    let r = layered_circular_load(&sp, &cal, a, p).expect("load");
+    let st = &r.bonds;
+    println!("bonds intact {} of {}", st.1, st.0);
     println!(
         "{} balls, p = {:.4e} Pa, a = {} m, layers {:?}",
         r.particles, r.load.0, r.load.1, r.system.layers

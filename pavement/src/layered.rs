@@ -281,11 +281,21 @@ impl LayeredSystem {
     pub fn axis(&self, p: f64, a: f64, z: f64, xi_max_a: f64) -> AxisResponse {
         let gl = gauss_legendre(24);
         let panel = 0.5 * std::f64::consts::PI / a;
+        // (see `cut` below)
         let panels = (xi_max_a / a / panel).ceil() as usize;
         let (mut uz, mut szz) = (0.0, 0.0);
+        let cut = if self.layers.len() == 1 && self.base == Base::HalfSpace {
+            40.0
+        } else {
+            10.0
+        };
         for k in 0..panels {
             let (x0, x1) = (k as f64 * panel, (k + 1) as f64 * panel);
-            if z > 0.0 && x0 * z > 12.0 {
+            // below the surface the integrand decays like e^{−ξz}; with finite layers the
+            // forward propagation exp(Az) amplifies round-off by e^{ξz}, so stop at ξz = 10
+            // (tail ~5e-5; at ξz ≤ 12 it put 2 % of p of noise on axis stresses near a
+            // rigid base); a lone half-space uses the decaying closed form: ξz ≤ 40
+            if z > 0.0 && x0 * z > cut {
                 break;
             }
             for &(t, w) in &gl {

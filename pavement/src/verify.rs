@@ -357,6 +357,8 @@ pub struct LayeredCheck {
     /// (depth, DEM σ_zz averaged over the columns within 1.5 spacings of the axis,
     /// layered σ_zz on the axis) at every plane interface [m, Pa].
     pub stress: Vec<(f64, f64, f64)>,
+    /// Bonds at the start and intact at the end.
+    pub bonds: (usize, usize),
 }
 
 /// A lattice-based (layered) specimen under a uniform pressure `p` on a circle of radius
@@ -396,6 +398,7 @@ pub fn layered_circular_load(
     let zero = vec![0.0; m * m];
     pave.set_field(0.5 * s.length, &zero, &zero, &fz);
     let pressure = -pave.applied_force().z / (std::f64::consts::PI * a * a);
+    let bonds0 = pave.bonds();
     let centre = Vector3::new(0.5 * s.length, 0.5 * s.width, 0.0);
     let rho = 1.5 * sp;
     let plane_of = |z: f64| ((-z / sp) - 0.5).round().max(0.0) as usize;
@@ -495,5 +498,6 @@ pub fn layered_circular_load(
         load: (pressure, a),
         deflection,
         stress,
+        bonds: (bonds0, pave.bonds()),
     })
 }
