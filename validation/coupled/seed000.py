@@ -5,8 +5,8 @@ A quarter car carrying 5 kN on the FEM tire rolls once over the DEM wearing laye
 free rolling and full braking (k = -1). Writes, under --out:
 
   <case>/results.csv, fields.bin, summary.json   the master's results per run
-  vtk/pavement/*.vtk + pavement.pvd              particles and contacts (30 m/s free rolling)
-  vtk/contact_field/*.vtk + contact_field.pvd    the tire's contact-force field on the grid
+  vtk/pavement/*.vtk, *.pvd                     particles and contacts (30 m/s free rolling)
+  vtk/tire/*.vtk, *.pvd                         tread points, belt, contact-force field (same run)
   fig10_bottom_force.png ... fig17_braking_displacement.png
   report.md, summary.json                        tables beside the paper's statements
 
@@ -49,50 +49,17 @@ def run_cases(master, scene, out, speeds, modes, vtk_case, progress):
         args = ["--stop-time", sl.seed000_stop_time(v)]
         if name == vtk_case:
             extra = [("pavement.vtk_dir", str((out / "vtk" / "pavement").resolve())),
-                     ("pavement.vtk_interval", 0.001)]
+                     ("pavement.vtk_interval", 0.001),
+                     ("tire.vtk_dir", str((out / "vtk" / "tire").resolve())),
+                     ("tire.vtk_interval", 0.001)]
         print(f"[{k}/{len(cases)}] {name}: {v:g} m/s, {'full braking' if braking else 'free rolling'}, "
               f"t = 0 .. {sl.seed000_stop_time(v):.4g} s", flush=True)
-        if name == vtk_case:
-            # the field histories for the contact-field VTK series
-            base = (scene / "SystemStructure.ssd").read_text()
-            rec = base.split('record="', 1)[1].split('"', 1)[0]
-            args += ["--record", rec + " tire.Fz tire.Fx pavement.surface_uz"]
         r = sl.run_master(master, scene, out / name, sl.seed000_sets(v, braking, extra), args,
                           quiet=not progress)
         status = "ok" if r.ok else "FAILED"
         print(f"      {status} in {r.wall:.1f} s" + ("" if r.ok else f": {r.message}"), flush=True)
         runs[name] = r
     return runs
-
-
-def write_field_vtk(run, out_dir, every=5):
-    """The tire's contact-force field as a series of ParaView STRUCTURED_POINTS frames."""
-    t, f = run.fields()
-    if "tire.Fz" not in f:
-        return 0
-    xw_t, xw = run.col("time"), run.col("tire.x_w")
-    nx, ny, dx, dy = 81, 41, 0.005, 0.005
-    out_dir.mkdir(parents=True, exist_ok=True)
-    frames = []
-    for k in range(0, len(t), every):
-        x_w = float(np.interp(t[k], xw_t, xw))
-        path = out_dir / f"field_{k:05d}.vtk"
-        with open(path, "w") as fh:
-            fh.write("# vtk DataFile Version 3.0\ncontact-force field on the tire grid\nASCII\n")
-            fh.write(f"DATASET STRUCTURED_POINTS\nDIMENSIONS {nx} {ny} 1\n")
-            fh.write(f"ORIGIN {x_w - (nx - 1) / 2 * dx:.6f} {-(ny - 1) / 2 * dy:.6f} 0\n")
-            fh.write(f"SPACING {dx} {dy} 1\nPOINT_DATA {nx * ny}\n")
-            for name in ("tire.Fz", "tire.Fx", "pavement.surface_uz"):
-                if name in f:
-                    fh.write(f"SCALARS {name.replace('.', '_')} double 1\nLOOKUP_TABLE default\n")
-                    fh.write("\n".join(f"{x:.6e}" for x in f[name][k]) + "\n")
-        frames.append((t[k], path.name))
-    with open(out_dir / "contact_field.pvd", "w") as fh:
-        fh.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n<Collection>\n')
-        for tk, n in frames:
-            fh.write(f'  <DataSet timestep="{tk:.6g}" file="{n}"/>\n')
-        fh.write("</Collection>\n</VTKFile>\n")
-    return len(frames)
 
 
 def metrics(run, speed):
@@ -245,7 +212,7 @@ def statements(m, speeds):
     return rows
 
 
-def report(out, runs, m, rows, figs, speeds, vtk_frames):
+def report(out, runs, m, rows, figs, speeds, vtk_case):
     lines = ["# Seed 000 reproduced by co-simulation", "",
              f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {platform.node()} "
              f"({platform.processor() or platform.machine()}).", "",
@@ -277,8 +244,10 @@ def report(out, runs, m, rows, figs, speeds, vtk_frames):
               "5e-5 s step); ours is an explicit step of a few microseconds, so the table gives the ratio per "
               "particle-step and per particle and simulated second.", "", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in figs]
-    lines += ["", f"ParaView: `vtk/pavement/pavement.pvd` (particles, contacts) and "
-              f"`vtk/contact_field/contact_field.pvd` ({vtk_frames} frames of the tire's contact-force field).", ""]
+    lines += ["", f"ParaView series of the `{vtk_case}` run, one frame per millisecond: `vtk/pavement/*.pvd` "
+              "(particles with velocity, displacement, phase, layer; contacts as lines with their force) and "
+              "`vtk/tire/*.pvd` (tread points with pressure, shear force and stick/slip state; belt surface; "
+              "the contact-force field on the grid with the surface displacement the tire saw).", ""]
     (out / "report.md").write_text("\n".join(lines))
 
 
@@ -298,10 +267,9 @@ def main():
     t0 = time.perf_counter()
     runs = run_cases(Path(a.master), Path(a.scene), out, a.speeds, modes, vtk_case, a.progress)
     m = {n: metrics(r, float(n.split("_")[0][1:])) for n, r in runs.items() if r.ok}
-    vtk_frames = write_field_vtk(runs[vtk_case], out / "vtk" / "contact_field") if vtk_case in m else 0
     figs = plots(runs, a.speeds, out)
     rows = statements(m, a.speeds)
-    report(out, runs, m, rows, figs, a.speeds, vtk_frames)
+    report(out, runs, m, rows, figs, a.speeds, vtk_case)
     (out / "summary.json").write_text(json.dumps(
         {"cases": m, "failed": {n: r.message for n, r in runs.items() if not r.ok},
          "statements": [{"statement": s, "ours": o, "agrees": bool(k)} for s, o, k in rows],
