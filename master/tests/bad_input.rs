@@ -390,112 +390,74 @@ fn cli_run_check_info_and_failure_exit_codes() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown component 'nobody'"));
 
     // --set replaces a scene parameter: the good scene now fails at t = 0.05
-    let o = Command::new(exe)
-        .args(["run", "--quiet", "--set", "mass1.fail_time=0.05", "--out"])
-        .arg(d.path().join("out_set"))
-        .arg(d.path())
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    let (code, err) = master_run(d.path(), "out_set", &["--set", "mass1.fail_time=0.05"]);
+    assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("fmi2DoStep returned Error"), "{err}");
     // --setting overrides the annotation (here the macro step: 0.2 s / 0.05 = 4 steps)
-    let o = Command::new(exe)
-        .args([
-            "run",
-            "--quiet",
-            "--stop-time",
-            "0.2",
-            "--setting",
-            "step=0.05",
-            "--out",
-        ])
-        .arg(d.path().join("out_setting"))
-        .arg(d.path())
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (code, err) = master_run(
+        d.path(),
+        "out_setting",
+        &["--stop-time", "0.2", "--setting", "step=0.05"],
+    );
+    assert_eq!(code, Some(0), "{err}");
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(d.path().join("out_setting/summary.json")).unwrap(),
     )
     .unwrap();
     assert_eq!(summary["steps"], 4);
-    let o = Command::new(exe)
-        .args(["run", "--quiet", "--setting", "errTolRel=abc", "--out"])
-        .arg(d.path().join("out_bad_setting"))
-        .arg(d.path())
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("errTolRel=\"abc\": expected a number"),
-        "{err}"
-    );
-    // divergenceLimit: the coupling force of the oscillator (x0 = 1) is far beyond 0.5
-    let o = Command::new(exe)
-        .args([
-            "run",
-            "--quiet",
-            "--setting",
-            "divergenceLimit=0.5",
-            "--out",
-        ])
-        .arg(d.path().join("out_diverged"))
-        .arg(d.path())
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("diverged: coupling signal mass")
-            && err.contains("exceeds divergenceLimit 5e-1"),
-        "{err}"
-    );
-    // errorSignals: a connected output controls adaptive steps; anything else is named
-    for (sig, ok) in [("mass1.x", true), ("mass1.nothing", false)] {
-        let o = Command::new(exe)
-            .args([
-                "run",
-                "--quiet",
-                "--adaptive",
-                "--stop-time",
-                "0.2",
-                "--setting",
-            ])
-            .arg(format!("errorSignals={sig}"))
-            .arg("--out")
-            .arg(d.path().join("out_error_signals"))
-            .arg(d.path())
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.success(), ok, "{sig}: {err}");
-        if !ok {
-            assert!(
-                err.contains("errorSignals: 'mass1.nothing' is not a connected output"),
-                "{err}"
-            );
-        }
-    }
-    // bad --set values are named
-    for (set, want) in [
-        ("nobody.x=1", "no component 'nobody'"),
+    // bad values are named; divergenceLimit stops a run (the oscillator's coupling force,
+    // x0 = 1, is far beyond 0.5); errorSignals must name a connected output
+    for (args, want) in [
+        (&["--set", "nobody.x=1"][..], "no component 'nobody'"),
         (
-            "mass1.no_such_var=1",
+            &["--set", "mass1.no_such_var=1"],
             "'mass1' has no variable 'no_such_var'",
         ),
-        ("mass1.fail_time=abc", "'abc' is not a number"),
-        ("mass1.fail_time", "expected comp.var=value"),
+        (&["--set", "mass1.fail_time=abc"], "'abc' is not a number"),
+        (&["--set", "mass1.fail_time"], "expected comp.var=value"),
+        (
+            &["--setting", "errTolRel=abc"],
+            "errTolRel=\"abc\": expected a number",
+        ),
+        (
+            &["--setting", "divergenceLimit=0.5"],
+            "exceeds divergenceLimit 5e-1",
+        ),
+        (
+            &["--adaptive", "--setting", "errorSignals=mass1.nothing"],
+            "errorSignals: 'mass1.nothing' is not a connected output",
+        ),
     ] {
-        let o = Command::new(exe)
-            .args(["run", "--quiet", "--set", set, "--out"])
-            .arg(d.path().join("out_bad_set"))
-            .arg(d.path())
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{set}: {err}");
-        assert!(err.contains(want), "{set}: {err}");
+        let (code, err) = master_run(d.path(), "out_bad", args);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
     }
+    let (code, err) = master_run(
+        d.path(),
+        "out_error_signals",
+        &[
+            "--adaptive",
+            "--stop-time",
+            "0.2",
+            "--setting",
+            "errorSignals=mass1.x",
+        ],
+    );
+    assert_eq!(code, Some(0), "{err}");
+}
+
+/// `master run --quiet ARGS --out DIR/OUT DIR`: exit code and standard error.
+fn master_run(dir: &std::path::Path, out: &str, args: &[&str]) -> (Option<i32>, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_master"))
+        .args(["run", "--quiet"])
+        .args(args)
+        .arg("--out")
+        .arg(dir.join(out))
+        .arg(dir)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
 }
