@@ -259,10 +259,19 @@ impl Pavement {
         };
         let mut sim = Simulation::new(law, engine, p)?;
         let s = &specimen.spec;
-        let bottom_wall = sim.add_wall(Wall::new(
-            Vector3::new(0.0, 0.0, -s.thickness),
-            Vector3::z(),
-        ));
+        // The support touches the lowest sphere: a lattice whose thickness is not a whole
+        // number of spacings would otherwise hang above it (a settled layer rests on it).
+        let lowest = pos
+            .iter()
+            .zip(&radius)
+            .map(|(c, r)| c.z - r)
+            .fold(f64::INFINITY, f64::min);
+        let bottom_z = if lowest.is_finite() {
+            lowest.max(-s.thickness)
+        } else {
+            -s.thickness
+        };
+        let bottom_wall = sim.add_wall(Wall::new(Vector3::new(0.0, 0.0, bottom_z), Vector3::z()));
         sim.add_wall(Wall::new(Vector3::zeros(), Vector3::x()));
         sim.add_wall(Wall::new(Vector3::new(s.length, 0.0, 0.0), -Vector3::x()));
         sim.add_wall(Wall::new(Vector3::zeros(), Vector3::y()));
@@ -287,7 +296,7 @@ impl Pavement {
             if params.cohesion.is_some_and(|c| c.bond_bottom) {
                 for wp in nl.walls.iter_mut().filter(|w| w.w as usize == bottom_wall) {
                     let i = wp.p as usize;
-                    let gap = p.pos[i].z + s.thickness - (p.radius[i] - reach);
+                    let gap = p.pos[i].z - bottom_z - (p.radius[i] - reach);
                     if gap < reach {
                         wp.h.bonded = true;
                         let g = p.gid[i] as usize;

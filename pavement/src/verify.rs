@@ -351,7 +351,7 @@ pub struct LayeredCheck {
     pub system: LayeredSystem,
     /// Pressure (applied force / π a²) [Pa] and radius [m].
     pub load: (f64, f64),
-    /// Mean deflection of the top-plane particles within 1.5 spacings of the axis, and the
+    /// Median deflection of the top-plane particles within 1.5 spacings of the axis, and the
     /// layered-elastic value at depth s/2 [m], down positive.
     pub deflection: (f64, f64),
     /// (depth, DEM σ_zz averaged over the columns within 1.5 spacings of the axis,
@@ -413,11 +413,15 @@ pub fn layered_circular_load(
         .copied()
         .filter(|&g| plane_of(pave.initial_positions()[g as usize].z) == 0)
         .collect();
+    // median: a top ball left without bonds by the voids drops into the hole below it
+    // (≈ 2 mm, whatever the load) and must not dominate a mean
     let deflect = |pave: &Pavement| {
-        -top.iter()
-            .map(|&g| pave.tracked_displacement_of(g).z)
-            .sum::<f64>()
-            / top.len().max(1) as f64
+        let mut u: Vec<f64> = top
+            .iter()
+            .map(|&g| -pave.tracked_displacement_of(g).z)
+            .collect();
+        u.sort_by(f64::total_cmp);
+        u.get(u.len() / 2).copied().unwrap_or(0.0)
     };
     let e_max = moduli.iter().map(|l| l.e).fold(1e8, f64::max);
     let wave = s.thickness / (10.0 * e_max / s.density).sqrt();
