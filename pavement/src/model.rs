@@ -165,6 +165,9 @@ pub struct Pavement {
     reach: f64,
     /// Specimen particles left out as loose chips (fewer than `min_bonds` bonds).
     pruned: usize,
+    /// Indices into `surface` of the particles the map was last built on (those still in
+    /// the bed, see [`Pavement::attached_surface`]).
+    mapped: Vec<u32>,
 }
 
 impl Pavement {
@@ -338,6 +341,7 @@ impl Pavement {
             footprint: [s.length, s.width],
             r_max: radius.iter().copied().fold(0.0, f64::max),
             reach,
+            mapped: Vec::new(),
         })
     }
 
@@ -373,6 +377,35 @@ impl Pavement {
             .extend(self.surface.iter().map(|&g| p.position(g)));
     }
 
+    /// Indices into `surface` of the surface particles still in the bed: a surface
+    /// particle more than r_max from where it started has been torn out (a chip dragged by
+    /// a locked tread once its bonds broke). It takes no more tire load and no longer
+    /// defines the surface the tire rolls on; without this a torn-out chip kept receiving
+    /// the traction of its nodes and flew off at ~90 m/s, and the tire saw a 92 mm bump.
+    fn attached_surface(&self) -> Vec<u32> {
+        (0..self.surface.len())
+            .filter(|&k| {
+                (self.centres[k] - self.initial[self.surface[k] as usize]).norm() <= self.r_max
+            })
+            .map(|k| k as u32)
+            .collect()
+    }
+
+    /// Builds the node ↔ particle map on the attached surface particles at their current
+    /// centres (`surface_centres` first).
+    fn build_map(&mut self) {
+        // Kernel radius: 2.5 r_max reaches about five surface particles, enough for
+        // linear-precision weights.
+        let h = 2.5 * self.r_max;
+        self.mapped = self.attached_surface();
+        self.map.build(&self.nodes, &self.centres, &self.mapped, h);
+    }
+
+    /// Surface particles torn out of the bed (see [`Pavement::attached_surface`]).
+    pub fn detached_count(&self) -> usize {
+        self.surface.len() - self.mapped.len()
+    }
+
     /// Sets the load for the next interval: the node forces (N, on the pavement) of the
     /// grid at wheel position `x_w` (specimen frame), held constant over the interval.
     /// Replaces any earlier load. The force and moment of the nodes over the specimen
@@ -386,11 +419,7 @@ impl Pavement {
         self.x_w = x_w;
         self.grid.nodes(x_w, &mut self.nodes);
         self.surface_centres();
-        // Kernel radius: 2.5 r_max reaches about five surface particles, enough for
-        // linear-precision weights.
-        let h = 2.5 * self.r_max;
-        let list: Vec<u32> = (0..self.surface.len() as u32).collect();
-        self.map.build(&self.nodes, &self.centres, &list, h);
+        self.build_map();
         // Nodes beyond the specimen's footprint press on the road around it, which is
         // not modelled: their force is not applied (see `applied_force`).
         let [lx, ly] = self.footprint;
@@ -456,6 +485,10 @@ impl Pavement {
             return;
         }
         self.surface_centres();
+        if self.attached_surface() != self.mapped {
+            // a particle left the bed during the step: it no longer defines the surface
+            self.build_map();
+        }
         let disp: Vec<Vector3<f64>> = self
             .surface
             .iter()
@@ -658,4 +691,59 @@ pub fn well_bonded(pos: &[Vector3<f64>], radius: &[f64], gap: f64, min_bonds: u3
         }
     }
     keep
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::specimen::{Kind, SpecimenSpec};
+
+    #[test]
+    fn a_torn_out_surface_particle_takes_no_load_and_leaves_the_surface() {
+        let specimen = Specimen::generate(&SpecimenSpec {
+            kind: Kind::Lattice,
+            length: 0.08,
+            width: 0.08,
+            thickness: 0.03,
+            r_min: 0.005,
+            r_max: 0.005,
+            ..SpecimenSpec::default()
+        })
+        .unwrap();
+        let grid = Grid {
+            nx: 9,
+            ny: 9,
+            dx: 0.005,
+            dy: 0.005,
+            y_centre: 0.04,
+        };
+        let params = PavementParams {
+            gravity: false,
+            ..PavementParams::default()
+        };
+        let mut pave = Pavement::new(&specimen, params, grid).unwrap();
+        let n = grid.len();
+        let (fz, zero) = (vec![-1.0; n], vec![0.0; n]);
+        pave.set_field(0.04, &zero, &zero, &fz);
+        let centre = Vector3::new(0.04, 0.04, 0.0);
+        let k = (0..pave.surface.len())
+            .min_by(|&a, &b| {
+                let d = |k: usize| (pave.centres[k] - centre).xy().norm();
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        assert!(pave.force[k].z < 0.0 && pave.detached_count() == 0);
+        // tear it out: 2 r_max above its place
+        let i = pave.sim.state.particles.idx(pave.surface[k]);
+        pave.sim.state.particles.pos[i].z += 0.01;
+        pave.set_field(0.04, &zero, &zero, &fz);
+        assert_eq!(pave.detached_count(), 1);
+        assert_eq!(pave.force[k], Vector3::zeros());
+        // the load still lands in full on the particles that are in the bed
+        assert!((pave.applied_force().z + n as f64).abs() < 1e-9);
+        // and the surface the tire sees has no 10 mm bump: nothing else moved
+        let (mut ux, mut uy, mut uz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        pave.surface_displacement(&mut ux, &mut uy, &mut uz);
+        assert!(uz.iter().all(|u| u.abs() < 1e-12), "{uz:?}");
+    }
 }
