@@ -221,7 +221,8 @@ def report(out, runs, m, rows, figs, speeds, vtk_case):
              "coupled by the master (Jacobi, macro step 1e-4 s). Our x is the rolling direction (the paper's y).", "",
              "## The paper's statements beside ours", "", "| statement (seed 000) | ours | agrees |", "|---|---|---|"]
     for s, ours, ok in rows:
-        lines.append(f"| {s} | {ours} | {'yes' if ok else 'no'} |")
+        cell = ours.replace("|", "\\|")  # |Fx| inside a Markdown table cell
+        lines.append(f"| {s} | {cell} | {'yes' if ok else 'no'} |")
     lines += ["", "## Runs", "",
               "| case | status | wall [s] | pavement [s] | tire [s] | master [s] | peak bottom Fz [N] | "
               "mean hub Fz on layer [N] | peak u_z [mm] | permanent u_z [mm] | max particle speed [m/s] | s per particle-step | vs LMGC90 |",
