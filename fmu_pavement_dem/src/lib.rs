@@ -111,6 +111,12 @@ pub enum Vr {
     SleepSpeed = 100,
     SleepAccel = 101,
     Asleep = 102,
+    Detached = 103,
+    DemSteps = 104,
+    TimeNeighbor = 105,
+    TimeDetection = 106,
+    TimeForces = 107,
+    TimeIntegration = 108,
 }
 
 impl From<Vr> for u32 {
@@ -625,6 +631,36 @@ pub const VARIABLES: &[Variable] = &[
         "Specimen particles left out as loose chips (fewer than min_bonds bonds)",
     ),
     Variable::output(Vr::Dt as u32, "dt", "DEM time step").unit("s"),
+    Variable::int_output(
+        Vr::Detached as u32,
+        "detached",
+        "Surface particles torn out of the bed (more than r_max from their place): no longer loaded, no longer the surface",
+    ),
+    Variable::int_output(Vr::DemSteps as u32, "dem_steps", "DEM steps taken (including rolled-back ones)"),
+    Variable::output(
+        Vr::TimeNeighbor as u32,
+        "time_neighbor_search",
+        "Wall time spent in neighbour search so far (diagnostic; includes rolled-back steps)",
+    )
+    .unit("s"),
+    Variable::output(
+        Vr::TimeDetection as u32,
+        "time_contact_detection",
+        "Wall time spent in the rebuild test so far (diagnostic)",
+    )
+    .unit("s"),
+    Variable::output(
+        Vr::TimeForces as u32,
+        "time_forces",
+        "Wall time spent in contact, wall and bond forces so far (diagnostic)",
+    )
+    .unit("s"),
+    Variable::output(
+        Vr::TimeIntegration as u32,
+        "time_integration",
+        "Wall time spent integrating so far (diagnostic)",
+    )
+    .unit("s"),
     // Statistics: computed only when read (lazy), from the current contact forces.
     Variable::int_output(
         Vr::Contacts as u32,
@@ -979,6 +1015,15 @@ impl PavementFmu {
         let tracked = pave.tracked_displacement();
         let applied = pave.applied_force();
         let (n, dt, pruned, asleep) = (pave.len(), pave.dt(), pave.pruned(), pave.asleep());
+        let detached = pave.detached_count();
+        let counters = &pave.simulation().counters;
+        let stage_times = [
+            (Vr::TimeNeighbor, counters.neighbor_search.as_secs_f64()),
+            (Vr::TimeDetection, counters.contact_detection.as_secs_f64()),
+            (Vr::TimeForces, counters.forces.as_secs_f64()),
+            (Vr::TimeIntegration, counters.integration.as_secs_f64()),
+        ];
+        let dem_steps = counters.steps;
         values.f64s_mut(Vr::SurfaceUx).copy_from_slice(&a);
         values.f64s_mut(Vr::SurfaceUy).copy_from_slice(&b);
         values.f64s_mut(Vr::SurfaceUz).copy_from_slice(&c);
@@ -999,6 +1044,11 @@ impl PavementFmu {
         values.set_int(Vr::Particles, n as i64);
         values.set_int(Vr::Pruned, pruned as i64);
         values.set_int(Vr::Asleep, asleep as i64);
+        values.set_int(Vr::Detached, detached as i64);
+        values.set_int(Vr::DemSteps, i64::try_from(dem_steps).unwrap_or(i64::MAX));
+        for (vr, x) in stage_times {
+            values.set_f64(vr, x);
+        }
         Ok(())
     }
 }

@@ -74,6 +74,24 @@ fn plate_load_reaches_the_bottom_and_statistics_are_read_on_demand() {
     let (status, contacts) = i.get_i32(&[Vr::Contacts as u32], 1);
     assert_eq!(status, OK);
     assert!(contacts[0] > 100, "{} contacts", contacts[0]);
+    // where the time went: DEM steps for 40 ms at dt, stage timers that add up
+    let dt = i.f64s(&[Vr::Dt as u32])[0];
+    let (status, counts) = i.get_i32(&[Vr::DemSteps as u32, Vr::Detached as u32], 2);
+    assert_eq!(status, OK);
+    assert!(
+        (counts[0] as f64 - 0.04 / dt).abs() <= 41.0 && counts[1] == 0,
+        "{counts:?} at dt {dt}"
+    );
+    let t = i.f64s(&[
+        Vr::TimeNeighbor as u32,
+        Vr::TimeDetection as u32,
+        Vr::TimeForces as u32,
+        Vr::TimeIntegration as u32,
+    ]);
+    assert!(
+        t.iter().all(|x| *x >= 0.0) && t[2] > 0.0 && t[3] > 0.0,
+        "{t:?}"
+    );
 }
 
 #[test]

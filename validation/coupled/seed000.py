@@ -97,6 +97,14 @@ def metrics(run, speed):
         m["dem_steps"] = int(round(dem_steps))
         m["s_per_particle_step"] = m["wall_pavement_s"] / (n * dem_steps)
         m["dem_dt"] = float(run.col("pavement.dt")[-1])
+    if run.has("pavement.time_forces"):
+        # the pavement's time by DEM stage; the rest is load mapping, surface
+        # interpolation, statistics and state copies
+        stages = {k: float(run.col(f"pavement.time_{k}")[-1])
+                  for k in ("forces", "integration", "neighbor_search", "contact_detection")}
+        stages["other"] = m["wall_pavement_s"] - sum(stages.values())
+        m["pavement_stages_s"] = stages
+        m["detached"] = int(run.col("pavement.detached")[-1])
     return m
 
 
@@ -241,6 +249,15 @@ def report(out, runs, m, rows, figs, speeds, vtk_case):
         else:
             lines.append(f"| {name} | failed: {sl.last_line(r.message) if r.message else '?'} |"
                          + " |" * 11)
+    staged = [(n, m[n]["pavement_stages_s"]) for n in runs if n in m and "pavement_stages_s" in m[n]]
+    if staged:
+        lines += ["", "Where the pavement's time went (s; 'other' = load mapping, surface interpolation, "
+                  "statistics, state copies), and surface particles torn out:", "",
+                  "| case | forces | integration | neighbour search | rebuild test | other | torn-out chips |",
+                  "|---|---|---|---|---|---|---|"]
+        for n, st in staged:
+            lines.append(f"| {n} | {st['forces']:.1f} | {st['integration']:.1f} | {st['neighbor_search']:.2f} | "
+                         f"{st['contact_detection']:.2f} | {st['other']:.1f} | {m[n]['detached']} |")
     lines += ["", "LMGC90's cost in seed 000: 3.2e-3 s per particle per step (implicit contact dynamics, "
               "5e-5 s step); ours is an explicit step of a few microseconds, so the table gives the ratio per "
               "particle-step and per particle and simulated second.", "", "## Figures", ""]
