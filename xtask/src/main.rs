@@ -45,6 +45,40 @@ enum Cmd {
     Ci,
     /// Benchmark the C-ABI round trip (set + doStep + get) of the built libraries.
     BenchAbi,
+    /// Run time vs error of the coupled seed 000 scene (validation/coupled/bench_error.py).
+    BenchCoupled {
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Fewer macro steps and algorithms.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Stability stress test of the coupling (validation/coupled/stability.py).
+    Stability {
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// A small sweep (two speeds, three steps).
+        #[arg(long)]
+        quick: bool,
+    },
+}
+
+/// Packages the FMUs, builds the master and the venv, and runs a coupled-scene script
+/// with `--master` and `--out` (plus `extra`).
+fn coupled_script(script: &str, out: &Path, extra: &[&str]) -> Result<()> {
+    package(None)?;
+    run(cargo().args(["build", "--release", "-p", "master", "--bin", "master"]))?;
+    let python = venv()?;
+    run(Command::new(&python)
+        .current_dir(root())
+        .arg(script)
+        .arg("--master")
+        .arg(target_dir().join("release/master"))
+        .arg("--out")
+        .arg(out)
+        .args(extra))
 }
 
 fn root() -> PathBuf {
@@ -272,6 +306,20 @@ fn main() -> Result<()> {
                 .arg(root().join("dist/fmi3/fmu_quartercar.fmu"))
                 .arg("--out")
                 .arg(out.join("quartercar")))?;
+        }
+        Cmd::BenchCoupled { out, quick } => {
+            coupled_script(
+                "validation/coupled/bench_error.py",
+                &out,
+                if quick { &["--quick"] } else { &[] },
+            )?;
+        }
+        Cmd::Stability { out, quick } => {
+            coupled_script(
+                "validation/coupled/stability.py",
+                &out,
+                if quick { &["--quick"] } else { &["--with-dem"] },
+            )?;
         }
         Cmd::BenchAbi => {
             run(cargo().args([
