@@ -58,7 +58,8 @@ def classify(run, algorithm):
         if m:
             t_fail = float(m.group(1))
         else:
-            t_fail = run.col("time")[-1] if (run.out / "results.csv").is_file() and run.has("time") else float("nan")
+            t = run.col("time") if (run.out / "results.csv").is_file() and run.has("time") else []
+            t_fail = t[-1] if len(t) else float("nan")  # failed before its first record
         return "unstable", float(t_fail), last
     t, fz = run.col("time"), run.col("tire.hub_fz")
     if not np.all(np.isfinite(fz)):
