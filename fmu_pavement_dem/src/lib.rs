@@ -117,6 +117,51 @@ pub enum Vr {
     TimeDetection = 106,
     TimeForces = 107,
     TimeIntegration = 108,
+    IdleSkip = 109,
+    ProbeXFraction = 110,
+    ProbeYFraction = 111,
+    SkippedSteps = 112,
+    LayerVRmsX = 113,
+    LayerVRmsY = 114,
+    LayerVRmsZ = 115,
+    LayerVMax = 116,
+    LayerWRmsX = 117,
+    LayerWRmsY = 118,
+    LayerWRmsZ = 119,
+    ProbeVx = 120,
+    ProbeVy = 121,
+    ProbeVz = 122,
+    ProbeWx = 123,
+    ProbeWy = 124,
+    ProbeWz = 125,
+    PairContacts = 126,
+    PairFnSum = 127,
+    PairFnMax = 128,
+    PairFtSum = 129,
+    PairFtMax = 130,
+    LayerFnHistogram = 131,
+    LayerFtHistogram = 132,
+}
+
+/// Slots of the per-layer outputs (layer 0 = top).
+const LAYERS: usize = pavement::stats::MAX_LAYERS;
+/// Slots of the per-layer, per-phase-pair outputs: index layer · 6 + pair.
+const LAYER_PAIRS: usize = LAYERS * pavement::stats::PHASE_PAIRS.len();
+/// Slots of the per-layer histograms: index layer · decades + decade.
+const LAYER_DECADES: usize = LAYERS * pavement::stats::HISTOGRAM_DECADES;
+
+/// A lazily computed per-layer statistic (an array of `len` slots).
+const fn stat(
+    vr: Vr,
+    name: &'static str,
+    unit: &'static str,
+    len: usize,
+    d: &'static str,
+) -> Variable {
+    Variable::output(vr as u32, name, d)
+        .unit(unit)
+        .array(len)
+        .lazy()
 }
 
 impl From<Vr> for u32 {
@@ -351,6 +396,30 @@ pub const VARIABLES: &[Variable] = &[
         "sleep",
         false,
         "Sleeping particles: at rest and unloaded they are not integrated until a load or neighbour wakes them (no speed-up measured on the 0.3 m seed-000 layer: the pass wakes it all)",
+    ),
+    Variable::bool_parameter(
+        Vr::IdleSkip as u32,
+        "idle_skip",
+        true,
+        "Skip the DEM steps while no load has reached the specimen and it is at rest (proven by one step; exact for a specimen in equilibrium): a long approach of the wheel costs nothing",
+    ),
+    p(
+        Vr::ProbeXFraction,
+        "probe_x_fraction",
+        0.5,
+        "1",
+        0.0,
+        1.0,
+        "Observation particles (probe_*): one per layer, nearest to this fraction of the specimen length, the probe_y_fraction of its width and the layer's mid-depth (seed 001)",
+    ),
+    p(
+        Vr::ProbeYFraction,
+        "probe_y_fraction",
+        0.5,
+        "1",
+        0.0,
+        1.0,
+        "Observation particles: fraction of the specimen width",
     ),
     p(
         Vr::SleepSpeed,
@@ -792,6 +861,49 @@ pub const VARIABLES: &[Variable] = &[
     )
     .unit("rad/s")
     .lazy(),
+    Variable::int_output(
+        Vr::SkippedSteps as u32,
+        "skipped_steps",
+        "DEM steps skipped while the unloaded specimen was at rest (idle_skip)",
+    ),
+    stat(Vr::LayerVRmsX, "layer_v_rms_x", "m/s", LAYERS, "RMS particle velocity per layer (0 = top), x"),
+    stat(Vr::LayerVRmsY, "layer_v_rms_y", "m/s", LAYERS, "RMS particle velocity per layer, y"),
+    stat(Vr::LayerVRmsZ, "layer_v_rms_z", "m/s", LAYERS, "RMS particle velocity per layer, z"),
+    stat(Vr::LayerVMax, "layer_v_max", "m/s", LAYERS, "Largest particle speed per layer"),
+    stat(Vr::LayerWRmsX, "layer_w_rms_x", "rad/s", LAYERS, "RMS rotation rate per layer, x"),
+    stat(Vr::LayerWRmsY, "layer_w_rms_y", "rad/s", LAYERS, "RMS rotation rate per layer, y"),
+    stat(Vr::LayerWRmsZ, "layer_w_rms_z", "rad/s", LAYERS, "RMS rotation rate per layer, z"),
+    stat(Vr::ProbeVx, "probe_vx", "m/s", LAYERS, "Velocity of each layer's observation particle, x"),
+    stat(Vr::ProbeVy, "probe_vy", "m/s", LAYERS, "Velocity of each layer's observation particle, y"),
+    stat(Vr::ProbeVz, "probe_vz", "m/s", LAYERS, "Velocity of each layer's observation particle, z"),
+    stat(Vr::ProbeWx, "probe_wx", "rad/s", LAYERS, "Rotation rate of each layer's observation particle, x"),
+    stat(Vr::ProbeWy, "probe_wy", "rad/s", LAYERS, "Rotation rate of each layer's observation particle, y"),
+    stat(Vr::ProbeWz, "probe_wz", "rad/s", LAYERS, "Rotation rate of each layer's observation particle, z"),
+    stat(
+        Vr::PairContacts,
+        "layer_pair_contacts",
+        "1",
+        LAYER_PAIRS,
+        "Contacts per layer and phase pair, index layer*6 + pair, pairs mastic-mastic, mastic-coarse, coarse-coarse, mastic-base, coarse-base, base-base (an interface contact counts in the upper layer)",
+    ),
+    stat(Vr::PairFnSum, "layer_pair_fn_sum", "N", LAYER_PAIRS, "Sum of normal-force magnitudes per layer and phase pair"),
+    stat(Vr::PairFnMax, "layer_pair_fn_max", "N", LAYER_PAIRS, "Largest normal force per layer and phase pair"),
+    stat(Vr::PairFtSum, "layer_pair_ft_sum", "N", LAYER_PAIRS, "Sum of tangential-force magnitudes per layer and phase pair"),
+    stat(Vr::PairFtMax, "layer_pair_ft_max", "N", LAYER_PAIRS, "Largest tangential force per layer and phase pair"),
+    stat(
+        Vr::LayerFnHistogram,
+        "layer_fn_histogram",
+        "1",
+        LAYER_DECADES,
+        "Contacts per layer and decade of normal force, index layer*8 + k, decade [1e-4*10^k, 1e-4*10^(k+1)) N",
+    ),
+    stat(
+        Vr::LayerFtHistogram,
+        "layer_ft_histogram",
+        "1",
+        LAYER_DECADES,
+        "Contacts per layer and decade of tangential force, index layer*8 + k",
+    ),
 ];
 
 /// Everything needed to rebuild the model (and the FMU state's identity).
@@ -813,6 +925,8 @@ pub struct Config {
     grid: (usize, usize, f64, f64, f64),
     specimen_x0: f64,
     cache_dir: String,
+    #[serde(default)]
+    idle_skip: bool,
 }
 
 type DemState = pavement::model::DemState;
@@ -861,6 +975,7 @@ impl fmi_export::Kernel for PavementKernel {
                     bond_bottom: bottom,
                     min_bonds,
                 }),
+            idle_skip: config.idle_skip,
         };
         let (nx, ny, dx, dy, y) = config.grid;
         let grid = Grid {
@@ -896,6 +1011,9 @@ pub struct PavementFmu {
     /// The force-field file of load_mode 4 (read at instantiation; a parameter, not state).
     #[serde(skip)]
     file: Option<pavement::loads::FieldFile>,
+    /// Observation particles per layer (found at the first read; depend on parameters).
+    #[serde(skip)]
+    probes: Option<Vec<Option<u32>>>,
 }
 
 // By hand: a derived `clone_from` would replace the live model instead of restoring into it.
@@ -906,6 +1024,7 @@ impl Clone for PavementFmu {
             field: Default::default(),
             vtk: None,
             file: self.file.clone(),
+            probes: self.probes.clone(),
         }
     }
     fn clone_from(&mut self, source: &Self) {
@@ -1024,6 +1143,7 @@ impl PavementFmu {
             (Vr::TimeIntegration, counters.integration.as_secs_f64()),
         ];
         let dem_steps = counters.steps;
+        let skipped = pave.skipped_steps();
         values.f64s_mut(Vr::SurfaceUx).copy_from_slice(&a);
         values.f64s_mut(Vr::SurfaceUy).copy_from_slice(&b);
         values.f64s_mut(Vr::SurfaceUz).copy_from_slice(&c);
@@ -1046,6 +1166,7 @@ impl PavementFmu {
         values.set_int(Vr::Asleep, asleep as i64);
         values.set_int(Vr::Detached, detached as i64);
         values.set_int(Vr::DemSteps, i64::try_from(dem_steps).unwrap_or(i64::MAX));
+        values.set_int(Vr::SkippedSteps, i64::try_from(skipped).unwrap_or(i64::MAX));
         for (vr, x) in stage_times {
             values.set_f64(vr, x);
         }
@@ -1113,6 +1234,7 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
         grid: (nx, ny, dx, dy, y),
         specimen_x0: values.f64(Vr::SpecimenX0),
         cache_dir: values.str(Vr::SpecimenCache).to_string(),
+        idle_skip: values.bool(Vr::IdleSkip),
         spec,
     })
 }
@@ -1170,6 +1292,7 @@ impl FmuModel for PavementFmu {
             field: Default::default(),
             vtk,
             file,
+            probes: None,
         };
         let x = m.load(values, start_time);
         let field = std::mem::take(&mut m.field);
@@ -1243,6 +1366,92 @@ impl FmuModel for PavementFmu {
         {
             *h = n as f64;
         }
+        self.refresh_layers(values)
+    }
+}
+
+impl PavementFmu {
+    /// The per-layer outputs: motion statistics, the observation particles, contact
+    /// statistics by phase pair and histograms (seed 001 Figs. 13–18, seed 002 Table 4
+    /// and Figs. 5–7).
+    fn refresh_layers(&mut self, values: &mut Values) -> Result<(), ModelError> {
+        let config = self.model.config();
+        let (fx, fy) = (
+            values.f64(Vr::ProbeXFraction) * config.spec.length,
+            values.f64(Vr::ProbeYFraction) * config.spec.width,
+        );
+        let cached = self.probes.take();
+        let pave = self.live()?;
+        let probes = cached.unwrap_or_else(|| pave.probes(fx, fy, LAYERS));
+        let motion = pave.motion_stats(LAYERS);
+        let probe_motion: Vec<_> = probes
+            .iter()
+            .map(|g| g.map(|g| pave.particle_motion(g)))
+            .collect();
+        let layers = pave.layer_contact_stats(LAYERS);
+        self.probes = Some(probes);
+        let fill = |values: &mut Values, vr: Vr, f: &dyn Fn(usize) -> f64| {
+            for (k, x) in values.f64s_mut(vr).iter_mut().enumerate() {
+                *x = f(k);
+            }
+        };
+        for (k, vr) in [Vr::LayerVRmsX, Vr::LayerVRmsY, Vr::LayerVRmsZ]
+            .into_iter()
+            .enumerate()
+        {
+            fill(values, vr, &|l| motion[l].v_rms[k]);
+        }
+        for (k, vr) in [Vr::LayerWRmsX, Vr::LayerWRmsY, Vr::LayerWRmsZ]
+            .into_iter()
+            .enumerate()
+        {
+            fill(values, vr, &|l| motion[l].w_rms[k]);
+        }
+        fill(values, Vr::LayerVMax, &|l| motion[l].v_max);
+        let probe = |l: usize, rotation: bool, k: usize| {
+            probe_motion[l].map_or(0.0, |(v, w)| if rotation { w[k] } else { v[k] })
+        };
+        for (k, vr) in [Vr::ProbeVx, Vr::ProbeVy, Vr::ProbeVz]
+            .into_iter()
+            .enumerate()
+        {
+            fill(values, vr, &|l| probe(l, false, k));
+        }
+        for (k, vr) in [Vr::ProbeWx, Vr::ProbeWy, Vr::ProbeWz]
+            .into_iter()
+            .enumerate()
+        {
+            fill(values, vr, &|l| probe(l, true, k));
+        }
+        let pairs = pavement::stats::PHASE_PAIRS.len();
+        let pair = |i: usize| (i / pairs, i % pairs);
+        fill(values, Vr::PairContacts, &|i| {
+            let (l, q) = pair(i);
+            layers[l].normal[q].count as f64
+        });
+        fill(values, Vr::PairFnSum, &|i| {
+            let (l, q) = pair(i);
+            layers[l].normal[q].sum
+        });
+        fill(values, Vr::PairFnMax, &|i| {
+            let (l, q) = pair(i);
+            layers[l].normal[q].max
+        });
+        fill(values, Vr::PairFtSum, &|i| {
+            let (l, q) = pair(i);
+            layers[l].tangential[q].sum
+        });
+        fill(values, Vr::PairFtMax, &|i| {
+            let (l, q) = pair(i);
+            layers[l].tangential[q].max
+        });
+        let decades = pavement::stats::HISTOGRAM_DECADES;
+        fill(values, Vr::LayerFnHistogram, &|i| {
+            layers[i / decades].normal_histogram[i % decades] as f64
+        });
+        fill(values, Vr::LayerFtHistogram, &|i| {
+            layers[i / decades].tangential_histogram[i % decades] as f64
+        });
         Ok(())
     }
 }

@@ -267,9 +267,13 @@ fn twin_circular_patches_carry_pressure_times_their_area() {
 fn sleeping_particles_fall_asleep_unloaded_and_wake_under_the_load() {
     let f = lib();
     let i = small(&f, "sleep");
-    // no gravity, no load: the bonded lattice is at rest and falls asleep
+    // no gravity, no load: the bonded lattice is at rest and falls asleep (idle_skip
+    // off: it would skip the unloaded steps altogether)
     assert_eq!(
-        i.set_bool(&[Vr::Sleep as u32, Vr::Gravity as u32], &[true, false]),
+        i.set_bool(
+            &[Vr::Sleep as u32, Vr::Gravity as u32, Vr::IdleSkip as u32],
+            &[true, false, false]
+        ),
         OK
     );
     // the field input (zero until set), grid centred on the specimen
@@ -292,5 +296,95 @@ fn sleeping_particles_fall_asleep_unloaded_and_wake_under_the_load() {
         "{} of {} still asleep under the load",
         v[1],
         v[0]
+    );
+}
+
+#[test]
+fn an_unloaded_specimen_at_rest_is_skipped_until_the_load_arrives() {
+    let f = lib();
+    let dem_steps = |i: &Instance| {
+        i.get_i32(&[Vr::DemSteps as u32, Vr::SkippedSteps as u32], 2)
+            .1
+    };
+    // gravity off: the lattice bonded in place is in equilibrium
+    let i = small(&f, "idle");
+    assert_eq!(i.set_bool(&[Vr::Gravity as u32], &[false]), OK);
+    assert_eq!(i.set_i32(&[Vr::LoadMode as u32], &[0]), OK);
+    assert_eq!(i.set_f64(&[Vr::Xw as u32], &[0.03]), OK);
+    assert_eq!(i.init(), OK);
+    let dt = i.f64s(&[Vr::Dt as u32])[0];
+    for k in 0..5 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    let v = dem_steps(&i);
+    assert_eq!(v[0], 1, "one step proves the specimen static: {v:?}");
+    assert!(
+        (v[1] as f64 - 5e-3 / dt).abs() < 3.0,
+        "skipped {v:?}, dt {dt}"
+    );
+    assert_eq!(i.f64s(&[Vr::TrackedUz as u32])[0], 0.0);
+    // the load arrives: from now on every interval is stepped
+    assert_eq!(i.set_f64(&[Vr::Fz as u32], &[-1.0; 81]), OK);
+    assert_eq!(i.step(5e-3, 1e-3), OK);
+    let loaded = dem_steps(&i);
+    assert!(loaded[0] as f64 >= 1.0 + 1e-3 / dt - 1.0, "{loaded:?}");
+    assert_eq!(loaded[1], v[1]);
+    assert!(i.f64s(&[Vr::TrackedUz as u32])[0] < 0.0);
+    // the load goes away again: still stepped (the layer is moving now)
+    assert_eq!(i.set_f64(&[Vr::Fz as u32], &[0.0; 81]), OK);
+    assert_eq!(i.step(6e-3, 1e-3), OK);
+    let after = dem_steps(&i);
+    assert!(after[0] > loaded[0] && after[1] == loaded[1], "{after:?}");
+
+    // gravity on: the unsettled lattice moves on its own, nothing is skipped
+    let g = small(&f, "gravity");
+    assert_eq!(g.set_i32(&[Vr::LoadMode as u32], &[0]), OK);
+    assert_eq!(g.set_f64(&[Vr::Xw as u32], &[0.03]), OK);
+    assert_eq!(g.init(), OK);
+    for k in 0..3 {
+        assert_eq!(g.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    let v = dem_steps(&g);
+    assert_eq!(v[1], 0, "{v:?}");
+    assert!(v[0] as f64 >= 3e-3 / dt - 1.0, "{v:?}");
+}
+
+#[test]
+fn per_layer_statistics_and_observation_particles_are_read_on_demand() {
+    let f = lib();
+    let i = small(&f, "layers");
+    assert_eq!(i.init(), OK);
+    for k in 0..5 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    let arr = |vr: Vr, n: usize| {
+        let (status, v) = i.get_f64(&[vr as u32], n);
+        assert_eq!(status, OK, "{vr:?}");
+        v
+    };
+    let (status, contacts) = i.get_i32(&[Vr::Contacts as u32], 1);
+    assert_eq!(status, OK);
+    let pairs = arr(Vr::PairContacts, 24);
+    assert_eq!(pairs.len(), 24);
+    // a one-layer mastic lattice: every contact is mastic-mastic in layer 0
+    assert_eq!(pairs[0], contacts[0] as f64);
+    assert!(pairs[1..].iter().all(|&n| n == 0.0), "{pairs:?}");
+    let (fn_sum, fn_max) = (arr(Vr::PairFnSum, 24)[0], arr(Vr::PairFnMax, 24)[0]);
+    let mean = i.f64s(&[Vr::MeanNormalForce as u32])[0];
+    assert!(
+        (fn_sum / pairs[0] - mean).abs() <= 1e-9 * mean,
+        "{fn_sum} {mean}"
+    );
+    assert!(fn_max >= mean && fn_max == i.f64s(&[Vr::MaxNormalForce as u32])[0]);
+    let hist = arr(Vr::LayerFnHistogram, 32);
+    assert_eq!(hist.len(), 32);
+    assert!(hist[..8].iter().sum::<f64>() <= pairs[0] && hist[8..].iter().all(|&n| n == 0.0));
+    // the observation particle of layer 0 moves under the plate, the empty layers read 0
+    let vz = arr(Vr::ProbeVz, 4);
+    let rms = arr(Vr::LayerVRmsZ, 4);
+    assert!(vz[0] != 0.0 && vz[1..].iter().all(|&v| v == 0.0), "{vz:?}");
+    assert!(
+        rms[0] > 0.0 && rms[0] == i.f64s(&[Vr::TopVRmsZ as u32])[0],
+        "{rms:?}"
     );
 }

@@ -84,6 +84,30 @@ pub struct PavementParams {
     /// are not integrated until a load or a neighbour wakes them. `None`: all awake.
     /// Frozen contacts keep their force, so the Burgers creep of sleeping pairs pauses.
     pub sleep: Option<dem_engine::SleepParams>,
+    /// Skip the DEM steps while the specimen is unloaded and static: before the first
+    /// load reaches it, one step proves that nothing moves (every speed and every
+    /// `ω·r` ≤ [`STATIC_SPEED`]); from then on, as long as no load is applied, time
+    /// advances without stepping (a state at rest in equilibrium stays there). The
+    /// first interval with a load, or a specimen that moves on its own (gravity on an
+    /// unsettled specimen), steps normally from then on. Default false (the FMU's default
+    /// is true).
+    pub idle_skip: bool,
+}
+
+/// Largest speed [m/s] (and `ω·r`) of a state that [`PavementParams::idle_skip`] treats
+/// as at rest: a lattice bonded in place has round-off forces of order 1e-11 N, which move
+/// a ball by less than 1e-18 m per step.
+pub const STATIC_SPEED: f64 = 1e-12;
+
+/// Whether the unloaded specimen has been proven static (see [`PavementParams::idle_skip`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Idle {
+    /// Not tested yet.
+    Unproven,
+    /// At rest, never loaded: unloaded intervals are skipped.
+    Static,
+    /// Loaded once, or moving on its own: every interval is stepped.
+    Active,
 }
 
 /// Bonding of the specimen's pairs at creation.
@@ -129,6 +153,7 @@ impl Default for PavementParams {
             friction: 0.5,
             cohesion: None,
             sleep: None,
+            idle_skip: false,
         }
     }
 }
@@ -168,6 +193,9 @@ pub struct Pavement {
     /// Indices into `surface` of the particles the map was last built on (those still in
     /// the bed, see [`Pavement::attached_surface`]).
     mapped: Vec<u32>,
+    idle: Idle,
+    /// DEM steps skipped by [`PavementParams::idle_skip`] (at the stable dt).
+    skipped_steps: u64,
 }
 
 impl Pavement {
@@ -342,6 +370,12 @@ impl Pavement {
             r_max: radius.iter().copied().fold(0.0, f64::max),
             reach,
             mapped: Vec::new(),
+            idle: if params.idle_skip {
+                Idle::Unproven
+            } else {
+                Idle::Active
+            },
+            skipped_steps: 0,
         })
     }
 
@@ -470,9 +504,45 @@ impl Pavement {
         self.sim.state.particles.ext_force.iter().sum()
     }
 
-    /// Advances by `interval` [s] (the engine sub-steps at its stable dt).
+    /// Advances by `interval` [s] (the engine sub-steps at its stable dt), skipping the
+    /// steps of an unloaded specimen at rest (see [`PavementParams::idle_skip`]).
     pub fn advance(&mut self, interval: f64) -> Result<(), DemError> {
-        self.sim.advance(interval)
+        if self.idle == Idle::Active || interval <= 0.0 {
+            return self.sim.advance(interval);
+        }
+        let p = &self.sim.state.particles;
+        let unloaded = p
+            .ext_force
+            .iter()
+            .chain(&p.ext_torque)
+            .all(|f| *f == Vector3::zeros());
+        if !unloaded {
+            self.idle = Idle::Active;
+            return self.sim.advance(interval);
+        }
+        let t_end = self.sim.state.time + interval;
+        if self.idle == Idle::Unproven {
+            let h = self.sim.dt().min(interval);
+            self.sim.advance(h)?;
+            let p = &self.sim.state.particles;
+            let at_rest = (0..p.len()).all(|i| {
+                p.vel[i].norm() <= STATIC_SPEED && p.omega[i].norm() * p.radius[i] <= STATIC_SPEED
+            });
+            if !at_rest {
+                self.idle = Idle::Active;
+                return self.sim.advance(t_end - self.sim.state.time);
+            }
+            self.idle = Idle::Static;
+        }
+        let skipped = t_end - self.sim.state.time;
+        self.skipped_steps += (skipped / self.sim.dt()).round() as u64;
+        self.sim.state.time = t_end;
+        Ok(())
+    }
+
+    /// DEM steps skipped so far because the unloaded specimen was at rest.
+    pub fn skipped_steps(&self) -> u64 {
+        self.skipped_steps
     }
 
     /// Surface displacement at the grid nodes of the last `set_field` (consistent
@@ -525,6 +595,45 @@ impl Pavement {
     pub fn contact_stats(&self) -> crate::stats::ContactStats {
         let p = &self.sim.state.particles;
         crate::stats::contact_stats(&self.sim.contact_forces(), |g| p.tag[p.idx(g)])
+    }
+
+    /// Per-layer contact statistics by phase pair (computed on demand).
+    pub fn layer_contact_stats(&self, layers: usize) -> Vec<crate::stats::LayerContactStats> {
+        let p = &self.sim.state.particles;
+        crate::stats::layer_contact_stats(&self.sim.contact_forces(), |g| p.tag[p.idx(g)], layers)
+    }
+
+    /// Observation particles, one per layer 0..layers (seed 001 reads "the particles at
+    /// the midpoint of each layer"): the particle whose initial centre is nearest to
+    /// (x, y, the layer's mid-depth), x and y in the specimen frame; `None` for a layer
+    /// without particles.
+    pub fn probes(&self, x: f64, y: f64, layers: usize) -> Vec<Option<u32>> {
+        let p = &self.sim.state.particles;
+        let mut z_range = vec![(f64::INFINITY, f64::NEG_INFINITY); layers];
+        for (g, r) in self.initial.iter().enumerate() {
+            let l = crate::specimen::layer_of(p.tag[p.idx(g as u32)]) as usize;
+            if let Some(z) = z_range.get_mut(l) {
+                *z = (z.0.min(r.z), z.1.max(r.z));
+            }
+        }
+        let mut best: Vec<Option<(u32, f64)>> = vec![None; layers];
+        for (g, r) in self.initial.iter().enumerate() {
+            let l = crate::specimen::layer_of(p.tag[p.idx(g as u32)]) as usize;
+            let Some(b) = best.get_mut(l) else { continue };
+            let target = Vector3::new(x, y, 0.5 * (z_range[l].0 + z_range[l].1));
+            let d = (r - target).norm_squared();
+            if b.is_none_or(|(_, db)| d < db) {
+                *b = Some((g as u32, d));
+            }
+        }
+        best.into_iter().map(|b| b.map(|(g, _)| g)).collect()
+    }
+
+    /// Velocity [m/s] and rotation rate [rad/s] of the particle with permanent id `g`.
+    pub fn particle_motion(&self, g: u32) -> (Vector3<f64>, Vector3<f64>) {
+        let p = &self.sim.state.particles;
+        let i = p.idx(g);
+        (p.vel[i], p.omega[i])
     }
 
     /// Per-layer motion statistics (computed on demand).

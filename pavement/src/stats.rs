@@ -69,11 +69,8 @@ pub fn contact_stats(contacts: &[ContactForce], tag_of: impl Fn(u32) -> u32) -> 
             phase_of(tag_of(j)).min(2) as usize,
         );
         s.by_phase[a.min(b)][a.max(b)].add(fn_);
-        if fn_ >= HISTOGRAM_MIN {
-            let k = (fn_ / HISTOGRAM_MIN).log10().floor() as usize;
-            if k < HISTOGRAM_DECADES {
-                s.histogram[k] += 1;
-            }
+        if let Some(k) = decade(fn_) {
+            s.histogram[k] += 1;
         }
     }
     let mean = s.all.mean();
@@ -87,6 +84,77 @@ pub fn contact_stats(contacts: &[ContactForce], tag_of: impl Fn(u32) -> u32) -> 
         };
     }
     s
+}
+
+/// Most layers a specimen has (seed 001: four); per-layer outputs have this many slots.
+pub const MAX_LAYERS: usize = 4;
+
+/// Unordered phase pairs in output order: mastic–mastic, mastic–coarse, coarse–coarse,
+/// mastic–base, coarse–base, base–base.
+pub const PHASE_PAIRS: [(usize, usize); 6] = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)];
+
+/// Index of the unordered phase pair (a, b) in [`PHASE_PAIRS`].
+pub fn phase_pair_index(a: usize, b: usize) -> usize {
+    let (a, b) = (a.min(b).min(2), a.max(b).min(2));
+    PHASE_PAIRS
+        .iter()
+        .position(|&p| p == (a, b))
+        .expect("every pair of phases 0..=2 is listed")
+}
+
+/// Decade of a force in the histograms: [1e-4 · 10^k, 1e-4 · 10^(k+1)) N, `None` outside.
+fn decade(f: f64) -> Option<usize> {
+    if f < HISTOGRAM_MIN {
+        return None;
+    }
+    let k = (f / HISTOGRAM_MIN).log10().floor() as usize;
+    (k < HISTOGRAM_DECADES).then_some(k)
+}
+
+/// Contact statistics of one layer, split as seed 002 splits them (Table 4, Figs. 5–7):
+/// normal and tangential force magnitudes by phase pair, and their histograms.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LayerContactStats {
+    /// Normal-force magnitude statistics by phase pair ([`PHASE_PAIRS`] order).
+    pub normal: [ForceStats; 6],
+    /// Tangential-force magnitude statistics by phase pair.
+    pub tangential: [ForceStats; 6],
+    /// Contacts per decade of normal force.
+    pub normal_histogram: [usize; HISTOGRAM_DECADES],
+    /// Contacts per decade of tangential force.
+    pub tangential_histogram: [usize; HISTOGRAM_DECADES],
+}
+
+/// Per-layer contact statistics for layers 0..n_layers (0 = top). A contact belongs to
+/// the layer of its two particles; one across an interface counts in the upper layer
+/// (the smaller index), and contacts of layers ≥ n_layers are left out.
+pub fn layer_contact_stats(
+    contacts: &[ContactForce],
+    tag_of: impl Fn(u32) -> u32,
+    n_layers: usize,
+) -> Vec<LayerContactStats> {
+    let mut out = vec![LayerContactStats::default(); n_layers];
+    for c in contacts {
+        let Some(j) = c.j else { continue };
+        let (ti, tj) = (tag_of(c.i), tag_of(j));
+        let layer = layer_of(ti).min(layer_of(tj)) as usize;
+        let Some(s) = out.get_mut(layer) else {
+            continue;
+        };
+        let fn_signed = c.force.dot(&c.normal);
+        let fn_ = fn_signed.abs();
+        let ft = (c.force - c.normal * fn_signed).norm();
+        let pair = phase_pair_index(phase_of(ti) as usize, phase_of(tj) as usize);
+        s.normal[pair].add(fn_);
+        s.tangential[pair].add(ft);
+        if let Some(k) = decade(fn_) {
+            s.normal_histogram[k] += 1;
+        }
+        if let Some(k) = decade(ft) {
+            s.tangential_histogram[k] += 1;
+        }
+    }
+    out
 }
 
 /// Motion of the particles of one layer.
@@ -175,5 +243,43 @@ mod tests {
         // 0.002 N in [1e-3, 1e-2): decade 1; 1, 2 N in decade 4; 9 N in decade 4.
         assert_eq!(s.histogram[1], 1);
         assert_eq!(s.histogram[4], 3);
+    }
+
+    #[test]
+    fn layers_split_contacts_by_phase_pair_with_normal_and_tangential_parts() {
+        // 0, 1 mastic and 2 coarse in layer 0; 3 coarse in layer 1; 4 base in layer 3.
+        let tags = [
+            tag(0, Phase::Mastic),
+            tag(0, Phase::Mastic),
+            tag(0, Phase::Coarse),
+            tag(1, Phase::Coarse),
+            tag(3, Phase::Base),
+        ];
+        // contact(): normal part f, tangential part 0.3 f
+        let contacts = vec![
+            contact(0, 1, 1.0),
+            contact(1, 2, 20.0),
+            contact(2, 3, 5.0), // interface 0–1: counts in layer 0
+            contact(3, 4, 0.5), // interface 1–3: layer 1, coarse–base
+        ];
+        let s = layer_contact_stats(&contacts, |g| tags[g as usize], 2);
+        assert_eq!(s.len(), 2);
+        let mm = phase_pair_index(0, 0);
+        let mc = phase_pair_index(1, 0);
+        let cc = phase_pair_index(1, 1);
+        let cb = phase_pair_index(2, 1);
+        assert_eq!((mm, mc, cc, cb), (0, 1, 2, 4));
+        assert_eq!(s[0].normal[mm].count, 1);
+        assert_eq!(s[0].normal[mc].max, 20.0);
+        assert_eq!(s[0].normal[cc].count, 1);
+        assert!((s[0].tangential[mc].max - 6.0).abs() < 1e-12);
+        assert!((s[0].tangential[cc].sum - 1.5).abs() < 1e-12);
+        assert_eq!(s[1].normal[cb].count, 1);
+        assert_eq!(s[1].normal.iter().map(|f| f.count).sum::<usize>(), 1);
+        // layer 0: normal 1, 20, 5 N -> decades 4, 5, 4; tangential 0.3, 6, 1.5 N -> 3, 4, 4
+        assert_eq!(s[0].normal_histogram[4], 2);
+        assert_eq!(s[0].normal_histogram[5], 1);
+        assert_eq!(s[0].tangential_histogram[3], 1);
+        assert_eq!(s[0].tangential_histogram[4], 2);
     }
 }
