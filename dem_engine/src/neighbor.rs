@@ -107,6 +107,10 @@ pub struct NeighborList<H> {
     /// missing (not serialised)
     #[serde(skip)]
     pub touch: Vec<u8>,
+    /// row (local index i) of every pair, derived from `row_start` (not serialised; see
+    /// [`NeighborList::ensure_row_of`])
+    #[serde(skip)]
+    pub(crate) row_of: Vec<u32>,
 }
 
 impl<H> Default for NeighborList<H> {
@@ -122,7 +126,36 @@ impl<H> Default for NeighborList<H> {
             valid: false,
             chunks: Vec::new(),
             touch: Vec::new(),
+            row_of: Vec::new(),
         }
+    }
+}
+
+impl<H> NeighborList<H> {
+    /// Rebuild `row_of` from `row_start` when it does not match the list (after a JSON
+    /// round trip or a hand-made list).
+    pub(crate) fn ensure_row_of(&mut self) {
+        let n = self.row_start.len().saturating_sub(1);
+        let ok = self.row_of.len() == self.partner.len()
+            && self
+                .row_start
+                .last()
+                .is_some_and(|&e| e as usize == self.partner.len())
+            && (n == 0
+                || self.partner.is_empty()
+                || self.row_of.last().is_some_and(|&r| {
+                    let r = r as usize;
+                    r < n && self.row_start[r + 1] as usize == self.partner.len()
+                }));
+        if ok {
+            return;
+        }
+        self.row_of.clear();
+        for (i, w) in self.row_start.windows(2).enumerate() {
+            let cnt = (w[1].saturating_sub(w[0])) as usize;
+            self.row_of.extend(std::iter::repeat_n(i as u32, cnt));
+        }
+        self.row_of.resize(self.partner.len(), 0);
     }
 }
 
@@ -394,6 +427,8 @@ pub fn rebuild<H: History>(
     nl.wall_ref.extend(walls.iter().map(|w| w.point));
     nl.touch.clear();
     nl.touch.resize(nl.partner.len(), 1);
+    nl.row_of.clear();
+    nl.ensure_row_of();
     nl.skin = skin;
     nl.valid = true;
     make_chunks(nl, threads);

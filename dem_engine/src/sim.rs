@@ -15,6 +15,12 @@ use std::time::{Duration, Instant};
 
 type V3 = Vector3<f64>;
 
+/// Position and radius of one sphere (x, y, z, R), aligned so that one record is one
+/// half cache line.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(32))]
+struct Xr([f64; 4]);
+
 /// Engine parameters. Every field documents its unit and default.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Params {
@@ -230,9 +236,12 @@ pub struct ContactForce {
 struct ForceBuf {
     wall: Vec<V3>,
     contacts: usize,
-    list: Vec<(u32, u32)>,
+    /// closed contacts of the current block (pair index within the chunk)
+    list: Vec<u32>,
     /// contributions of this chunk's contacts to spheres of other chunks: (sphere, F, T)
-    spill: Vec<(u32, V3, V3)>,
+    spill: Vec<Spill>,
+    /// the spill entries of the current block
+    sbuf: Vec<Spill>,
 }
 
 /// The DEM simulation: a contact model, parameters, the state and reusable scratch.
@@ -247,6 +256,9 @@ pub struct Simulation<M: ContactModel> {
     dt_crit: f64,
     scratch: BuildScratch<M::History>,
     bufs: Vec<ForceBuf>,
+    /// positions and radii packed per sphere (x, y, z, R), refreshed at every force
+    /// evaluation: the overlap pass reads one aligned 32-byte record per partner
+    xr: Vec<Xr>,
     pool: Option<rayon::ThreadPool>,
     /// (any external force, any external torque), refreshed at every `run`/`advance`/`step`
     ext_any: (bool, bool),
@@ -319,6 +331,7 @@ impl<M: ContactModel> Simulation<M> {
             dt_crit: f64::INFINITY,
             scratch: BuildScratch::default(),
             bufs: Vec::new(),
+            xr: Vec::new(),
             pool,
             ext_any: (true, true),
             disp_bound: f64::INFINITY,
@@ -928,6 +941,26 @@ impl<M: ContactModel> Simulation<M> {
         let mut torque = std::mem::take(&mut self.state.particles.torque);
         force.resize(n, V3::zeros());
         torque.resize(n, V3::zeros());
+        self.state.neighbors.ensure_row_of();
+        {
+            let p = &self.state.particles;
+            self.xr.resize(n, Xr::default());
+            let fill = |(o, (x, r)): (&mut Xr, (&V3, &f64))| *o = Xr([x.x, x.y, x.z, *r]);
+            match &self.pool {
+                Some(pool) => pool.install(|| {
+                    self.xr
+                        .par_iter_mut()
+                        .zip(p.pos.par_iter().zip(p.radius.par_iter()))
+                        .with_min_len(8192)
+                        .for_each(fill)
+                }),
+                None => self
+                    .xr
+                    .iter_mut()
+                    .zip(p.pos.iter().zip(p.radius.iter()))
+                    .for_each(fill),
+            }
+        }
         {
             let st = &mut self.state;
             let nl = &mut st.neighbors;
@@ -935,8 +968,10 @@ impl<M: ContactModel> Simulation<M> {
                 model: &self.model,
                 dt,
                 p: &st.particles,
+                xr: &self.xr,
                 row_start: &nl.row_start,
                 partner: &nl.partner,
+                row_of: &nl.row_of,
                 walls: &st.walls,
                 domain: self.params.domain.as_ref().filter(|d| d.any_periodic()),
                 gravity: self.params.gravity,
@@ -1435,8 +1470,12 @@ struct Ctx<'a, M: ContactModel> {
     model: &'a M,
     dt: f64,
     p: &'a Particles,
+    /// packed positions and radii ([`Xr`])
+    xr: &'a [Xr],
     row_start: &'a [u32],
     partner: &'a [u32],
+    /// row of every pair
+    row_of: &'a [u32],
     walls: &'a [Wall],
     domain: Option<&'a Domain>,
     gravity: V3,
@@ -1663,44 +1702,51 @@ fn process_chunk<M: ContactModel>(
     buf.wall.iter_mut().for_each(|v| *v = V3::zeros());
     let base = ctx.row_start[c.row0] as usize;
     let npairs = ctx.row_start[c.row1] as usize - base;
-    // Per block of rows (the block's particles stay in L1/L2): pass 1 tests the overlaps
+    // Per block of pairs (the block's particles stay in L1/L2): pass 1 tests the overlaps
     // and compacts the closed contacts branch-free (the outcome is unpredictable); pass 2
     // evaluates the closed contacts two at a time in lane arithmetic.
-    const BLOCK: usize = 32;
-    if buf.list.len() < npairs.min(4096) {
-        buf.list.resize(npairs.min(4096), (0, 0));
-    }
+    const BLOCK: usize = LIST / 2;
+    buf.list.resize(LIST, 0);
+    buf.sbuf.resize(LIST, (0, V3::zeros(), V3::zeros()));
     let ForceBuf {
-        wall, list, spill, ..
+        wall,
+        list,
+        spill,
+        sbuf,
+        ..
     } = buf;
     let mut contacts = 0usize;
     let lc = ctx.model.law_consts_dt(ctx.dt);
     let hist = &mut hist[..npairs];
     let touch = &mut touch[..npairs];
-    let mut r0 = c.row0;
-    while r0 < c.row1 {
-        let mut r1 = (r0 + BLOCK).min(c.row1);
-        // keep the block's pairs within the list capacity
-        while r1 > r0 + 1 && (ctx.row_start[r1] - ctx.row_start[r0]) as usize > list.len() {
-            r1 -= 1;
-        }
-        let blk = (ctx.row_start[r1] - ctx.row_start[r0]) as usize;
-        if blk > list.len() {
-            list.resize(blk, (0, 0));
-        }
+    let rows = &ctx.row_of[base..base + npairs];
+    let part = &ctx.partner[base..base + npairs];
+    let (Ok(list), Ok(sbuf)) = (
+        <&mut [u32; LIST]>::try_from(&mut list[..]),
+        <&mut [Spill; LIST]>::try_from(&mut sbuf[..]),
+    ) else {
+        return; // cannot happen: both were sized to LIST above
+    };
+    let mut a = 0usize;
+    while a < npairs {
+        let b = (a + BLOCK).min(npairs);
         let m = match (ctx.domain.is_some(), ctx.asleep.is_some()) {
-            (false, false) => overlap_pass::<M, false, false>(ctx, r0, r1, base, touch, hist, list),
-            (true, false) => overlap_pass::<M, true, false>(ctx, r0, r1, base, touch, hist, list),
-            (false, true) => overlap_pass::<M, false, true>(ctx, r0, r1, base, touch, hist, list),
-            (true, true) => overlap_pass::<M, true, true>(ctx, r0, r1, base, touch, hist, list),
+            (false, false) => overlap_lanes(ctx.xr, rows, part, a, b, touch, hist, list),
+            (true, false) => {
+                overlap_pass::<M, true, false>(ctx, rows, part, a, b, touch, hist, list)
+            }
+            (false, true) => {
+                overlap_pass::<M, false, true>(ctx, rows, part, a, b, touch, hist, list)
+            }
+            (true, true) => overlap_pass::<M, true, true>(ctx, rows, part, a, b, touch, hist, list),
         };
         if ctx.domain.is_some() {
-            closed_pass::<M, true>(ctx, c, base, &list[..m], hist, fo, to, spill, &lc);
+            closed_pass::<M, true>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
         } else {
-            closed_pass::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, &lc);
+            closed_pass::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
         }
         contacts += m;
-        r0 = r1;
+        a = b;
     }
     for wp in whist.iter_mut() {
         let i = wp.p as usize;
@@ -1729,62 +1775,102 @@ fn process_chunk<M: ContactModel>(
     buf.contacts = contacts;
 }
 
-/// Overlap test of the pairs of rows `[r0, r1)`: closed contacts (row, local pair index)
-/// go to `list` (compacted branch-free); `touch` (one byte per pair) records which pairs are
-/// closed, so that an open pair reads its history only in the step it opens (to reset it).
-/// Returns the number of closed contacts.
+/// Overlap test of the chunk's pairs `[a, b)` (indices within the chunk; `rows`/`part` give
+/// every pair's spheres): closed contacts (pair index within the chunk) go to `list`
+/// (compacted branch-free); `touch` (one byte per pair) records which pairs are closed, so
+/// that an open pair reads its history only in the step it opens (to reset it). Returns
+/// the number of closed contacts. General version (periodic boxes, sleeping spheres).
+#[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn overlap_pass<M: ContactModel, const PER: bool, const SLEEP: bool>(
     ctx: &Ctx<'_, M>,
-    r0: usize,
-    r1: usize,
-    base: usize,
+    rows: &[u32],
+    part: &[u32],
+    a: usize,
+    b: usize,
     touch: &mut [u8],
     hist: &mut [M::History],
-    list: &mut [(u32, u32)],
+    list: &mut [u32],
 ) -> usize {
-    let p = ctx.p;
-    let n = p.len();
-    let (pos, rad) = (&p.pos[..n], &p.radius[..n]);
-    let mut m = 0usize;
-    let k0 = ctx.row_start[r0] as usize;
-    let k1 = ctx.row_start[r1] as usize;
-    let part = &ctx.partner[k0..k1];
-    let touch = &mut touch[k0 - base..k1 - base];
-    let nb = part.len();
+    let xr = ctx.xr;
+    let n = xr.len();
+    let nb = b - a;
+    let (rows, part, touch) = (&rows[a..b], &part[a..b], &mut touch[a..b]);
     let list = &mut list[..nb];
     let sl = ctx.asleep.unwrap_or(&[]);
-    let rows = &ctx.row_start[r0..=r1];
-    for (r, w) in rows.windows(2).enumerate() {
-        let i = r0 + r;
-        let (a, b) = ((w[0] as usize - k0).min(nb), (w[1] as usize - k0).min(nb));
-        if i >= n || a >= b {
-            continue;
+    let mut m = 0usize;
+    for (k, ((&i, &j), t)) in rows.iter().zip(part).zip(touch.iter_mut()).enumerate() {
+        let (i, j) = ((i as usize).min(n - 1), (j as usize).min(n - 1));
+        if SLEEP && sl.get(i).is_some_and(|&v| v != 0) && sl.get(j).is_some_and(|&v| v != 0) {
+            continue; // two sleepers: the contact is frozen (history and touch kept)
         }
-        let xi = pos[i];
-        let ri = rad[i];
-        let si = SLEEP && sl.get(i).is_some_and(|&v| v != 0);
-        for (k, (&j, t)) in part[a..b].iter().zip(touch[a..b].iter_mut()).enumerate() {
-            let j = (j as usize).min(n - 1);
-            if si && sl.get(j).is_some_and(|&v| v != 0) {
-                continue; // two sleepers: the contact is frozen (history and touch kept)
-            }
-            let mut d = pos[j] - xi;
-            if PER && let Some(dm) = ctx.domain {
-                dm.min_image(&mut d);
-            }
-            let rs = ri + rad[j];
-            let closed = d.norm_squared() < rs * rs;
-            let kl = a + k + k0 - base;
-            let was = *t != 0;
-            *t = closed as u8;
-            list[m.min(nb - 1)] = (i as u32, kl as u32);
-            m += closed as usize;
-            if was & !closed {
-                // the pair opened since the last evaluation: its history is reset
-                reset_history(hist, kl);
-            }
+        let (pi, pj) = (&xr[i].0, &xr[j].0);
+        let mut d = V3::new(pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]);
+        if PER && let Some(dm) = ctx.domain {
+            dm.min_image(&mut d);
         }
+        let rs = pi[3] + pj[3];
+        let closed = d.norm_squared() < rs * rs;
+        let kl = a + k;
+        let was = *t != 0;
+        *t = closed as u8;
+        list[m.min(nb - 1)] = kl as u32;
+        m += closed as usize;
+        if was & !closed {
+            // the pair opened since the last evaluation: its history is reset
+            reset_history(hist, kl);
+        }
+    }
+    m
+}
+
+/// Capacity of a block's closed-contact list (a power of two ≥ the block's pairs + 1, so
+/// that the branch-free compaction indexes it with a mask instead of a bounds check).
+const LIST: usize = 1024;
+
+/// [`overlap_pass`] without periodic axes and sleeping spheres, two pairs at a time in lane
+/// arithmetic (one `subpd`/`mulpd` per coordinate serves both pairs).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn overlap_lanes<H: History>(
+    xr: &[Xr],
+    rows: &[u32],
+    part: &[u32],
+    a: usize,
+    b: usize,
+    touch: &mut [u8],
+    hist: &mut [H],
+    list: &mut [u32; LIST],
+) -> usize {
+    let nb = b - a;
+    let (rows, part, touch) = (&rows[a..b], &part[a..b], &mut touch[a..b]);
+    let (rows, part, touch) = (&rows[..nb], &part[..nb], &mut touch[..nb]);
+    let Some(n1) = xr.len().checked_sub(1) else {
+        return 0;
+    };
+    // closed contacts are compacted from the front of `list`, pairs that opened since the
+    // last evaluation from its back (their histories are reset after the loop; no call in
+    // the loop)
+    let mut m = 0usize;
+    let mut o = 0usize;
+    for k in 0..nb {
+        let (pi, pj) = (
+            &xr[(rows[k] as usize).min(n1)].0,
+            &xr[(part[k] as usize).min(n1)].0,
+        );
+        let (dx, dy, dz) = (pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]);
+        let rs = pi[3] + pj[3];
+        let closed = (dx * dx + dy * dy + dz * dz < rs * rs) as u8;
+        let was = touch[k];
+        touch[k] = closed;
+        let kk = (a + k) as u32;
+        list[m & (LIST - 1)] = kk;
+        m += closed as usize;
+        list[(LIST - 1 - o) & (LIST - 1)] = kk;
+        o += (was > closed) as usize;
+    }
+    for q in 0..o {
+        reset_history(hist, list[(LIST - 1 - q) & (LIST - 1)] as usize);
     }
     m
 }
@@ -1797,57 +1883,96 @@ fn reset_history<H: History>(hist: &mut [H], k: usize) {
     }
 }
 
+/// A contribution of a chunk's contact to a sphere of another chunk: (sphere, F, T).
+type Spill = (u32, V3, V3);
+
 /// Closed contacts of one block, two at a time in lane arithmetic ([`crate::contact::lanes`]):
 /// geometry, contact law ([`ContactModel::force2`]) and scatter to the chunk's own rows
-/// (other spheres go to the spill list). An odd last contact is paired with itself and the
-/// copy discarded.
+/// (other spheres go to the spill list, collected in `sbuf` without a call in the loop).
+/// An odd last contact is paired with itself and the copy discarded.
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn closed_pass<M: ContactModel, const PER: bool>(
     ctx: &Ctx<'_, M>,
     c: &Chunk,
     base: usize,
-    list: &[(u32, u32)],
+    list: &[u32],
     hist: &mut [M::History],
     fo: &mut [V3],
     to: &mut [V3],
-    spill: &mut Vec<(u32, V3, V3)>,
+    spill: &mut Vec<Spill>,
+    sbuf: &mut [Spill; LIST],
     lc: &LawConsts,
 ) {
-    let p = ctx.p;
-    let n = p.len();
-    let (pos, vel, om) = (&p.pos[..n], &p.vel[..n], &p.omega[..n]);
-    let (rad, mass) = (&p.radius[..n], &p.mass[..n]);
-    let r0c = c.row0;
     let nr = c.row1 - c.row0;
-    let (fo, to) = (&mut fo[..nr], &mut to[..nr]);
     let np = hist.len();
-    let part = &ctx.partner[base..base + np];
-    let m = list.len();
-    let dt = ctx.dt;
-    let mut cc = 0usize;
-    while cc < m {
-        let two = cc + 1 < m;
-        let (i0, k0) = list[cc];
-        let (i1, k1) = if two { list[cc + 1] } else { list[cc] };
-        cc += 2;
-        let (i0, k0, i1, k1) = (i0 as usize, k0 as usize, i1 as usize, k1 as usize);
+    let mut k = Kern {
+        ctx,
+        r0c: c.row0,
+        part: &ctx.partner[base..base + np],
+        rows: &ctx.row_of[base..base + np],
+        hist,
+        fo: &mut fo[..nr],
+        to: &mut to[..nr],
+        sbuf,
+        s: 0,
+        lc,
+    };
+    let pairs = list.chunks_exact(2);
+    let rem = pairs.remainder();
+    for kp in pairs {
+        k.pair::<PER, true>(kp[0] as usize, kp[1] as usize);
+    }
+    if let [k0] = rem {
+        k.pair::<PER, false>(*k0 as usize, *k0 as usize);
+    }
+    let s = k.s.min(LIST);
+    spill.extend_from_slice(&k.sbuf[..s]);
+}
+
+/// State of [`closed_pass`] over one block.
+struct Kern<'a, 'c, M: ContactModel> {
+    ctx: &'a Ctx<'c, M>,
+    r0c: usize,
+    part: &'a [u32],
+    rows: &'a [u32],
+    hist: &'a mut [M::History],
+    fo: &'a mut [V3],
+    to: &'a mut [V3],
+    sbuf: &'a mut [Spill; LIST],
+    s: usize,
+    lc: &'a LawConsts,
+}
+
+impl<M: ContactModel> Kern<'_, '_, M> {
+    /// Contacts `k0` and `k1` (pair indices within the chunk); with `TWO = false` only
+    /// lane 0 is kept.
+    #[inline(always)]
+    fn pair<const PER: bool, const TWO: bool>(&mut self, k0: usize, k1: usize) {
+        let ctx = self.ctx;
+        let p = ctx.p;
+        let xr = ctx.xr;
+        let n = xr.len();
+        let (vel, om, mass) = (&p.vel[..n], &p.omega[..n], &p.mass[..n]);
+        let np = self.hist.len();
         if k0 >= np || k1 >= np {
-            continue; // cannot happen
+            return; // cannot happen
         }
-        let (j0, j1) = (part[k0] as usize, part[k1] as usize);
+        let (i0, i1) = (self.rows[k0] as usize, self.rows[k1] as usize);
+        let (j0, j1) = (self.part[k0] as usize, self.part[k1] as usize);
         if i0 >= n || j0 >= n || i1 >= n || j1 >= n {
-            continue; // cannot happen; lets the compiler drop the bounds checks
+            return; // cannot happen; lets the compiler drop the bounds checks
         }
-        let mut d0 = pos[j0] - pos[i0];
-        let mut d1 = pos[j1] - pos[i1];
+        let (a0, b0, a1, b1) = (&xr[i0].0, &xr[j0].0, &xr[i1].0, &xr[j1].0);
+        let mut d0 = V3::new(b0[0] - a0[0], b0[1] - a0[1], b0[2] - a0[2]);
+        let mut d1 = V3::new(b1[0] - a1[0], b1[1] - a1[1], b1[2] - a1[2]);
         if PER && let Some(dm) = ctx.domain {
             dm.min_image(&mut d0);
             dm.min_image(&mut d1);
         }
         let d = V2::from_pair(&d0, &d1);
-        let ri = F2::new(rad[i0], rad[i1]);
-        let rj = F2::new(rad[j0], rad[j1]);
+        let ri = F2::new(a0[3], a1[3]);
+        let rj = F2::new(b0[3], b1[3]);
         let mi = F2::new(mass[i0], mass[i1]);
         let mj = F2::new(mass[j0], mass[j1]);
         let rs = ri + rj;
@@ -1876,8 +2001,9 @@ fn closed_pass<M: ContactModel, const PER: bool>(
             vn,
             vt,
         };
-        let mut hh = [hist[k0], hist[k1]];
-        let pf = ctx.model.force2(&g, &mut hh, dt, lc);
+        let dt = ctx.dt;
+        let mut hh = [self.hist[k0], self.hist[k1]];
+        let pf = ctx.model.force2(&g, &mut hh, dt, self.lc);
         let fc = pf.ft - nrm.scale(pf.fn_);
         let tq = nrm.cross(&pf.ft);
         let mut ti = tq.scale(li);
@@ -1895,25 +2021,31 @@ fn closed_pass<M: ContactModel, const PER: bool>(
             ti += m2;
             tj -= m2;
         }
-        hist[k0] = hh[0];
-        let lanes = if two { 2 } else { 1 };
-        for (l, (i, j)) in [(i0, j0), (i1, j1)].into_iter().enumerate().take(lanes) {
-            if l == 1 {
-                hist[k1] = hh[1];
-            }
-            let f = fc.lane(l);
-            let il = i.wrapping_sub(r0c);
-            if il < nr {
-                fo[il] += f;
-                to[il] += ti.lane(l);
-            }
-            let jl = j.wrapping_sub(r0c);
-            if jl < nr {
-                fo[jl] -= f;
-                to[jl] += tj.lane(l);
-            } else {
-                spill.push((j as u32, -f, tj.lane(l)));
-            }
+        self.hist[k0] = hh[0];
+        self.scatter(0, i0, j0, &fc, &ti, &tj);
+        if TWO {
+            self.hist[k1] = hh[1];
+            self.scatter(1, i1, j1, &fc, &ti, &tj);
+        }
+    }
+
+    /// Adds lane `l` of a contact's force and torques to spheres i and j.
+    #[inline(always)]
+    fn scatter(&mut self, l: usize, i: usize, j: usize, fc: &V2, ti: &V2, tj: &V2) {
+        let nr = self.fo.len().min(self.to.len());
+        let f = fc.lane(l);
+        let il = i.wrapping_sub(self.r0c);
+        if il < nr {
+            self.fo[il] += f;
+            self.to[il] += ti.lane(l);
+        }
+        let jl = j.wrapping_sub(self.r0c);
+        if jl < nr {
+            self.fo[jl] -= f;
+            self.to[jl] += tj.lane(l);
+        } else {
+            self.sbuf[self.s & (LIST - 1)] = (j as u32, -f, tj.lane(l));
+            self.s += 1;
         }
     }
 }
