@@ -1014,6 +1014,10 @@ pub struct PavementFmu {
     /// Observation particles per layer (found at the first read; depend on parameters).
     #[serde(skip)]
     probes: Option<Vec<Option<u32>>>,
+    /// `Pavement::version` at which the lazy outputs were last computed: while the
+    /// specimen is skipped (idle) they stay valid and are not recomputed.
+    #[serde(skip)]
+    lazy_version: Option<u64>,
 }
 
 // By hand: a derived `clone_from` would replace the live model instead of restoring into it.
@@ -1025,10 +1029,12 @@ impl Clone for PavementFmu {
             vtk: None,
             file: self.file.clone(),
             probes: self.probes.clone(),
+            lazy_version: None,
         }
     }
     fn clone_from(&mut self, source: &Self) {
         self.model.clone_from(&source.model);
+        self.lazy_version = None;
     }
 }
 
@@ -1293,6 +1299,7 @@ impl FmuModel for PavementFmu {
             vtk,
             file,
             probes: None,
+            lazy_version: None,
         };
         let x = m.load(values, start_time);
         let field = std::mem::take(&mut m.field);
@@ -1314,10 +1321,13 @@ impl FmuModel for PavementFmu {
         let field = std::mem::take(&mut self.field);
         let result = self.live().and_then(|pave| {
             pave.set_field(x, &field[0], &field[1], &field[2]);
-            let before = pave.save();
+            // A skipped interval (unloaded specimen at rest) cannot fail: no snapshot.
+            let before = (!pave.will_skip()).then(|| pave.save());
             pave.advance(step).map_err(|e| {
                 // Leave the state at the start of the step so a smaller retry is legal.
-                pave.restore(&before);
+                if let Some(before) = &before {
+                    pave.restore(before);
+                }
                 ModelError::discard(e.to_string())
             })
         });
@@ -1328,8 +1338,21 @@ impl FmuModel for PavementFmu {
     }
 
     fn refresh_lazy(&mut self, values: &mut Values) -> Result<(), ModelError> {
+        let version = self.live()?.version();
+        if self.lazy_version == Some(version) {
+            return Ok(());
+        }
+        self.refresh_stats(values)?;
+        self.lazy_version = Some(version);
+        Ok(())
+    }
+}
+
+impl PavementFmu {
+    /// All lazy outputs from the current state.
+    fn refresh_stats(&mut self, values: &mut Values) -> Result<(), ModelError> {
         let pave = self.live()?;
-        let c = pave.contact_stats();
+        let (c, layers) = pave.all_contact_stats(LAYERS);
         values.set_int(Vr::Bonds, pave.bonds() as i64);
         let top = pave.motion_stats(1)[0];
         let phase = |a: usize, b: usize| c.by_phase[a][b];
@@ -1366,15 +1389,17 @@ impl FmuModel for PavementFmu {
         {
             *h = n as f64;
         }
-        self.refresh_layers(values)
+        self.refresh_layers(values, &layers)
     }
-}
 
-impl PavementFmu {
     /// The per-layer outputs: motion statistics, the observation particles, contact
     /// statistics by phase pair and histograms (seed 001 Figs. 13–18, seed 002 Table 4
     /// and Figs. 5–7).
-    fn refresh_layers(&mut self, values: &mut Values) -> Result<(), ModelError> {
+    fn refresh_layers(
+        &mut self,
+        values: &mut Values,
+        layers: &[pavement::stats::LayerContactStats],
+    ) -> Result<(), ModelError> {
         let config = self.model.config();
         let (fx, fy) = (
             values.f64(Vr::ProbeXFraction) * config.spec.length,
@@ -1388,7 +1413,6 @@ impl PavementFmu {
             .iter()
             .map(|g| g.map(|g| pave.particle_motion(g)))
             .collect();
-        let layers = pave.layer_contact_stats(LAYERS);
         self.probes = Some(probes);
         let fill = |values: &mut Values, vr: Vr, f: &dyn Fn(usize) -> f64| {
             for (k, x) in values.f64s_mut(vr).iter_mut().enumerate() {

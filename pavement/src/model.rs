@@ -196,6 +196,8 @@ pub struct Pavement {
     idle: Idle,
     /// DEM steps skipped by [`PavementParams::idle_skip`] (at the stable dt).
     skipped_steps: u64,
+    /// See [`Pavement::version`].
+    version: u64,
 }
 
 impl Pavement {
@@ -376,6 +378,7 @@ impl Pavement {
                 Idle::Active
             },
             skipped_steps: 0,
+            version: 0,
         })
     }
 
@@ -507,37 +510,59 @@ impl Pavement {
     /// Advances by `interval` [s] (the engine sub-steps at its stable dt), skipping the
     /// steps of an unloaded specimen at rest (see [`PavementParams::idle_skip`]).
     pub fn advance(&mut self, interval: f64) -> Result<(), DemError> {
+        if self.will_skip() {
+            self.skip(interval);
+            return Ok(());
+        }
+        self.version += 1;
         if self.idle == Idle::Active || interval <= 0.0 {
             return self.sim.advance(interval);
         }
-        let p = &self.sim.state.particles;
-        let unloaded = p
-            .ext_force
-            .iter()
-            .chain(&p.ext_torque)
-            .all(|f| *f == Vector3::zeros());
-        if !unloaded {
+        if !self.unloaded() {
             self.idle = Idle::Active;
             return self.sim.advance(interval);
         }
+        // Unproven and unloaded: one step shows whether anything moves.
         let t_end = self.sim.state.time + interval;
-        if self.idle == Idle::Unproven {
-            let h = self.sim.dt().min(interval);
-            self.sim.advance(h)?;
-            let p = &self.sim.state.particles;
-            let at_rest = (0..p.len()).all(|i| {
-                p.vel[i].norm() <= STATIC_SPEED && p.omega[i].norm() * p.radius[i] <= STATIC_SPEED
-            });
-            if !at_rest {
-                self.idle = Idle::Active;
-                return self.sim.advance(t_end - self.sim.state.time);
-            }
-            self.idle = Idle::Static;
+        self.sim.advance(self.sim.dt().min(interval))?;
+        let p = &self.sim.state.particles;
+        let at_rest = (0..p.len()).all(|i| {
+            p.vel[i].norm() <= STATIC_SPEED && p.omega[i].norm() * p.radius[i] <= STATIC_SPEED
+        });
+        if !at_rest {
+            self.idle = Idle::Active;
+            return self.sim.advance(t_end - self.sim.state.time);
         }
-        let skipped = t_end - self.sim.state.time;
-        self.skipped_steps += (skipped / self.sim.dt()).round() as u64;
-        self.sim.state.time = t_end;
+        self.idle = Idle::Static;
+        self.skip(t_end - self.sim.state.time);
         Ok(())
+    }
+
+    /// Moves the clock of the resting, unloaded specimen without stepping.
+    fn skip(&mut self, interval: f64) {
+        self.skipped_steps += (interval / self.sim.dt()).round() as u64;
+        self.sim.state.time += interval;
+    }
+
+    /// No load is applied to the particles.
+    fn unloaded(&self) -> bool {
+        let p = &self.sim.state.particles;
+        p.ext_force
+            .iter()
+            .chain(&p.ext_torque)
+            .all(|f| *f == Vector3::zeros())
+    }
+
+    /// The next [`Pavement::advance`] only moves the clock: the specimen has been proven
+    /// at rest and is still unloaded (see [`PavementParams::idle_skip`]).
+    pub fn will_skip(&self) -> bool {
+        self.idle == Idle::Static && self.unloaded()
+    }
+
+    /// A number that changes whenever the DEM state may have changed (a stepped
+    /// interval, a restore): outputs derived at an equal version are still valid.
+    pub fn version(&self) -> u64 {
+        self.version
     }
 
     /// DEM steps skipped so far because the unloaded specimen was at rest.
@@ -593,14 +618,29 @@ impl Pavement {
 
     /// Contact statistics of the current state (computed on demand).
     pub fn contact_stats(&self) -> crate::stats::ContactStats {
-        let p = &self.sim.state.particles;
-        crate::stats::contact_stats(&self.sim.contact_forces(), |g| p.tag[p.idx(g)])
+        self.all_contact_stats(0).0
     }
 
     /// Per-layer contact statistics by phase pair (computed on demand).
     pub fn layer_contact_stats(&self, layers: usize) -> Vec<crate::stats::LayerContactStats> {
+        self.all_contact_stats(layers).1
+    }
+
+    /// Both contact statistics from one pass over the contact forces.
+    pub fn all_contact_stats(
+        &self,
+        layers: usize,
+    ) -> (
+        crate::stats::ContactStats,
+        Vec<crate::stats::LayerContactStats>,
+    ) {
         let p = &self.sim.state.particles;
-        crate::stats::layer_contact_stats(&self.sim.contact_forces(), |g| p.tag[p.idx(g)], layers)
+        let contacts = self.sim.contact_forces();
+        let tag = |g: u32| p.tag[p.idx(g)];
+        (
+            crate::stats::contact_stats(&contacts, tag),
+            crate::stats::layer_contact_stats(&contacts, tag, layers),
+        )
     }
 
     /// Observation particles, one per layer 0..layers (seed 001 reads "the particles at
@@ -743,6 +783,7 @@ impl Pavement {
 
     /// Restores a snapshot.
     pub fn restore(&mut self, s: &DemState) {
+        self.version += 1;
         self.sim.restore_state(s);
     }
 }
