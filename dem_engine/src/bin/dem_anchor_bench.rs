@@ -2,7 +2,7 @@
 //! side by side with LIGGGHTS when `--liggghts` is given.
 //!
 //! ```text
-//! cargo run --release -p dem_engine --bin dem_anchor_bench -- [--threads N] [--steps N]
+//! cargo run --release -p dem_engine --bin dem_anchor_bench -- [--threads N[,M...]] [--steps N]
 //!     [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE]
 //!     [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec [--liggghts-settle N]]
 //! ```
@@ -14,7 +14,9 @@
 //! itself: lattice, 20 000 settling steps, then the timed phase). The timed runs are split
 //! into `K` chunks and the whole comparison is repeated `R` times, alternating the codes, so
 //! that the fastest and median chunks of both codes are compared under the same (shared,
-//! fluctuating) machine load, besides the totals.
+//! fluctuating) machine load, besides the totals. `--threads 1,2` times our engine with each
+//! thread count in every round (same state, alternating) and prints the speed-up of every
+//! count over the first one.
 
 use dem_engine::contact::HertzMindlin;
 use dem_engine::scene::{ANCHOR_BOX, ANCHOR_DENSITY, anchor_lattice, read_liggghts_dump};
@@ -39,7 +41,7 @@ fn peak_rss_kb() -> Option<f64> {
 
 #[derive(Clone)]
 struct Args {
-    threads: usize,
+    threads: Vec<usize>,
     steps: u64,
     chunks: u64,
     rounds: u64,
@@ -54,12 +56,12 @@ struct Args {
     skin: f64,
 }
 
-const USAGE: &str = "usage: dem_anchor_bench [--threads N] [--steps N] [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec] [--liggghts-settle N] [--mu MU] [--skin M]";
+const USAGE: &str = "usage: dem_anchor_bench [--threads N[,M...]] [--steps N] [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec] [--liggghts-settle N] [--mu MU] [--skin M]";
 
 fn parse() -> Result<Args, String> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut a = Args {
-        threads: 1,
+        threads: vec![1],
         steps: 2000,
         chunks: 10,
         rounds: 1,
@@ -90,7 +92,23 @@ fn parse() -> Result<Args, String> {
         };
         let mut flag = false;
         match v[i].as_str() {
-            "--threads" => a.threads = num(i)?.max(1) as usize,
+            "--threads" => {
+                a.threads = val(i)?
+                    .split(',')
+                    .map(|t| {
+                        t.trim()
+                            .parse::<usize>()
+                            .map_err(|e| format!("--threads {t}: {e}"))
+                            .and_then(|t| {
+                                if t == 0 {
+                                    Err("--threads: a thread count must be >= 1".to_string())
+                                } else {
+                                    Ok(t)
+                                }
+                            })
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+            }
             "--steps" => a.steps = num(i)?,
             "--chunks" => a.chunks = num(i)?.max(1),
             "--rounds" => a.rounds = num(i)?.max(1),
@@ -337,15 +355,28 @@ fn fail(e: impl std::fmt::Display) -> ! {
     std::process::exit(1)
 }
 
+/// One of our engine's configurations (a thread count) and what it measured.
+struct Ours {
+    threads: usize,
+    sim: Simulation<HertzMindlin>,
+    start: dem_engine::State<dem_engine::Vector3<f64>>,
+    chunks: Vec<f64>,
+    cpu: f64,
+    /// peak RSS after this engine's warm-up and the growth it caused (kB)
+    rss: f64,
+    rss_own: f64,
+}
+
 fn main() {
     let a = parse().unwrap_or_else(|e| {
         eprintln!("{e}");
         std::process::exit(2)
     });
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let tl: Vec<String> = a.threads.iter().map(|t| t.to_string()).collect();
     println!(
         "dem_anchor_bench: threads {}, steps {} x {} rounds, load average {}",
-        a.threads,
+        tl.join(","),
         a.steps,
         a.rounds,
         load.trim()
@@ -361,29 +392,54 @@ fn main() {
         write_data_file(&particles, &dir.join("anchor_settled.data")).unwrap_or_else(|e| fail(e));
     }
     let n = particles.len();
-    let params = Params {
-        gravity: Vector3::new(0.0, 0.0, -9.81),
-        dt: Some(1e-5),
-        skin: Some(a.skin),
-        threads: a.threads,
-        ..Params::default()
-    };
-    let model = HertzMindlin::material(5e7, 0.3, 0.5, a.mu);
-    let mut sim = Simulation::new(model, params, particles).unwrap_or_else(|e| fail(e));
-    for w in Wall::box_walls(Vector3::zeros(), Vector3::from(ANCHOR_BOX)) {
-        sim.add_wall(w);
+    let mut ours: Vec<Ours> = Vec::new();
+    let mut particles = Some(particles);
+    for (k, &threads) in a.threads.iter().enumerate() {
+        // the last engine takes the particle set, the others a copy
+        let ps = if k + 1 == a.threads.len() {
+            particles.take()
+        } else {
+            particles.clone()
+        };
+        let Some(ps) = ps else {
+            break;
+        };
+        let rss_before = peak_rss_kb().unwrap_or(0.0);
+        let params = Params {
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            dt: Some(1e-5),
+            skin: Some(a.skin),
+            threads,
+            ..Params::default()
+        };
+        let model = HertzMindlin::material(5e7, 0.3, 0.5, a.mu);
+        let mut sim = Simulation::new(model, params, ps).unwrap_or_else(|e| fail(e));
+        for w in Wall::box_walls(Vector3::zeros(), Vector3::from(ANCHOR_BOX)) {
+            sim.add_wall(w);
+        }
+        if let Some(ns) = a.lattice {
+            println!("settling the lattice for {ns} steps ({threads} thread(s)) ...");
+            sim.run(ns).unwrap_or_else(|e| fail(e));
+        }
+        sim.run(10).unwrap_or_else(|e| fail(e)); // warm-up: first list build and forces
+        // peak RSS before the rollback copy below (with several thread counts it includes
+        // the engines set up before this one)
+        let rss = peak_rss_kb().unwrap_or(f64::NAN);
+        let start = sim.save_state();
+        sim.counters = Default::default();
+        ours.push(Ours {
+            threads,
+            sim,
+            start,
+            chunks: Vec::new(),
+            cpu: 0.0,
+            rss,
+            rss_own: rss - rss_before,
+        });
     }
-    if let Some(ns) = a.lattice {
-        println!("settling the lattice for {ns} steps ...");
-        sim.run(ns).unwrap_or_else(|e| fail(e));
-    }
-    sim.run(10).unwrap_or_else(|e| fail(e)); // warm-up: first list build and forces
-    let rss = peak_rss_kb().unwrap_or(f64::NAN); // before the rollback copy below
-    let start = sim.save_state();
-    sim.counters = Default::default();
     let per = (a.steps / a.chunks).max(1);
-    let (mut ours, mut lig) = (Vec::new(), Vec::new());
-    let (mut cpu, mut lig_mem, mut lig_rss) = (0.0, f64::NAN, None);
+    let mut lig = Vec::new();
+    let (mut lig_mem, mut lig_rss) = (f64::NAN, None);
     let (mut lig_cpu, mut lig_cpu_steps) = (0.0, 0.0);
     // LIGGGHTS setup CPU (start, read_data, first neighbour list): a run with 1-step chunks
     let lig_setup_cpu = if a.liggghts {
@@ -396,14 +452,17 @@ fn main() {
         None
     };
     for round in 0..a.rounds {
-        sim.restore_state(&start); // every round times the same state
-        let c0 = cpu_time();
-        for _ in 0..a.chunks {
-            let tc = Instant::now();
-            sim.run(per).unwrap_or_else(|e| fail(e));
-            ours.push(tc.elapsed().as_secs_f64() / (per as f64 * n as f64));
+        for o in ours.iter_mut() {
+            o.sim.restore_state(&o.start); // every round times the same state
+            let c0 = cpu_time();
+            for _ in 0..a.chunks {
+                let tc = Instant::now();
+                o.sim.run(per).unwrap_or_else(|e| fail(e));
+                o.chunks
+                    .push(tc.elapsed().as_secs_f64() / (per as f64 * n as f64));
+            }
+            o.cpu += cpu_time() - c0;
         }
-        cpu += cpu_time() - c0;
         if a.liggghts {
             eprintln!(
                 "round {}: running LIGGGHTS ({} x {} steps, {} process(es)) ...",
@@ -432,24 +491,48 @@ fn main() {
         }
     }
     let _ = std::fs::remove_dir_all(lig_dir());
-    let e = sim.energy();
-    println!(
-        "particles {n}, dt {:e} s, kinetic energy {:.4e} J, contacts {}",
-        sim.dt(),
-        e.translational + e.rotational,
-        sim.counters.contacts
-    );
-    sim.counters.pairs = sim.state.neighbors.partner.len();
-    println!("{}", sim.counters);
-    let (omin, omed, omean) = stats(&ours);
-    println!(
-        "dem_engine : {omean:.3e} s per particle-step (mean of {} chunks of {per} steps; fastest {omin:.3e}, median {omed:.3e}); CPU time {:.3e}; {} thread(s); peak RSS {:.0} B/particle ({:.0} above the process start; before the rollback snapshot the benchmark keeps)",
-        ours.len(),
-        cpu / (ours.len() as f64 * per as f64 * n as f64),
-        a.threads,
-        rss * 1024.0 / n as f64,
-        (rss - rss0) * 1024.0 / n as f64
-    );
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("load average at the end {}", load.trim());
+    // (threads, mean, fastest, median, CPU) of every configuration
+    let mut rows: Vec<(usize, f64, f64, f64, f64)> = Vec::new();
+    for o in ours.iter_mut() {
+        let e = o.sim.energy();
+        println!(
+            "--- {} thread(s): particles {n}, dt {:e} s, kinetic energy {:.4e} J, contacts {}",
+            o.threads,
+            o.sim.dt(),
+            e.translational + e.rotational,
+            o.sim.counters.contacts
+        );
+        o.sim.counters.pairs = o.sim.state.neighbors.partner.len();
+        println!("{}", o.sim.counters);
+        let (omin, omed, omean) = stats(&o.chunks);
+        let ocpu = o.cpu / (o.chunks.len() as f64 * per as f64 * n as f64);
+        println!(
+            "dem_engine : {omean:.3e} s per particle-step (mean of {} chunks of {per} steps; fastest {omin:.3e}, median {omed:.3e}); CPU time {ocpu:.3e}; {} thread(s); peak RSS {:.0} B/particle ({:.0} above the process start; this engine's own growth {:.0}; before the rollback snapshot the benchmark keeps)",
+            o.chunks.len(),
+            o.threads,
+            o.rss * 1024.0 / n as f64,
+            (o.rss - rss0) * 1024.0 / n as f64,
+            o.rss_own * 1024.0 / n as f64
+        );
+        rows.push((o.threads, omean, omin, omed, ocpu));
+    }
+    if rows.len() > 1 {
+        let b = rows[0];
+        for r in &rows[1..] {
+            println!(
+                "speed-up {} thread(s) / {} thread(s): wall-clock mean {:.2}, fastest {:.2}, median {:.2}; CPU time per particle-step {:.3e} vs {:.3e} (all threads)",
+                r.0,
+                b.0,
+                b.1 / r.1,
+                b.2 / r.2,
+                b.3 / r.3,
+                r.4,
+                b.4
+            );
+        }
+    }
     if !lig.is_empty() {
         let (lmin, lmed, lmean) = stats(&lig);
         println!(
@@ -460,22 +543,19 @@ fn main() {
                 .map(|r| format!(", peak RSS {r:.0} B/particle"))
                 .unwrap_or_default()
         );
-        let ocpu = cpu / (ours.len() as f64 * per as f64 * n as f64);
-        if lig_cpu_steps > 0.0 {
-            let lc = lig_cpu / lig_cpu_steps;
+        let lc = (lig_cpu_steps > 0.0).then(|| lig_cpu / lig_cpu_steps);
+        if let Some(lc) = lc {
             println!(
                 "LIGGGHTS   : CPU time {lc:.3e} s per particle-step (whole-run CPU minus a setup-only calibration run)"
             );
+        }
+        for &(t, omean, omin, omed, ocpu) in &rows {
+            let cpu = lc
+                .map(|lc| format!("; CPU time {:.2}", lc / ocpu))
+                .unwrap_or_default();
             println!(
-                "ratio LIGGGHTS / dem_engine: wall-clock mean {:.2}, fastest {:.2}, median {:.2}; CPU time {:.2}",
-                lmean / omean,
-                lmin / omin,
-                lmed / omed,
-                lc / ocpu
-            );
-        } else {
-            println!(
-                "ratio LIGGGHTS / dem_engine: wall-clock mean {:.2}, fastest {:.2}, median {:.2}",
+                "ratio LIGGGHTS ({} process(es)) / dem_engine ({t} thread(s)): wall-clock mean {:.2}, fastest {:.2}, median {:.2}{cpu}",
+                a.lig_np,
                 lmean / omean,
                 lmin / omin,
                 lmed / omed
