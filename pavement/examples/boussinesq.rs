@@ -2,7 +2,11 @@
 //! and against the layered-elastic solution of the same layer on a rigid base.
 //!
 //! `cargo run --release -p pavement --example boussinesq -- [n] [nz] [a/s]`
-//! (defaults 41 41 6: 68921 spheres; the test uses 21 x 21 x 12, a = 3 s).
+//! (defaults 41 41 6: 68921 spheres; the test uses 21 x 21 x 12, a = 3 s; the depth
+//! series of README: `-- 21 12 3`, `-- 31 24 3`, `-- 41 36 3`). Also prints the layered
+//! solution's surface deflection for a layer of depth H on a rigid base against the
+//! half-space (Boussinesq) as H grows: the part of the lattice's error against Boussinesq
+//! that is the finite depth.
 
 use pavement::verify::lattice_circular_load;
 
@@ -37,6 +41,21 @@ fn main() {
         bou.uz,
         100.0 * (w / bou.uz - 1.0)
     );
+    println!("H/a   layered (rigid base at H) / Boussinesq - 1, top-centre deflection");
+    for h_a in [4.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0] {
+        let sys = pavement::layered::LayeredSystem {
+            layers: vec![pavement::layered::Layer {
+                e: r.modulus,
+                nu: 0.0,
+                h: h_a * r.radius,
+            }],
+            base: pavement::layered::Base::Rigid,
+        };
+        let z = 0.5 * r.spacing;
+        let l = sys.axis(r.pressure, r.radius, z, 400.0).uz;
+        let b = pavement::layered::boussinesq_axis(r.pressure, r.radius, r.modulus, 0.0, z).uz;
+        println!("{h_a:5.0}  {:+7.2} %", 100.0 * (l / b - 1.0));
+    }
     println!(
         "depth/a   lattice szz/p   layered   Boussinesq   err vs layered [% of p]   err vs Boussinesq [% of p]"
     );

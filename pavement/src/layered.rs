@@ -279,6 +279,37 @@ impl LayeredSystem {
     /// of radius `a` (Hankel integrals by 24-point Gauss panels of width π/(2a), up to
     /// ξ a = `xi_max_a`; 400 gives ~1e-4 at the surface).
     pub fn axis(&self, p: f64, a: f64, z: f64, xi_max_a: f64) -> AxisResponse {
+        self.integrate(p, a, z, xi_max_a, |_| 1.0)
+    }
+
+    /// Vertical displacement and stress at radius `r` from the axis, depth `z` (the
+    /// Hankel integrals of [`LayeredSystem::axis`] with the kernel `J0(ξr)`).
+    pub fn at(&self, p: f64, a: f64, r: f64, z: f64, xi_max_a: f64) -> AxisResponse {
+        self.integrate(p, a, z, xi_max_a, |xi| bessel_j0(xi * r))
+    }
+
+    /// Mean vertical displacement and stress over the loaded disk (radius `a`) at depth
+    /// `z`: the kernel `2 J1(ξa)/(ξa)` (the disk average of `J0(ξr)`). At the surface the
+    /// mean displacement is the work-conjugate deflection of the uniform load.
+    pub fn disk_mean(&self, p: f64, a: f64, z: f64, xi_max_a: f64) -> AxisResponse {
+        self.integrate(p, a, z, xi_max_a, |xi| {
+            let x = xi * a;
+            if x < 1e-8 {
+                1.0
+            } else {
+                2.0 * bessel_j1(x) / x
+            }
+        })
+    }
+
+    fn integrate(
+        &self,
+        p: f64,
+        a: f64,
+        z: f64,
+        xi_max_a: f64,
+        kernel: impl Fn(f64) -> f64,
+    ) -> AxisResponse {
         let gl = gauss_legendre(24);
         let panel = 0.5 * std::f64::consts::PI / a;
         // (see `cut` below)
@@ -302,7 +333,7 @@ impl LayeredSystem {
                 let xi = 0.5 * (x0 + x1) + 0.5 * (x1 - x0) * t;
                 let load = p * a * bessel_j1(xi * a) / xi;
                 let y = self.state(xi, z);
-                let jw = w * 0.5 * (x1 - x0) * xi * load;
+                let jw = w * 0.5 * (x1 - x0) * xi * load * kernel(xi);
                 uz += y[0] * jw;
                 szz += y[2] * jw;
             }
@@ -410,5 +441,34 @@ mod tests {
         let w = on_rock.axis(p, a, 0.0, 400.0).uz;
         let w_hs = boussinesq_axis(p, a, e, nu, 0.0).uz;
         assert!(w > 0.0 && w < 0.8 * w_hs, "{w} vs {w_hs}");
+    }
+
+    #[test]
+    fn off_axis_and_disk_mean_deflections_match_the_half_space_closed_forms() {
+        // Surface of a half-space under uniform pressure on a circle: w(r) =
+        // 4 p a (1−ν²)/(π E) · E(r/a) (complete elliptic integral of the 2nd kind, modulus
+        // r/a); the mean over the disk is 16/(3π) p a (1−ν²)/E.
+        let (p, a, e, nu) = (0.7e6, 0.05, 4e8, 0.3);
+        let sys = LayeredSystem::half_space(e, nu);
+        let c = p * a * (1.0 - nu * nu) / e;
+        let on_axis = sys.at(p, a, 0.0, 0.0, 400.0).uz;
+        assert!(
+            (on_axis - 2.0 * c).abs() < 3e-4 * c,
+            "{on_axis} vs {}",
+            2.0 * c
+        );
+        // E(k = 0.5) = 1.4674622093
+        let half = sys.at(p, a, 0.5 * a, 0.0, 400.0).uz;
+        let want = 4.0 / std::f64::consts::PI * c * 1.467_462_209_3;
+        assert!((half - want).abs() < 5e-4 * want, "{half} vs {want}");
+        let mean = sys.disk_mean(p, a, 0.0, 400.0).uz;
+        let want = 16.0 / (3.0 * std::f64::consts::PI) * c;
+        assert!((mean - want).abs() < 3e-4 * want, "{mean} vs {want}");
+        // below the surface the disk mean of σ_zz is smaller than the axis value
+        let (m, ax) = (
+            sys.disk_mean(p, a, a, 400.0).szz,
+            sys.axis(p, a, a, 400.0).szz,
+        );
+        assert!(m.abs() < ax.abs() && m < 0.0, "{m} vs {ax}");
     }
 }

@@ -34,3 +34,33 @@ fn lattice_under_a_circular_load_matches_elasticity_within_5_percent() {
         }
     }
 }
+
+/// The same lattice three times deeper (H = 12a, 41 × 41 × 36 = 60516 spheres, ~3 min in
+/// release on a quiet machine): the top deflection is within 5 % of Boussinesq itself, and
+/// its error against Boussinesq is the finite depth (the layered solution of the same
+/// depth) plus the lattice's own +1.4 %.
+/// `cargo test --release -p pavement --test boussinesq -- --ignored`
+#[test]
+#[ignore = "~3 min: the deep lattice of README's depth series"]
+fn a_lattice_twelve_radii_deep_matches_boussinesq_within_5_percent() {
+    let r = lattice_circular_load(41, 36, 0.002, 3.0, 0.7e6).unwrap();
+    assert!(r.settled.1 < 1e-3, "not settled: {:?}", r.settled);
+    let (w, layered, boussinesq) = r.deflection;
+    let err = w / boussinesq.uz - 1.0;
+    assert!(
+        err.abs() < 0.05,
+        "deflection {w} vs Boussinesq {}",
+        boussinesq.uz
+    );
+    let depth = layered.uz / boussinesq.uz - 1.0;
+    assert!(
+        (err - depth).abs() < 0.03,
+        "lattice {err:+.4} vs the finite-depth share {depth:+.4}"
+    );
+    for &(z, s, _, b) in &r.stress {
+        assert!(
+            (s - b).abs() < 0.02 * r.pressure,
+            "z = {z}: lattice {s} vs Boussinesq {b}"
+        );
+    }
+}
