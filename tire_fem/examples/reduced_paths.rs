@@ -4,8 +4,10 @@
 //! reported: max |ΔF_z| and |ΔF_x| of the hub forces over the run (relative to 5 kN),
 //! the relative L2 difference of the F_z field at the end (per grid node, and summed
 //! over 4 × 4-node blocks = 20 × 20 mm, the scale a DEM surface particle sees), and
-//! the CPU time per step.
-//! `cargo run --release -p tire_fem --example reduced_paths -- [speed] [duration]`
+//! the time-RMS of the field difference over every 10th step (per node and per
+//! block), and the CPU time per step.
+//! `cargo run --release -p tire_fem --example reduced_paths -- [speed] [duration] [variants]`
+//! (variants: comma-separated numbers in the table order, e.g. `1,2,3`; default all)
 use tire_fem::{DriveMode, Inputs, Params, Tire};
 
 fn cpu() -> f64 {
@@ -35,7 +37,28 @@ struct Run {
     fz: Vec<f64>,
     fx: Vec<f64>,
     field: Vec<f64>,
+    /// F_z field every 10th step (time-RMS comparison).
+    fields: Vec<Vec<f64>>,
     cpu_per_step: f64,
+}
+
+/// Relative RMS difference over all sampled steps, per node or over b × b blocks.
+fn field_rms(g: tire_fem::ContactGrid, a: &[Vec<f64>], r: &[Vec<f64>], b: usize) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (fa, fr) in a.iter().zip(r) {
+        let e = field_diff(g, fa, fr, b);
+        let (bx, by) = (g.nx.div_ceil(b), g.ny.div_ceil(b));
+        let mut sr = vec![0.0; bx * by];
+        for iy in 0..g.ny {
+            for ix in 0..g.nx {
+                sr[(iy / b) * bx + ix / b] += fr[g.index(ix, iy)];
+            }
+        }
+        let d: f64 = sr.iter().map(|y| y * y).sum();
+        num += e * e * d;
+        den += d;
+    }
+    (num / den).sqrt()
 }
 
 fn run(p: Params, envelope: bool, speed: f64, slip: Option<f64>, n: usize) -> Run {
@@ -52,17 +75,24 @@ fn run(p: Params, envelope: bool, speed: f64, slip: Option<f64>, n: usize) -> Ru
     };
     tire.initialize(&inp).expect("initialize");
     let (mut fz, mut fx) = (Vec::with_capacity(n), Vec::with_capacity(n));
-    let c0 = cpu();
-    for _ in 0..n {
+    let mut fields = Vec::new();
+    let mut cpu_sum = 0.0;
+    for s in 0..n {
+        let c0 = cpu();
         let o = tire.advance(1e-4, &inp).expect("step");
+        cpu_sum += cpu() - c0;
         fz.push(o.hub_fz);
         fx.push(o.hub_fx);
+        if s % 10 == 9 {
+            fields.push(o.field.fz.clone());
+        }
     }
-    let cpu_per_step = (cpu() - c0) / n as f64;
+    let cpu_per_step = cpu_sum / n as f64;
     Run {
         fz,
         fx,
         field: tire.outputs().field.fz.clone(),
+        fields,
         cpu_per_step,
     }
 }
@@ -76,6 +106,14 @@ fn main() {
     let variants: Vec<(&str, Params, bool)> = vec![
         ("reference (envelope solve)", d.clone(), true),
         ("default (circulant solve)", d.clone(), false),
+        (
+            "tolerance 1e-10",
+            Params {
+                tolerance: 1e-10,
+                ..d.clone()
+            },
+            false,
+        ),
         (
             "fast: max_iterations 1",
             Params {
@@ -128,17 +166,27 @@ fn main() {
             slip.map_or("free rolling".into(), |k| format!("slip k = {k}"))
         );
         println!(
-            "{:<28} {:>10} {:>10} {:>12} {:>12} {:>10} {:>10}",
+            "{:<28} {:>10} {:>10} {:>12} {:>12} {:>10} {:>10} {:>10} {:>10}",
             "variant",
             "cpu us/st",
             "RT factor",
             "max|dFz|/Fz",
             "max|dFx|/Fz",
             "field L2",
-            "20mm L2"
+            "20mm L2",
+            "field RMS",
+            "20mm RMS"
         );
         let mut reference: Option<Run> = None;
-        for (name, p, env) in &variants {
+        // optional third argument: comma-separated variant numbers to run (the
+        // reference, number 0, always runs)
+        let pick: Option<Vec<usize>> = args
+            .get(3)
+            .map(|s| s.split(',').filter_map(|v| v.parse().ok()).collect());
+        for (iv, (name, p, env)) in variants.iter().enumerate() {
+            if iv > 0 && pick.as_ref().is_some_and(|pk| !pk.contains(&iv)) {
+                continue;
+            }
             let r = run(p.clone(), *env, speed, slip, n);
             let g = tire_fem::ContactGrid {
                 nx: p.grid_nx,
@@ -146,8 +194,8 @@ fn main() {
                 dx: p.grid_dx,
                 dy: p.grid_dy,
             };
-            let (efz, efx, efield, eblock) = match &reference {
-                None => (0.0, 0.0, 0.0, 0.0),
+            let (efz, efx, efield, eblock, erms, erms4) = match &reference {
+                None => (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
                 Some(rf) => {
                     let m = |a: &[f64], b: &[f64]| {
                         a.iter()
@@ -161,18 +209,22 @@ fn main() {
                         m(&r.fx, &rf.fx),
                         field_diff(g, &r.field, &rf.field, 1),
                         field_diff(g, &r.field, &rf.field, 4),
+                        field_rms(g, &r.fields, &rf.fields, 1),
+                        field_rms(g, &r.fields, &rf.fields, 4),
                     )
                 }
             };
             println!(
-                "{:<28} {:>10.1} {:>10.3} {:>12.2e} {:>12.2e} {:>10.2e} {:>10.2e}",
+                "{:<28} {:>10.1} {:>10.3} {:>12.2e} {:>12.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e}",
                 name,
                 r.cpu_per_step * 1e6,
                 1e-4 / r.cpu_per_step,
                 efz,
                 efx,
                 efield,
-                eblock
+                eblock,
+                erms,
+                erms4
             );
             if reference.is_none() {
                 reference = Some(r);

@@ -56,8 +56,6 @@ pub struct Circulant {
     im2: Vec<f64>,
     tre: Vec<f64>,
     tim: Vec<f64>,
-    yr: Vec<f64>,
-    yi: Vec<f64>,
     zr: Vec<f64>,
     zi: Vec<f64>,
     y2: Vec<f64>,
@@ -145,8 +143,6 @@ impl Circulant {
             im2: vec![0.0; nc * m],
             tre: vec![0.0; 16 * m],
             tim: vec![0.0; 16 * m],
-            yr: vec![0.0; m + 1],
-            yi: vec![0.0; m + 1],
             zr: vec![0.0; m + 1],
             zi: vec![0.0; m + 1],
             y2: vec![0.0; 2 * m + 2],
@@ -350,32 +346,39 @@ impl Circulant {
         let (nc, nw, m) = (self.nc, self.nw, self.m);
         let packed = nc % 2 == 0;
         let nh = nc / 2;
+        let sn = 3 * nw;
         // 1. polar components; even N: station 2k → re row k, 2k+1 → im row k
-        for i in 0..nc {
-            let (s, c) = self.sc[i];
-            let (row, dst) = if packed {
-                (
-                    i / 2,
-                    if i % 2 == 0 {
-                        &mut self.re
-                    } else {
-                        &mut self.im
-                    },
-                )
-            } else {
-                (i, &mut self.re)
-            };
-            for j in 0..nw {
-                let a = 3 * (i * nw + j);
-                let (bx, by, bz) = (b[a], b[a + 1], b[a + 2]);
-                let o = row * m + 3 * j;
-                // e_r = (−s, 0, −c), e_t = (−c, 0, s)
-                dst[o] = -s * bx - c * bz;
-                dst[o + 1] = by;
-                dst[o + 2] = -c * bx + s * bz;
+        // (e_r = (−s, 0, −c), e_t = (−c, 0, s))
+        let to_polar = |dst: &mut [f64], src: &[f64], (s, c): (f64, f64)| {
+            for (d, v) in dst.chunks_exact_mut(3).zip(src.chunks_exact(3)) {
+                let (bx, by, bz) = (v[0], v[1], v[2]);
+                d[0] = -s * bx - c * bz;
+                d[1] = by;
+                d[2] = -c * bx + s * bz;
             }
-        }
-        if !packed {
+        };
+        if packed {
+            for k in 0..nh {
+                let (i0, i1) = (2 * k, 2 * k + 1);
+                to_polar(
+                    &mut self.re[k * m..(k + 1) * m],
+                    &b[i0 * sn..(i0 + 1) * sn],
+                    self.sc[i0],
+                );
+                to_polar(
+                    &mut self.im[k * m..(k + 1) * m],
+                    &b[i1 * sn..(i1 + 1) * sn],
+                    self.sc[i1],
+                );
+            }
+        } else {
+            for i in 0..nc {
+                to_polar(
+                    &mut self.re[i * m..(i + 1) * m],
+                    &b[i * sn..(i + 1) * sn],
+                    self.sc[i],
+                );
+            }
             self.im.iter_mut().for_each(|v| *v = 0.0);
         }
         // 2. forward DFT: spectrum rows n = 0..=N/2 in (re2, im2)
@@ -385,14 +388,23 @@ impl Circulant {
             for n in 0..=nh {
                 let (a, b2) = (n % nh, (nh - n) % nh);
                 let (wr, wi) = self.tw[n % nc];
+                let (zar, zai) = (&self.re2[a * m..(a + 1) * m], &self.im2[a * m..(a + 1) * m]);
+                let (zbr, zbi) = (
+                    &self.re2[b2 * m..(b2 + 1) * m],
+                    &self.im2[b2 * m..(b2 + 1) * m],
+                );
+                let (xr, xi) = (
+                    &mut self.re[n * m..(n + 1) * m],
+                    &mut self.im[n * m..(n + 1) * m],
+                );
                 for k in 0..m {
-                    let (zr, zi) = (self.re2[a * m + k], self.im2[a * m + k]);
-                    let (cr, ci) = (self.re2[b2 * m + k], -self.im2[b2 * m + k]);
+                    let (zr, zi) = (zar[k], zai[k]);
+                    let (cr, ci) = (zbr[k], -zbi[k]);
                     let (er, ei) = (0.5 * (zr + cr), 0.5 * (zi + ci));
                     // O = −i (Z − conj Z')/2
                     let (or, oi) = (0.5 * (zi - ci), -0.5 * (zr - cr));
-                    self.re[n * m + k] = er + wr * or - wi * oi;
-                    self.im[n * m + k] = ei + wr * oi + wi * or;
+                    xr[k] = er + wr * or - wi * oi;
+                    xi[k] = ei + wr * oi + wi * or;
                 }
             }
         } else {
@@ -407,31 +419,41 @@ impl Circulant {
         for n in 0..self.factors.len() {
             let dim = self.dims[n];
             let o = n * m;
-            let (yr, yi) = (&mut self.yr, &mut self.yi);
-            // y = Dᴴ x (t components and the rim times −i)
-            let sc = if dim > m { inv_n } else { 1.0 };
-            for k in 0..m {
-                let (xr, xi) = (self.re[o + k] * sc, self.im[o + k] * sc);
-                if k % 3 == 2 {
-                    yr[k] = xi;
-                    yi[k] = -xr;
+            // y = Dᴴ x (t components and the rim times −i), interleaved (re, im) so
+            // both right-hand sides share each matrix load
+            let y2 = &mut self.y2[..2 * dim];
+            {
+                let (xr, xi) = (&self.re[o..o + m], &self.im[o..o + m]);
+                if dim > m {
+                    // [Â₀ c; cᵀ M/N][w; θ] = [B̂₀/N; b_θ/N], X₀ = N w
+                    for k in 0..m {
+                        let (a, c) = (xr[k] * inv_n, xi[k] * inv_n);
+                        if k % 3 == 2 {
+                            y2[2 * k] = c;
+                            y2[2 * k + 1] = -a;
+                        } else {
+                            y2[2 * k] = a;
+                            y2[2 * k + 1] = c;
+                        }
+                    }
+                    y2[2 * m] = 0.0;
+                    y2[2 * m + 1] = -theta * inv_n;
                 } else {
-                    yr[k] = xr;
-                    yi[k] = xi;
+                    for ((y, a), c) in y2
+                        .chunks_exact_mut(6)
+                        .zip(xr.chunks_exact(3))
+                        .zip(xi.chunks_exact(3))
+                    {
+                        y[0] = a[0];
+                        y[1] = c[0];
+                        y[2] = a[1];
+                        y[3] = c[1];
+                        y[4] = c[2];
+                        y[5] = -a[2];
+                    }
                 }
             }
-            if dim > m {
-                // [Â₀ c; cᵀ M/N][w; θ] = [B̂₀/N; b_θ/N], X₀ = N w
-                yr[m] = 0.0;
-                yi[m] = -theta * inv_n;
-            }
             let inv = &self.factors[n];
-            // interleaved right-hand sides (re, im) share each matrix load
-            let y2 = &mut self.y2[..2 * dim];
-            for q in 0..dim {
-                y2[2 * q] = yr[q];
-                y2[2 * q + 1] = yi[q];
-            }
             let (zr, zi) = (&mut self.zr[..dim], &mut self.zi[..dim]);
             let mut r = 0;
             // four rows at a time: four independent accumulator chains
@@ -469,19 +491,34 @@ impl Circulant {
                 zi[r] = q0;
                 r += 1;
             }
-            let (yr, yi) = (&*zr, &*zi);
-            let sc = if dim > m { nc as f64 } else { 1.0 };
-            for k in 0..m {
-                let (pr, pi) = if k % 3 == 2 {
-                    (-yi[k], yr[k])
-                } else {
-                    (yr[k], yi[k])
-                };
-                self.re[o + k] = pr * sc;
-                self.im[o + k] = pi * sc;
-            }
+            // x = D z back into the rows
+            let (xr, xi) = (&mut self.re[o..o + m], &mut self.im[o..o + m]);
             if dim > m {
-                theta = -yi[m];
+                let sc = nc as f64;
+                for k in 0..m {
+                    let (pr, pi) = if k % 3 == 2 {
+                        (-zi[k], zr[k])
+                    } else {
+                        (zr[k], zi[k])
+                    };
+                    xr[k] = pr * sc;
+                    xi[k] = pi * sc;
+                }
+                theta = -zi[m];
+            } else {
+                for (((pr, pi), a), c) in xr
+                    .chunks_exact_mut(3)
+                    .zip(xi.chunks_exact_mut(3))
+                    .zip(zr.chunks_exact(3))
+                    .zip(zi.chunks_exact(3))
+                {
+                    pr[0] = a[0];
+                    pi[0] = c[0];
+                    pr[1] = a[1];
+                    pi[1] = c[1];
+                    pr[2] = -c[2];
+                    pi[2] = a[2];
+                }
             }
         }
         // 4. inverse DFT and 5. back to Cartesian
@@ -492,18 +529,25 @@ impl Circulant {
                 let bn = nh - n;
                 let (wr, wi) = self.tw[n];
                 let (wr, wi) = (wr, -wi);
+                let (xar, xai) = (&self.re[n * m..(n + 1) * m], &self.im[n * m..(n + 1) * m]);
+                let (xbr, xbi) = (
+                    &self.re[bn * m..(bn + 1) * m],
+                    &self.im[bn * m..(bn + 1) * m],
+                );
+                let (zr, zi) = (
+                    &mut self.re2[n * m..(n + 1) * m],
+                    &mut self.im2[n * m..(n + 1) * m],
+                );
                 for k in 0..m {
-                    let (xr, xi) = (self.re[n * m + k], self.im[n * m + k]);
-                    let (cr, ci) = (self.re[bn * m + k], -self.im[bn * m + k]);
+                    let (xr, xi) = (xar[k], xai[k]);
+                    let (cr, ci) = (xbr[k], -xbi[k]);
                     let (er, ei) = (0.5 * (xr + cr), 0.5 * (xi + ci));
                     let (dr, di) = (0.5 * (xr - cr), 0.5 * (xi - ci));
                     let (or, oi) = (dr * wr - di * wi, dr * wi + di * wr);
                     // Z = E + i O
-                    self.tre[k] = er - oi;
-                    self.tim[k] = ei + or;
+                    zr[k] = er - oi;
+                    zi[k] = ei + or;
                 }
-                self.re2[n * m..(n + 1) * m].copy_from_slice(&self.tre[..m]);
-                self.im2[n * m..(n + 1) * m].copy_from_slice(&self.tim[..m]);
             }
             std::mem::swap(&mut self.re, &mut self.re2);
             std::mem::swap(&mut self.im, &mut self.im2);
@@ -521,20 +565,35 @@ impl Circulant {
             self.fft(true, false);
             scale = inv_n;
         }
-        for i in 0..nc {
-            let (s, c) = self.sc[i];
-            let (row, src) = if packed {
-                (i / 2, if i % 2 == 0 { &self.re2 } else { &self.im2 })
-            } else {
-                (i, &self.re2)
-            };
-            for j in 0..nw {
-                let a = 3 * (i * nw + j);
-                let o = row * m + 3 * j;
-                let (r, y, t) = (src[o] * scale, src[o + 1] * scale, src[o + 2] * scale);
-                b[a] = -s * r - c * t;
-                b[a + 1] = y;
-                b[a + 2] = -c * r + s * t;
+        let from_polar = |dst: &mut [f64], src: &[f64], (s, c): (f64, f64)| {
+            for (d, v) in dst.chunks_exact_mut(3).zip(src.chunks_exact(3)) {
+                let (r, y, t) = (v[0] * scale, v[1] * scale, v[2] * scale);
+                d[0] = -s * r - c * t;
+                d[1] = y;
+                d[2] = -c * r + s * t;
+            }
+        };
+        if packed {
+            for k in 0..nh {
+                let (i0, i1) = (2 * k, 2 * k + 1);
+                from_polar(
+                    &mut b[i0 * sn..(i0 + 1) * sn],
+                    &self.re2[k * m..(k + 1) * m],
+                    self.sc[i0],
+                );
+                from_polar(
+                    &mut b[i1 * sn..(i1 + 1) * sn],
+                    &self.im2[k * m..(k + 1) * m],
+                    self.sc[i1],
+                );
+            }
+        } else {
+            for i in 0..nc {
+                from_polar(
+                    &mut b[i * sn..(i + 1) * sn],
+                    &self.re2[i * m..(i + 1) * m],
+                    self.sc[i],
+                );
             }
         }
         b[self.rim] = theta;

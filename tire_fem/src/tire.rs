@@ -430,6 +430,10 @@ pub struct Tire {
     envelope_solver: bool,
     /// Largest value of the surface displacement field (0 without a field) [m].
     uz_max: f64,
+    /// Road gaps of the last contact evaluation (skipping in the fixed point).
+    gaps: GapCache,
+    /// Indices of the active tips of `state.tips` (kept with every change of them).
+    active: Vec<u32>,
 }
 
 impl Tire {
@@ -467,6 +471,7 @@ impl Tire {
             drive_torque: 0.0,
             initialized: false,
         };
+        let gaps = GapCache::new(&model, params.radius);
         let out = Outputs {
             field: ContactField::new(grid),
             hub_fx: 0.0,
@@ -513,6 +518,8 @@ impl Tire {
                 messages: Vec::new(),
             },
             uz_max: 0.0,
+            gaps,
+            active: Vec::new(),
             envelope_solver: false,
             params,
             model,
@@ -726,7 +733,7 @@ impl Tire {
         let mut wmax = 0.0f64;
         for (a, x) in self.model.xref.iter().enumerate() {
             let w = (x[0] * u[3 * a] + x[2] * u[3 * a + 2]) / rb;
-            wmax = wmax.max(w);
+            wmax = if w > wmax { w } else { wmax };
         }
         let road_top = q + if self.has_field { self.uz_max } else { 0.0 };
         let reach = self.params.radius + wmax + 1e-3;
@@ -771,9 +778,7 @@ impl Tire {
         self.state = s;
         // inactive tips carry no information; keep them at the default (the rollback
         // backup stores only the active ones)
-        for t in self.state.tips.iter_mut().filter(|t| !t.active) {
-            *t = Tip::default();
-        }
+        self.rebuild_active();
         self.refresh_contact()?;
         self.compute_outputs()?;
         Ok(())
@@ -918,6 +923,8 @@ impl Tire {
         s.v.iter_mut().for_each(|v| *v = 0.0);
         s.a.iter_mut().for_each(|v| *v = 0.0);
         s.tips.iter_mut().for_each(|t| *t = Tip::default());
+        self.active.clear();
+        let s = &mut self.state;
         s.v[rim] = omega;
         s.hub_vz = inp.hub_vz;
         s.speed = inp.speed;
@@ -1060,6 +1067,7 @@ impl Tire {
                     &mut self.window,
                     required,
                     self.state.time,
+                    None,
                 );
                 self.counters.t_contact += t0.elapsed().as_secs_f64();
                 if let Err(e) = res {
@@ -1178,6 +1186,7 @@ impl Tire {
         for p in &self.points {
             self.state.tips[p.k as usize] = p.tip;
         }
+        self.rebuild_active();
         if !ok {
             return Err(TireError::NoConvergence {
                 time: self.state.time,
@@ -1220,6 +1229,7 @@ impl Tire {
             &mut self.window,
             required,
             self.state.time,
+            None,
         )?;
         Ok(())
     }
@@ -1266,25 +1276,37 @@ impl Tire {
         self.backup.clone_from(&self.state);
         self.state.tips = tips;
         self.backup_tips.clear();
-        self.backup_tips.extend(
-            self.state
-                .tips
-                .iter()
-                .enumerate()
-                .filter(|(_, t)| t.active)
-                .map(|(k, t)| (k as u32, *t)),
-        );
+        let tips = &self.state.tips;
+        self.backup_tips
+            .extend(self.active.iter().map(|&k| (k, tips[k as usize])));
     }
 
     /// Restores the state saved by [`Tire::save_backup`].
     fn restore_backup(&mut self) {
         let mut tips = std::mem::take(&mut self.state.tips);
         self.state.clone_from(&self.backup);
-        tips.iter_mut().for_each(|t| *t = Tip::default());
+        for &k in &self.active {
+            tips[k as usize] = Tip::default();
+        }
+        self.active.clear();
         for &(k, t) in &self.backup_tips {
             tips[k as usize] = t;
+            self.active.push(k);
         }
         self.state.tips = tips;
+    }
+
+    /// Rebuilds the list of active tips from `state.tips` (after any change of the tips
+    /// outside the sub-step commit) and resets the inactive ones to the default.
+    fn rebuild_active(&mut self) {
+        self.active.clear();
+        for (k, t) in self.state.tips.iter_mut().enumerate() {
+            if t.active {
+                self.active.push(k as u32);
+            } else {
+                *t = Tip::default();
+            }
+        }
     }
 
     fn advance_inner(&mut self, interval: f64, inp: &Inputs) -> Result<()> {
@@ -1417,7 +1439,6 @@ impl Tire {
         let fi = self.factor_index(h, prescribed)?;
         let c = newmark(h, self.params.newmark_dissipation);
         let (a0, a1, a2, a3, a4, a5, gamma) = (c[0], c[1], c[2], c[3], c[4], c[5], c[6]);
-        let n = self.model.ndof;
         let rim = self.model.rim_dof;
         let st = &self.state;
         // prescribed spin
@@ -1425,44 +1446,68 @@ impl Tire {
         let omega_p = self.omega_from_slip(end.speed, end.slip);
         let theta_p = st.u[rim] + 0.5 * h * (omega_n + omega_p);
         let alpha_p = (omega_p - omega_n) / h;
-        // rhs0 = M(a0 u + a2 v + a3 a) + C(a1 u + a4 v + a5 a)
-        for (((t, &u), &v), &a) in self.tmp.iter_mut().zip(&st.u).zip(&st.v).zip(&st.a) {
-            *t = a0 * u + a2 * v + a3 * a;
-        }
-        if prescribed {
-            self.tmp[rim] = 0.0;
-        }
-        self.model.mass_mul(&self.tmp, &mut self.rhs0);
-        for (((t, &u), &v), &a) in self.tmp.iter_mut().zip(&st.u).zip(&st.v).zip(&st.a) {
-            *t = a1 * u + a4 * v + a5 * a;
-        }
-        self.model.damping_mul(&self.tmp, &mut self.rhs);
-        for (r0, &r) in self.rhs0.iter_mut().zip(&self.rhs) {
-            *r0 += r;
-        }
-        // implicit belt-translation damper: + c_h U Uᵀ (a₁u + a₄v + a₅a)
+        // rhs0 = M(a0 u + a2 v + a3 a) + C(a1 u + a4 v + a5 a) (+ the implicit
+        // belt-translation damper c_h U Uᵀ(a₁u + a₄v + a₅a)), in one pass over the nodes
+        // (lumped M with the rim coupling m_rim, per-node C blocks); then the predictor
+        let model = &self.model;
         let ch = self.params.belt_translation_damping;
-        if ch > 0.0 {
-            let t = u_transpose(&self.model, &self.tmp);
-            let im = 1.0 / self.model.belt_mass;
-            for (a, &m) in self.model.mass.iter().enumerate() {
-                for c in 0..3 {
-                    self.rhs0[3 * a + c] += ch * m * im * t[c];
-                }
+        let t1r = if prescribed {
+            0.0
+        } else {
+            a0 * st.u[rim] + a2 * st.v[rim] + a3 * st.a[rim]
+        };
+        let mut yr = model.m_thth * t1r;
+        let mut ut2 = [0.0; 3];
+        for (((((r0, u), v), a), (mr, &m)), b) in self.rhs0[..rim]
+            .chunks_exact_mut(3)
+            .zip(st.u[..rim].chunks_exact(3))
+            .zip(st.v[..rim].chunks_exact(3))
+            .zip(st.a[..rim].chunks_exact(3))
+            .zip(model.m_rim[..rim].chunks_exact(3).zip(&model.mass))
+            .zip(&model.cblock)
+        {
+            let t1: [f64; 3] = std::array::from_fn(|c| a0 * u[c] + a2 * v[c] + a3 * a[c]);
+            let t2: [f64; 3] = std::array::from_fn(|c| a1 * u[c] + a4 * v[c] + a5 * a[c]);
+            for c in 0..3 {
+                yr += mr[c] * t1[c];
+                ut2[c] += m * t2[c];
             }
+            r0[0] = (m * t1[0] + mr[0] * t1r) + (b[0] * t2[0] + b[1] * t2[2]);
+            r0[1] = (m * t1[1] + mr[1] * t1r) + b[3] * t2[1];
+            r0[2] = (m * t1[2] + mr[2] * t1r) + (b[1] * t2[0] + b[2] * t2[2]);
         }
-        if prescribed {
-            for i in 0..n {
-                self.rhs0[i] -= self.model.m_rim[i] * alpha_p;
-            }
-        }
-        // predictor
+        self.rhs0[rim] = yr;
+        let im = 1.0 / model.belt_mass;
+        let ut2 = [ut2[0] * im, ut2[1] * im, ut2[2] * im];
+        let alpha_term = if prescribed { alpha_p } else { 0.0 };
         let hh = 0.5 * h * h;
-        for (((x, &u), &v), &a) in self.x.iter_mut().zip(&st.u).zip(&st.v).zip(&st.a) {
-            *x = u + h * v + hh * a;
+        // predictor x = u + h v + h²/2 a, with Uᵀx for the frame term of the damper
+        let mut ux = [0.0; 3];
+        for ((((((r0, x), u), v), a), mr), &m) in self.rhs0[..rim]
+            .chunks_exact_mut(3)
+            .zip(self.x[..rim].chunks_exact_mut(3))
+            .zip(st.u[..rim].chunks_exact(3))
+            .zip(st.v[..rim].chunks_exact(3))
+            .zip(st.a[..rim].chunks_exact(3))
+            .zip(model.m_rim[..rim].chunks_exact(3))
+            .zip(&model.mass)
+        {
+            for c in 0..3 {
+                if ch > 0.0 {
+                    r0[c] += ch * m * im * ut2[c];
+                }
+                if prescribed {
+                    r0[c] -= mr[c] * alpha_term;
+                }
+                x[c] = u[c] + h * v[c] + hh * a[c];
+                ux[c] += m * x[c];
+            }
         }
         if prescribed {
+            self.rhs0[rim] -= model.m_rim[rim] * alpha_p;
             self.x[rim] = theta_p;
+        } else {
+            self.x[rim] = st.u[rim] + h * st.v[rim] + hh * st.a[rim];
         }
         let x_w_end = st.x_w + 0.5 * h * (st.speed + end.speed);
         let time = st.time;
@@ -1473,28 +1518,21 @@ impl Tire {
         // window sized from the deflection at the start of the sub-step and the road input
         let required = self.required_window(&self.state.u, end.hub_z, end.q);
         let mut stagnant = 0usize;
+        // tread points whose road gap is provably negative at this iterate are skipped
+        // (rigid road only; bound from the change of the iterate, see `GapCache`)
+        let mut skip_margin: Option<f64> = None;
+        let mut umax = 0.0f64;
         for it in 0..self.params.max_iterations {
             iters = it + 1;
-            // kinematics of the iterate
             let st = &self.state;
             let (hg1, hg) = (h * (1.0 - gamma), h * gamma);
-            for (((((ac, ve), &x), &u), &v), &a) in self
-                .acc
-                .iter_mut()
-                .zip(self.vel.iter_mut())
-                .zip(&self.x)
-                .zip(&st.u)
-                .zip(&st.v)
-                .zip(&st.a)
-            {
-                let acc = a0 * (x - u) - a2 * v - a3 * a;
-                *ac = acc;
-                *ve = v + hg1 * a + hg * acc;
-            }
+            // rim rate of the iterate first (the frame forces need ω, ω̇)
+            let acc_r = a0 * (self.x[rim] - st.u[rim]) - a2 * st.v[rim] - a3 * st.a[rim];
+            let vel_r = st.v[rim] + hg1 * st.a[rim] + hg * acc_r;
             let (omega, omega_dot) = if prescribed {
                 (omega_p, alpha_p)
             } else {
-                (self.vel[rim], self.acc[rim])
+                (vel_r, acc_r)
             };
             let theta = self.x[rim];
             // contact forces
@@ -1511,6 +1549,12 @@ impl Tire {
                 grid: self.grid,
                 x_w: x_w_end,
             };
+            self.gaps.cur = self.gaps.cur.wrapping_add(1);
+            self.gaps.margin = if self.has_field || !self.gaps.enabled {
+                None
+            } else {
+                skip_margin
+            };
             let t0 = Instant::now();
             let nevals = eval_contact_adaptive(
                 &self.model,
@@ -1525,52 +1569,75 @@ impl Tire {
                 &mut self.window,
                 required,
                 time,
+                Some(&mut self.gaps),
             )?;
             let t1 = Instant::now();
             self.counters.t_contact += (t1 - t0).as_secs_f64();
             self.counters.tread_evaluations += nevals as u64;
-            // frame forces
+            // frame forces of the iterate (kinematics, rotating-frame forces and the
+            // frame term of the translation damper) and rhs = rhs0 + f, one pass
+            let st = &self.state;
+            let model = &self.model;
             let a_hub = rot_t(theta, [end.accel_x, 0.0, end.hub_az]);
-            let t_fict = inertia_forces(
-                &self.model,
-                &self.x,
-                &self.vel,
-                &self.acc,
-                omega,
-                omega_dot,
-                a_hub,
-                &mut self.fc,
-            );
-            if self.params.belt_translation_damping > 0.0 {
-                // the u̇ part is implicit (Woodbury); the frame part Ω e_y × ū here
-                translation_damper(
-                    &self.model,
-                    self.params.belt_translation_damping,
-                    &self.x,
+            let vc = [omega * (ux[2] * im), 0.0, -omega * (ux[0] * im)];
+            let sd = -ch / model.belt_mass;
+            let t_fict = frame_forces_rhs(
+                model,
+                FrameArgs {
+                    x: &self.x,
+                    u: &st.u,
+                    v: &st.v,
+                    a: &st.a,
+                    coef: [a0, a2, a3, hg1, hg],
                     omega,
-                    &mut self.fc,
-                );
-            }
+                    omega_dot,
+                    ah: a_hub,
+                    damper: (ch > 0.0).then_some((sd, vc)),
+                },
+                &mut self.fc,
+                &self.rhs0,
+                &mut self.rhs,
+            );
             self.counters.t_inertia += t1.elapsed().as_secs_f64();
-            for ((r, &r0), &f) in self.rhs.iter_mut().zip(&self.rhs0).zip(&self.fc) {
-                *r = r0 + f;
-            }
             if prescribed {
                 self.rhs[rim] = theta_p;
             } else {
-                self.rhs[rim] += t_fict + end.torque;
+                self.rhs[rim] = (self.rhs0[rim] + self.fc[rim]) + (t_fict + end.torque);
             }
             let t2 = Instant::now();
             self.factors[fi].solve(&self.model, &mut self.rhs);
             self.counters.t_solve += t2.elapsed().as_secs_f64();
             self.counters.iterations += 1;
-            let mut dmax = self
-                .rhs
-                .iter()
-                .zip(&self.x)
-                .take(rim)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            dmax = dmax.max((self.rhs[rim] - self.x[rim]).abs() * self.model.rb);
+            // update size (belt DOFs, and the rim angle times R_b), Uᵀx of the new
+            // iterate, and the largest belt displacement (for the gap bound)
+            // (branch-free maxima vectorise; NaN/inf are caught by the sum instead)
+            let mut dbelt = 0.0f64;
+            let mut xbig = 0.0f64;
+            let mut dsum = 0.0f64;
+            for (&xn, &xo) in self.rhs[..rim].iter().zip(&self.x[..rim]) {
+                let d = (xn - xo).abs();
+                dsum += d;
+                dbelt = if d > dbelt { d } else { dbelt };
+                let xa = xn.abs();
+                xbig = if xa > xbig { xa } else { xbig };
+            }
+            if !dsum.is_finite() {
+                dbelt = f64::NAN;
+            }
+            ux = [0.0; 3];
+            for (xn, &m) in self.rhs[..rim].chunks_exact(3).zip(&self.model.mass) {
+                for c in 0..3 {
+                    ux[c] += m * xn[c];
+                }
+            }
+            umax = xbig;
+            let dtheta = (self.rhs[rim] - self.x[rim]).abs();
+            let dmax = if dbelt.is_nan() {
+                f64::NAN
+            } else {
+                dbelt.max(dtheta * self.model.rb)
+            };
+            skip_margin = Some(self.gaps.margin_for(dbelt, dtheta, xbig));
             std::mem::swap(&mut self.x, &mut self.rhs);
             if !dmax.is_finite() {
                 return Err(TireError::Diverged {
@@ -1611,7 +1678,7 @@ impl Tire {
             });
         }
         // bound check: belt displacement must stay below the tread-to-rim distance
-        let umax = self.x.iter().take(rim).map(|v| v.abs()).fold(0.0, f64::max);
+        // (largest belt displacement of the final iterate, from the update loop)
         if umax > self.params.radius - self.params.rim_radius {
             return Err(TireError::Diverged {
                 stage: "implicit sub-step",
@@ -1640,12 +1707,14 @@ impl Tire {
         }
         // clear tips of the previous window, then write the new ones
         // (inactive tips are always the default, which the rollback backup relies on)
-        for t in st.tips.iter_mut().filter(|t| t.active) {
-            *t = Tip::default();
+        for &k in &self.active {
+            st.tips[k as usize] = Tip::default();
         }
+        self.active.clear();
         let mut diss = 0.0;
         for p in &self.points {
             st.tips[p.k as usize] = p.tip;
+            self.active.push(p.k);
             diss += p.e_diss;
         }
         st.time += h;
@@ -1989,23 +2058,6 @@ fn steady_rates(model: &Model, u: &[f64], omega: f64, vel: &mut [f64], acc: &mut
     }
 }
 
-/// Belt-translation damper (sidewall/air hysteresis of the rigid-ring mode):
-/// F = −c_h v̄ on the belt centre of mass, distributed by mass, reacting on the rim.
-/// Only the frame term Ω e_y × ū of v̄ is applied here; the u̇ term is in the
-/// effective matrix through a rank-3 Woodbury update of the cached factor.
-fn translation_damper(model: &Model, ch: f64, x: &[f64], omega: f64, f: &mut [f64]) {
-    // v̄ − Uᵀu̇ = Ω e_y × ū
-    let ub = u_transpose(model, x);
-    let vc = [omega * ub[2], 0.0, -omega * ub[0]];
-    let s = -ch / model.belt_mass;
-    for (a, &m) in model.mass.iter().enumerate() {
-        let i = 3 * a;
-        f[i] += s * m * vc[0];
-        f[i + 1] += s * m * vc[1];
-        f[i + 2] += s * m * vc[2];
-    }
-}
-
 /// Frame forces of the rotating rim frame on the belt (added to `f`); returns the
 /// nonlinear part of the rim-row generalised force. Per node (mass m, r = X + u):
 /// f = −m[2Ω e_y × u̇ + Ω² e_y × (e_y × r) + Ω̇ e_y × u + Qᵀa_hub]; the linear Euler
@@ -2043,6 +2095,134 @@ fn inertia_forces(
     trim
 }
 
+/// Inputs of [`frame_forces_rhs`].
+struct FrameArgs<'a> {
+    /// Iterate (end-of-step displacements).
+    x: &'a [f64],
+    /// Committed displacements, velocities, accelerations.
+    u: &'a [f64],
+    v: &'a [f64],
+    a: &'a [f64],
+    /// Newmark coefficients (a₀, a₂, a₃, h(1 − γ), hγ).
+    coef: [f64; 5],
+    omega: f64,
+    omega_dot: f64,
+    /// Hub acceleration in the rim frame.
+    ah: [f64; 3],
+    /// Translation damper frame term: (−c_h/M, Ω e_y × ū).
+    damper: Option<(f64, [f64; 3])>,
+}
+
+/// One pass over the belt nodes: kinematics of the iterate (Newmark ü, u̇ from x), the
+/// rotating-frame forces of [`inertia_forces`] and the frame term of the belt-translation
+/// damper (sidewall/air hysteresis of the rigid-ring mode: F = −c_h v̄ on the belt
+/// centre of mass, distributed by mass, reacting on the rim; only the frame part
+/// Ω e_y × ū of v̄ = Uᵀu̇ + Ω e_y × ū is applied here, the u̇ part is implicit in the
+/// effective matrix) added to `f` (which holds the contact forces), and rhs = rhs0 + f
+/// for the belt DOFs. Returns the nonlinear rim-row term.
+fn frame_forces_rhs(
+    model: &Model,
+    g: FrameArgs,
+    f: &mut [f64],
+    rhs0: &[f64],
+    rhs: &mut [f64],
+) -> f64 {
+    let rim = model.rim_dof;
+    let [a0, a2, a3, hg1, hg] = g.coef;
+    let (omega, omega_dot, ah) = (g.omega, g.omega_dot, g.ah);
+    let w2 = omega * omega;
+    let mut trim = 0.0;
+    for (((((((fc, r), r0), xs), (us, vs)), as_), xr), &m) in f[..rim]
+        .chunks_exact_mut(3)
+        .zip(rhs[..rim].chunks_exact_mut(3))
+        .zip(rhs0[..rim].chunks_exact(3))
+        .zip(g.x[..rim].chunks_exact(3))
+        .zip(g.u[..rim].chunks_exact(3).zip(g.v[..rim].chunks_exact(3)))
+        .zip(g.a[..rim].chunks_exact(3))
+        .zip(&model.xref)
+        .zip(&model.mass)
+    {
+        let ua: [f64; 3] = std::array::from_fn(|c| a0 * (xs[c] - us[c]) - a2 * vs[c] - a3 * as_[c]);
+        let ud: [f64; 3] = std::array::from_fn(|c| vs[c] + hg1 * as_[c] + hg * ua[c]);
+        let u = [xs[0], xs[1], xs[2]];
+        let rr = [xr[0] + u[0], xr[1] + u[1], xr[2] + u[2]];
+        fc[0] -= m * (2.0 * omega * ud[2] - w2 * rr[0] + omega_dot * u[2] + ah[0]);
+        fc[1] -= m * ah[1];
+        fc[2] -= m * (-2.0 * omega * ud[0] - w2 * rr[2] - omega_dot * u[0] + ah[2]);
+        let eyu = u[2] * ua[0] - u[0] * ua[2];
+        let xu = 2.0 * (xr[0] * u[0] + xr[2] * u[2]) + u[0] * u[0] + u[2] * u[2];
+        let ru = rr[0] * ud[0] + rr[2] * ud[2];
+        let rah = rr[2] * ah[0] - rr[0] * ah[2];
+        trim -= m * (eyu + omega_dot * xu + 2.0 * omega * ru + rah);
+        if let Some((s, vc)) = g.damper {
+            fc[0] += s * m * vc[0];
+            fc[1] += s * m * vc[1];
+            fc[2] += s * m * vc[2];
+        }
+        for c in 0..3 {
+            r[c] = r0[c] + fc[c];
+        }
+    }
+    trim
+}
+
+/// Road gaps of the last contact evaluation, to skip tread points that provably stay
+/// off the road at the next fixed-point iterate of the same sub-step (rigid road).
+///
+/// A point is skipped when it was not in contact at the start of the sub-step, was
+/// evaluated (or skipped) at the previous iterate with gap bound g ≤ −margin, where
+/// margin bounds the change of its tip height between the two iterates. The original
+/// search drops such a point (`g ≤ 0` and not active), so the result is identical. The
+/// bound: the undeformed tip t₀ = t_ref + Σwᵤ u_q − h ψ e_t with ψ = Σ w′_q e_r·u_q
+/// changes by |Δt₀| ≤ L·Δu (L = √2 (max Σ|w| + √2 h max Σ|w′|), Δu the largest change of
+/// a belt DOF) and the rotation by Δθ moves it by ≤ |t₀| Δθ; the margin is twice the
+/// sum (plus 1e-12 m).
+#[derive(Debug, Clone)]
+struct GapCache {
+    /// Upper bound of the road gap z_road − z_tip per tread point at stamp `stamp[k]`.
+    gap: Vec<f64>,
+    stamp: Vec<u32>,
+    /// Stamp of the running evaluation (incremented before each).
+    cur: u32,
+    /// Skip points with stamp `cur − 1` and gap < −margin (`None`: evaluate all).
+    margin: Option<f64>,
+    /// L of the bound above.
+    lip: f64,
+    /// R0 (bound of |t_ref|).
+    r0: f64,
+    /// Skipping on (off only in the test that compares both).
+    enabled: bool,
+}
+
+impl GapCache {
+    fn new(model: &Model, r0: f64) -> Self {
+        let (mut w, mut dw, mut depth) = (0.0f64, 0.0f64, 0.0f64);
+        for tp in &model.tread {
+            w = w.max(tp.weights.iter().map(|v| v.abs()).sum());
+            dw = dw.max(tp.dweights.iter().map(|v| v.abs()).sum());
+            depth = depth.max(tp.depth);
+        }
+        let n = model.tread.len();
+        Self {
+            gap: vec![0.0; n],
+            stamp: vec![0; n],
+            cur: 0,
+            margin: None,
+            lip: std::f64::consts::SQRT_2 * (w + std::f64::consts::SQRT_2 * depth * dw),
+            r0,
+            enabled: true,
+        }
+    }
+
+    /// Margin for the next iterate after a change of at most `du` in any belt DOF and
+    /// `dtheta` in the rim angle, with belt displacements of at most `ubig`.
+    fn margin_for(&self, du: f64, dtheta: f64, ubig: f64) -> f64 {
+        let t0 = self.r0 + 3f64.sqrt() * self.lip * ubig;
+        let b = 2.0 * (dtheta * (t0 + self.lip * du) + self.lip * du) + 1e-12;
+        if b.is_finite() { b } else { f64::INFINITY }
+    }
+}
+
 /// Adaptive contact-search window: the floor (the `contact_window` parameter, grown
 /// whenever contact reaches the edge of the window) and the log messages that report
 /// each growth.
@@ -2072,6 +2252,7 @@ fn eval_contact_adaptive(
     ctl: &mut WindowCtl,
     required: f64,
     time: f64,
+    mut gaps: Option<&mut GapCache>,
 ) -> Result<usize> {
     let pi = std::f64::consts::PI;
     let mut w = ctl.floor.max(required).min(pi);
@@ -2087,6 +2268,7 @@ fn eval_contact_adaptive(
             f,
             tangent.as_deref_mut(),
             w,
+            gaps.as_deref_mut(),
         ) {
             Err(TireError::ContactWindowTooSmall { .. }) if w < pi => {
                 let new = (1.3 * w).min(pi);
@@ -2121,6 +2303,7 @@ fn eval_contact(
     f: &mut [f64],
     mut tangent: Option<&mut Envelope>,
     window: f64,
+    mut gaps: Option<&mut GapCache>,
 ) -> Result<usize> {
     points.clear();
     let nc = model.nc as isize;
@@ -2148,6 +2331,17 @@ fn eval_contact(
             for col in 0..ncols {
                 let k = (st * nsub + sub) * ncols + col;
                 let tp = &model.tread[k];
+                if let Some(gc) = gaps.as_deref_mut()
+                    && let Some(mg) = gc.margin
+                    && !tips[k].active
+                    && gc.stamp[k] == gc.cur.wrapping_sub(1)
+                    && gc.gap[k] < -mg
+                {
+                    // provably off the road at this iterate (see `GapCache`)
+                    gc.gap[k] += mg;
+                    gc.stamp[k] = gc.cur;
+                    continue;
+                }
                 evaluated += 1;
                 // base displacement
                 let mut ub = [0.0; 3];
@@ -2199,6 +2393,10 @@ fn eval_contact(
                     });
                 }
                 let g = zr - p0[2];
+                if let Some(gc) = gaps.as_deref_mut() {
+                    gc.gap[k] = g;
+                    gc.stamp[k] = gc.cur;
+                }
                 if !old.active && g <= 0.0 {
                     continue;
                 }
@@ -2432,6 +2630,7 @@ mod tests {
             &mut tire.window,
             0.0,
             0.0,
+            None,
         )
         .unwrap();
         let msgs = std::mem::take(&mut tire.window.messages);
@@ -2514,5 +2713,42 @@ mod tests {
                 .fold(0.0, f64::max);
             assert!(err < 1e-7 * 50.0, "envelope {envelope}: residual {err}");
         }
+    }
+
+    /// Skipping tread points that provably stay off the road in the later fixed-point
+    /// iterations (`GapCache`) changes nothing: same outputs and state bit for bit, and
+    /// fewer tread evaluations.
+    #[test]
+    fn gap_skipping_is_exact() {
+        let run = |skip: bool| {
+            let p = Params::default();
+            let r0 = p.radius;
+            let mut tire = Tire::new(p).unwrap();
+            tire.gaps.enabled = skip;
+            let inp = Inputs {
+                hub_z: r0 - 0.0319,
+                speed: 30.0,
+                drive_mode: DriveMode::Slip,
+                slip: -0.05,
+                ..Inputs::default()
+            };
+            tire.initialize(&inp).unwrap();
+            let e0 = tire.counters().tread_evaluations;
+            let mut fz = Vec::new();
+            for _ in 0..40 {
+                let o = tire.advance(1e-4, &inp).unwrap();
+                fz.push((o.hub_fz, o.hub_fx, o.field.fz.clone()));
+            }
+            (
+                fz,
+                tire.state().clone(),
+                tire.counters().tread_evaluations - e0,
+            )
+        };
+        let (a, sa, na) = run(true);
+        let (b, sb, nb) = run(false);
+        assert!(a == b, "outputs differ");
+        assert!(sa == sb, "states differ");
+        assert!(na < nb * 9 / 10, "{na} vs {nb} evaluations");
     }
 }

@@ -3,7 +3,8 @@
 //! node, the real-time factor and the stage breakdown, for the default mesh and two
 //! coarser meshes side by side.
 //!
-//! `cargo run --release -p tire_fem --bin tire_bench [-- steps]`
+//! `cargo run --release -p tire_fem --bin tire_bench [-- steps [row]]` (row: one label,
+//! e.g. `100x7` or `100x7L`, to run only that row)
 use std::time::Instant;
 
 use tire_fem::{Inputs, Params, Tire};
@@ -14,6 +15,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|s| s.parse())
         .transpose()?
         .unwrap_or(1000);
+    // optional filter: only the rows whose label contains this string
+    let only: Option<String> = std::env::args().nth(2);
     let dt = 1e-4;
     let speed = 30.0;
     // (N_c, N_w, max_iterations, envelope solver, locked wheel k = −1)
@@ -47,6 +50,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "other%"
     );
     for (nc, nw, max_iterations, envelope, locked) in meshes {
+        let label = format!(
+            "{nc}x{nw}{}{}{}",
+            if max_iterations == 1 { "f" } else { "" },
+            if envelope { "e" } else { "" },
+            if locked { "L" } else { "" }
+        );
+        if only.as_deref().is_some_and(|o| label != o) {
+            continue;
+        }
         let p = Params {
             n_circ: nc,
             n_lat: nw,
