@@ -11,6 +11,7 @@ use crate::contact::History;
 use crate::particles::{NO_BODY, Particles};
 use crate::wall::Wall;
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Periodic box description (only the periodic axes use `lo`/`hi`).
@@ -178,6 +179,10 @@ pub struct BuildScratch<H> {
     tmp_s: Vec<f64>,
     tmp_u: Vec<u32>,
     tmp_q: Vec<nalgebra::UnitQuaternion<f64>>,
+    /// per row range of the parallel list build: (partners, row ends)
+    part_bufs: Vec<(Vec<u32>, Vec<u32>)>,
+    /// grid dimensions of the cached Morton ranks in `rank`
+    rank_dims: [usize; 3],
 }
 
 /// Rebuild the neighbour lists; reorders `p` along the cells if `reorder`.
@@ -191,6 +196,23 @@ pub fn rebuild<H: History>(
     domain: Option<&Domain>,
     reorder: bool,
     threads: usize,
+) -> Result<(), crate::DemError> {
+    rebuild_with_pool(p, walls, nl, sc, skin, domain, reorder, threads, None)
+}
+
+/// [`rebuild`] with the pair search and the history transfer run in parallel row ranges on
+/// `pool` (the list is the same for any pool).
+#[allow(clippy::too_many_arguments)]
+pub fn rebuild_with_pool<H: History>(
+    p: &mut Particles,
+    walls: &[Wall],
+    nl: &mut NeighborList<H>,
+    sc: &mut BuildScratch<H>,
+    skin: f64,
+    domain: Option<&Domain>,
+    reorder: bool,
+    threads: usize,
+    pool: Option<&rayon::ThreadPool>,
 ) -> Result<(), crate::DemError> {
     let n = p.len();
     // keep the old list for the history transfer
@@ -258,10 +280,12 @@ pub fn rebuild<H: History>(
         }
     }
     let ncell = dims[0] * dims[1] * dims[2];
-    // Morton (Z-order) rank of every cell: neighbouring cells are close in memory
-    sc.rank.clear();
-    sc.rank.extend(0..ncell as u32);
-    {
+    // Morton (Z-order) rank of every cell: neighbouring cells are close in memory (cached
+    // while the grid dimensions stay the same)
+    if sc.rank_dims != dims || sc.rank.len() != ncell {
+        sc.rank_dims = dims;
+        sc.rank.clear();
+        sc.rank.extend(0..ncell as u32);
         let key = |c: u32| -> u64 {
             let c = c as usize;
             let (x, y, z) = (
@@ -327,75 +351,124 @@ pub fn rebuild<H: History>(
         sc.cell_members.clear();
         sc.cell_members.extend_from_slice(&sc.order);
     }
-    // build rows
-    nl.row_start.clear();
-    nl.row_start.push(0);
-    nl.partner.clear();
-    let any_per = per.iter().any(|&b| b);
-    for i in 0..n {
-        let cc3 = cell_of(&p.pos[i]);
-        let c = cc3[0] + dims[0] * (cc3[1] + dims[1] * cc3[2]);
-        let cz = c / (dims[0] * dims[1]);
-        let cy = (c / dims[0]) % dims[1];
-        let cx = c % dims[0];
-        let xi = p.pos[i];
-        let ri = p.radius[i];
-        let gi = p.gid[i];
-        let bi = p.body[i];
-        for dz in -1i64..=1 {
-            let Some(z) = nb(cz, dz, dims[2], per[2]) else {
-                continue;
-            };
-            for dy in -1i64..=1 {
-                let Some(y) = nb(cy, dy, dims[1], per[1]) else {
-                    continue;
-                };
-                for dx in -1i64..=1 {
-                    let Some(x) = nb(cx, dx, dims[0], per[0]) else {
+    // build rows, in `parts` contiguous row ranges (in parallel on `pool`), each into its
+    // own buffers, then concatenated in order (the list does not depend on `parts`)
+    let parts = pool.map_or(1, |pl| pl.current_num_threads()).max(1);
+    let mut bufs = std::mem::take(&mut sc.part_bufs);
+    bufs.resize_with(parts, Default::default);
+    {
+        let any_per = per.iter().any(|&b| b);
+        let (rank, start, members) = (&sc.rank, &sc.start, &sc.cell_members);
+        let pp: &Particles = p;
+        let build = |k: usize, out: &mut Vec<u32>, ends: &mut Vec<u32>| {
+            out.clear();
+            ends.clear();
+            for i in n * k / parts..n * (k + 1) / parts {
+                let cc3 = cell_of(&pp.pos[i]);
+                let (cx, cy, cz) = (cc3[0], cc3[1], cc3[2]);
+                let xi = pp.pos[i];
+                let ri = pp.radius[i];
+                let gi = pp.gid[i];
+                let bi = pp.body[i];
+                for dz in -1i64..=1 {
+                    let Some(z) = nb(cz, dz, dims[2], per[2]) else {
                         continue;
                     };
-                    let cc = sc.rank[x + dims[0] * (y + dims[1] * z)] as usize;
-                    for &j in &sc.cell_members[sc.start[cc] as usize..sc.start[cc + 1] as usize] {
-                        let j = j as usize;
-                        if p.gid[j] <= gi || (bi != NO_BODY && p.body[j] == bi) {
+                    for dy in -1i64..=1 {
+                        let Some(y) = nb(cy, dy, dims[1], per[1]) else {
                             continue;
-                        }
-                        let mut d = p.pos[j] - xi;
-                        if any_per {
-                            domain.expect("periodic").min_image(&mut d);
-                        }
-                        let cut = ri + p.radius[j] + skin;
-                        if d.norm_squared() < cut * cut {
-                            nl.partner.push(j as u32);
+                        };
+                        for dx in -1i64..=1 {
+                            let Some(x) = nb(cx, dx, dims[0], per[0]) else {
+                                continue;
+                            };
+                            let cc = rank[x + dims[0] * (y + dims[1] * z)] as usize;
+                            for &j in &members[start[cc] as usize..start[cc + 1] as usize] {
+                                let j = j as usize;
+                                if pp.gid[j] <= gi || (bi != NO_BODY && pp.body[j] == bi) {
+                                    continue;
+                                }
+                                let mut d = pp.pos[j] - xi;
+                                if any_per && let Some(dm) = domain {
+                                    dm.min_image(&mut d);
+                                }
+                                let cut = ri + pp.radius[j] + skin;
+                                if d.norm_squared() < cut * cut {
+                                    out.push(j as u32);
+                                }
+                            }
                         }
                     }
+                }
+                ends.push(out.len() as u32);
+            }
+        };
+        match pool {
+            Some(pl) if parts > 1 => pl.install(|| {
+                bufs.par_iter_mut()
+                    .enumerate()
+                    .for_each(|(k, (out, ends))| build(k, out, ends))
+            }),
+            _ => {
+                for (k, (out, ends)) in bufs.iter_mut().enumerate() {
+                    build(k, out, ends);
                 }
             }
         }
-        nl.row_start.push(nl.partner.len() as u32);
     }
-    // history transfer
+    nl.row_start.clear();
+    nl.row_start.push(0);
+    nl.partner.clear();
+    for (out, ends) in &bufs {
+        let b0 = nl.partner.len() as u32;
+        nl.row_start.extend(ends.iter().map(|e| b0 + e));
+        nl.partner.extend_from_slice(out);
+    }
+    sc.part_bufs = bufs;
+    // history transfer (same row ranges, each writing its own slice of the histories)
     nl.hist.clear();
     nl.hist.resize(nl.partner.len(), H::default());
     if had_old && !sc.old_hist.is_empty() {
-        for i in 0..n {
-            let oi = sc.old_local_of[p.gid[i] as usize] as usize;
-            let (o0, o1) = (
-                sc.old_row_start[oi] as usize,
-                sc.old_row_start[oi + 1] as usize,
-            );
-            if o0 == o1 {
-                continue;
-            }
-            for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
-                let gj = p.gid[nl.partner[k] as usize];
-                for ok in o0..o1 {
-                    if sc.old_gid[sc.old_partner[ok] as usize] == gj {
-                        nl.hist[k] = sc.old_hist[ok];
-                        break;
+        let mut slices: Vec<(usize, usize, &mut [H])> = Vec::with_capacity(parts);
+        let mut rest = &mut nl.hist[..];
+        for k in 0..parts {
+            let (r0, r1) = (n * k / parts, n * (k + 1) / parts);
+            let cut = (nl.row_start[r1] - nl.row_start[r0]) as usize;
+            let (h, tail) = rest.split_at_mut(cut);
+            slices.push((r0, r1, h));
+            rest = tail;
+        }
+        let (row_start, partner) = (&nl.row_start, &nl.partner);
+        let (old_rs, old_part, old_gid, old_hist, old_local) = (
+            &sc.old_row_start,
+            &sc.old_partner,
+            &sc.old_gid,
+            &sc.old_hist,
+            &sc.old_local_of,
+        );
+        let gid = &p.gid;
+        let transfer = |(r0, r1, h): (usize, usize, &mut [H])| {
+            let base = row_start[r0] as usize;
+            for i in r0..r1 {
+                let oi = old_local[gid[i] as usize] as usize;
+                let (o0, o1) = (old_rs[oi] as usize, old_rs[oi + 1] as usize);
+                if o0 == o1 {
+                    continue;
+                }
+                for k in row_start[i] as usize..row_start[i + 1] as usize {
+                    let gj = gid[partner[k] as usize];
+                    for ok in o0..o1 {
+                        if old_gid[old_part[ok] as usize] == gj {
+                            h[k - base] = old_hist[ok];
+                            break;
+                        }
                     }
                 }
             }
+        };
+        match pool {
+            Some(pl) if parts > 1 => pl.install(|| slices.into_par_iter().for_each(transfer)),
+            _ => slices.into_iter().for_each(transfer),
         }
     }
     // wall pairs

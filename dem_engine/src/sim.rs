@@ -579,7 +579,7 @@ impl<M: ContactModel> Simulation<M> {
     pub fn rebuild_neighbors(&mut self) -> Result<(), DemError> {
         let t0 = Instant::now();
         let skin = self.skin();
-        neighbor::rebuild(
+        neighbor::rebuild_with_pool(
             &mut self.state.particles,
             &self.state.walls,
             &mut self.state.neighbors,
@@ -588,6 +588,7 @@ impl<M: ContactModel> Simulation<M> {
             self.params.domain.as_ref(),
             self.params.reorder,
             self.params.threads,
+            self.pool.as_ref(),
         )?;
         self.disp_bound = 0.0;
         self.in_valid = false;

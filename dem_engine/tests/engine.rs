@@ -345,3 +345,62 @@ fn velocity_jump_is_a_blow_up_and_orientation_is_tracked() {
     let ang = q.angle() * q.axis().map(|a| a.z.signum()).unwrap_or(1.0);
     assert!((ang - 0.3).abs() < 1e-10, "angle {ang}");
 }
+
+/// The parallel list build (pair search and history transfer in row ranges on a pool) gives
+/// the same list and histories as the serial one, after a reordering rebuild of a moved bed.
+#[test]
+fn parallel_list_build_equals_serial() {
+    use dem_engine::neighbor::{BuildScratch, NeighborList, rebuild, rebuild_with_pool};
+    let base = packing(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
+    let skin = 0.3 * R;
+    let mut lists = Vec::new();
+    for par in [false, true] {
+        let mut p = base.state.particles.clone();
+        let walls = base.state.walls.clone();
+        let mut nl: NeighborList<Vector3<f64>> = NeighborList::default();
+        let mut sc = BuildScratch::default();
+        let pl = par.then_some(&pool);
+        rebuild_with_pool(&mut p, &walls, &mut nl, &mut sc, skin, None, true, 2, pl).unwrap();
+        // mark every pair's history with its pair of ids, move the spheres, rebuild
+        for i in 0..p.len() {
+            for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+                let j = nl.partner[k] as usize;
+                nl.hist[k] = Vector3::new(p.gid[i] as f64, p.gid[j] as f64, 1.0);
+            }
+        }
+        for (k, x) in p.pos.iter_mut().enumerate() {
+            x.x += 0.05 * R * ((k % 7) as f64 - 3.0) / 3.0;
+        }
+        if par {
+            rebuild_with_pool(&mut p, &walls, &mut nl, &mut sc, skin, None, true, 2, pl).unwrap();
+        } else {
+            rebuild(&mut p, &walls, &mut nl, &mut sc, skin, None, true, 2).unwrap();
+        }
+        let kept = nl.hist.iter().filter(|h| h.z == 1.0).count();
+        assert!(kept > nl.hist.len() / 2, "{kept} of {} kept", nl.hist.len());
+        for i in 0..p.len() {
+            for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+                let h = nl.hist[k];
+                if h.z == 1.0 {
+                    let gj = p.gid[nl.partner[k] as usize] as f64;
+                    assert_eq!(
+                        (h.x, h.y),
+                        (p.gid[i] as f64, gj),
+                        "history moved to pair {k}"
+                    );
+                }
+            }
+        }
+        lists.push((
+            nl.row_start.clone(),
+            nl.partner.clone(),
+            nl.hist.clone(),
+            p.gid.clone(),
+        ));
+    }
+    assert_eq!(lists[0], lists[1]);
+}
