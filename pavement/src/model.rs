@@ -435,7 +435,25 @@ impl Pavement {
         // linear-precision weights.
         let h = 2.5 * self.r_max;
         self.mapped = self.attached_surface();
-        self.map.build(&self.nodes, &self.centres, &self.mapped, h);
+        // Nodes beyond the footprint carry no force (see `set_field`); they read the
+        // surface at the nearest point of the footprint (an edge extension), which the
+        // kernel bins find at once instead of a search over all surface particles. A
+        // grid that does not reach the specimen gets an empty map (zero displacement).
+        let [lx, ly] = self.footprint;
+        let reaches = self
+            .nodes
+            .iter()
+            .any(|r| r.x > -h && r.x < lx + h && r.y > -h && r.y < ly + h);
+        if !reaches {
+            self.map.build(&[], &self.centres, &self.mapped, h);
+            return;
+        }
+        let clamped: Vec<Vector3<f64>> = self
+            .nodes
+            .iter()
+            .map(|r| Vector3::new(r.x.clamp(0.0, lx), r.y.clamp(0.0, ly), r.z))
+            .collect();
+        self.map.build(&clamped, &self.centres, &self.mapped, h);
     }
 
     /// Surface particles torn out of the bed (see [`Pavement::attached_surface`]).
@@ -473,6 +491,10 @@ impl Pavement {
         self.force.resize(self.surface.len(), Vector3::zeros());
         self.torque.clear();
         self.torque.resize(self.surface.len(), Vector3::zeros());
+        if self.map.nodes() == 0 {
+            // the grid does not reach the specimen: every node force is zero (above)
+            self.node_forces.clear();
+        }
         self.map.apply_forces(
             &self.node_forces,
             &self.centres,
