@@ -259,6 +259,8 @@ pub struct Simulation<M: ContactModel> {
     /// positions and radii packed per sphere (x, y, z, R), refreshed at every force
     /// evaluation: the overlap pass reads one aligned 32-byte record per partner
     xr: Vec<Xr>,
+    /// `xr` was written by the drift of the current step (no fill needed)
+    xr_fresh: bool,
     pool: Option<rayon::ThreadPool>,
     /// (any external force, any external torque), refreshed at every `run`/`advance`/`step`
     ext_any: (bool, bool),
@@ -332,6 +334,7 @@ impl<M: ContactModel> Simulation<M> {
             scratch: BuildScratch::default(),
             bufs: Vec::new(),
             xr: Vec::new(),
+            xr_fresh: false,
             pool,
             ext_any: (true, true),
             disp_bound: f64::INFINITY,
@@ -592,6 +595,7 @@ impl<M: ContactModel> Simulation<M> {
         )?;
         self.disp_bound = 0.0;
         self.in_valid = false;
+        self.xr_fresh = false;
         self.counters.rebuilds += 1;
         self.counters.pairs = self.state.neighbors.partner.len();
         self.counters.neighbor_search += t0.elapsed();
@@ -734,6 +738,9 @@ impl<M: ContactModel> Simulation<M> {
             let h = if s == 0 { 0.5 * dt } else { dt };
             let t0 = Instant::now();
             let (bad, v2max) = self.kick(h, true, dt);
+            // the drift wrote the packed positions; clumps move their spheres afterwards
+            // and sleepers are skipped by the drift, so then they are refilled
+            self.xr_fresh = self.state.clumps.is_empty() && self.n_asleep == 0;
             if self.params.track_orientation {
                 let p = &mut self.state.particles;
                 for (q, w) in p.orient.iter_mut().zip(&p.omega) {
@@ -811,10 +818,13 @@ impl<M: ContactModel> Simulation<M> {
             vmax2: self.params.max_speed * self.params.max_speed,
             jump2: (self.params.max_velocity_jump / (2.0 * h / dt).max(1.0)).powi(2),
         };
+        self.xr.resize(n, Xr::default());
         let sl = KickSlices {
             v: &mut p.vel[..n],
             w: &mut p.omega[..n],
             x: &mut p.pos[..n],
+            xr: &mut self.xr[..n],
+            r: &p.radius[..n],
             f: &p.force[..n],
             t: &p.torque[..n],
             im: &p.inv_mass[..n],
@@ -943,7 +953,7 @@ impl<M: ContactModel> Simulation<M> {
         force.resize(n, V3::zeros());
         torque.resize(n, V3::zeros());
         self.state.neighbors.ensure_row_of();
-        {
+        if !self.xr_fresh || self.xr.len() != n {
             let p = &self.state.particles;
             self.xr.resize(n, Xr::default());
             let fill = |(o, (x, r)): (&mut Xr, (&V3, &f64))| *o = Xr([x.x, x.y, x.z, *r]);
@@ -1035,6 +1045,7 @@ impl<M: ContactModel> Simulation<M> {
         self.bond_forces(dt);
         self.clump_forces();
         self.state.forces_valid = true;
+        self.xr_fresh = false;
         self.counters.forces += t0.elapsed();
     }
 
@@ -1853,7 +1864,7 @@ fn overlap_lanes<H: History>(
     // last evaluation from its back (their histories are reset after the loop; no call in
     // the loop)
     let mut m = 0usize;
-    let mut o = 0usize;
+    let mut ob = LIST - 1;
     for k in 0..nb {
         let (pi, pj) = (
             &xr[(rows[k] as usize).min(n1)].0,
@@ -1867,11 +1878,11 @@ fn overlap_lanes<H: History>(
         let kk = (a + k) as u32;
         list[m & (LIST - 1)] = kk;
         m += closed as usize;
-        list[(LIST - 1 - o) & (LIST - 1)] = kk;
-        o += (was > closed) as usize;
+        list[ob & (LIST - 1)] = kk;
+        ob -= (was > closed) as usize;
     }
-    for q in 0..o {
-        reset_history(hist, list[(LIST - 1 - q) & (LIST - 1)] as usize);
+    for &k in &list[(ob + 1).min(LIST)..] {
+        reset_history(hist, k as usize);
     }
     m
 }
@@ -2053,8 +2064,9 @@ impl<M: ContactModel> Kern<'_, '_, M> {
 
 /// `x > lim` or NaN (without a branch).
 #[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn over(x: f64, lim: f64) -> bool {
-    (x > lim) | x.is_nan()
+    !(x <= lim) // one comparison: true for NaN too
 }
 
 /// Constants of one kick pass.
@@ -2073,6 +2085,9 @@ struct KickSlices<'a> {
     v: &'a mut [V3],
     w: &'a mut [V3],
     x: &'a mut [V3],
+    /// packed positions and radii, written with the drift
+    xr: &'a mut [Xr],
+    r: &'a [f64],
     f: &'a [V3],
     t: &'a [V3],
     im: &'a [f64],
@@ -2085,6 +2100,8 @@ impl<'a> KickSlices<'a> {
         let (v0, v1) = self.v.split_at_mut(at);
         let (w0, w1) = self.w.split_at_mut(at);
         let (x0, x1) = self.x.split_at_mut(at);
+        let (p0, p1) = self.xr.split_at_mut(at);
+        let (r0, r1) = self.r.split_at(at);
         let (f0, f1) = self.f.split_at(at);
         let (t0, t1) = self.t.split_at(at);
         let (m0, m1) = self.im.split_at(at);
@@ -2101,6 +2118,8 @@ impl<'a> KickSlices<'a> {
                 v: v0,
                 w: w0,
                 x: x0,
+                xr: p0,
+                r: r0,
                 f: f0,
                 t: t0,
                 im: m0,
@@ -2111,6 +2130,8 @@ impl<'a> KickSlices<'a> {
                 v: v1,
                 w: w1,
                 x: x1,
+                xr: p1,
+                r: r1,
                 f: f1,
                 t: t1,
                 im: m1,
@@ -2141,15 +2162,19 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
         v,
         w,
         x,
+        xr,
+        r,
         f,
         t,
         im,
         ii,
         asleep,
     } = sl;
-    let (w, x, f, t, im, ii) = (
+    let (w, x, xr, r, f, t, im, ii) = (
         &mut w[..n],
         &mut x[..n],
+        &mut xr[..n],
+        &r[..n],
         &f[..n],
         &t[..n],
         &im[..n],
@@ -2174,10 +2199,11 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
             }
             if drift {
                 x[k] += v[k] * dt;
+                xr[k] = Xr([x[k].x, x[k].y, x[k].z, r[k]]);
             }
             let v2 = v[k].norm_squared();
             let w2 = w[k].norm_squared();
-            bad |= (dv2 > jump2) | over(v2, vmax2) | over(w2, f64::MAX);
+            bad |= over(dv2, jump2) | over(v2, vmax2) | over(w2, f64::MAX);
             if v2 > v2max {
                 v2max = v2;
             }
@@ -2221,10 +2247,11 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
             }
             if drift {
                 x[k] += v[k] * dt;
+                xr[k] = Xr([x[k].x, x[k].y, x[k].z, r[k]]);
             }
             let v2 = v[k].norm_squared();
             let w2 = w[k].norm_squared();
-            bad |= (dv2 > jump2) | over(v2, vmax2) | over(w2, f64::MAX);
+            bad |= over(dv2, jump2) | over(v2, vmax2) | over(w2, f64::MAX);
             if v2 > v2max {
                 v2max = v2;
             }
