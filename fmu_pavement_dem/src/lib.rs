@@ -141,6 +141,7 @@ pub enum Vr {
     PairFtMax = 130,
     LayerFnHistogram = 131,
     LayerFtHistogram = 132,
+    LayerInternalBonds = 133,
 }
 
 /// Slots of the per-layer outputs (layer 0 = top).
@@ -891,6 +892,13 @@ pub const VARIABLES: &[Variable] = &[
     stat(Vr::PairFtSum, "layer_pair_ft_sum", "N", LAYER_PAIRS, "Sum of tangential-force magnitudes per layer and phase pair"),
     stat(Vr::PairFtMax, "layer_pair_ft_max", "N", LAYER_PAIRS, "Largest tangential force per layer and phase pair"),
     stat(
+        Vr::LayerInternalBonds,
+        "layer_internal_bonds",
+        "1",
+        LAYERS,
+        "Bonds inside one coarse aggregate per layer (a rigid clump in PFC: not counted as contacts in layer_pair_*)",
+    ),
+    stat(
         Vr::LayerFnHistogram,
         "layer_fn_histogram",
         "1",
@@ -1468,6 +1476,9 @@ impl PavementFmu {
         fill(values, Vr::PairFtMax, &|i| {
             let (l, q) = pair(i);
             layers[l].tangential[q].max
+        });
+        fill(values, Vr::LayerInternalBonds, &|l| {
+            layers[l].internal.count as f64
         });
         let decades = pavement::stats::HISTOGRAM_DECADES;
         fill(values, Vr::LayerFnHistogram, &|i| {

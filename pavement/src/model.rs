@@ -198,6 +198,8 @@ pub struct Pavement {
     skipped_steps: u64,
     /// See [`Pavement::version`].
     version: u64,
+    /// Aggregate (cluster) of every particle by permanent id, `u32::MAX` for none.
+    cluster: Vec<u32>,
 }
 
 impl Pavement {
@@ -379,6 +381,7 @@ impl Pavement {
             },
             skipped_steps: 0,
             version: 0,
+            cluster: clusters,
         })
     }
 
@@ -661,7 +664,12 @@ impl Pavement {
         let tag = |g: u32| p.tag[p.idx(g)];
         (
             crate::stats::contact_stats(&contacts, tag),
-            crate::stats::layer_contact_stats(&contacts, tag, layers),
+            crate::stats::layer_contact_stats(
+                &contacts,
+                tag,
+                |g| self.cluster.get(g as usize).copied().unwrap_or(u32::MAX),
+                layers,
+            ),
         )
     }
 

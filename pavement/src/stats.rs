@@ -123,14 +123,21 @@ pub struct LayerContactStats {
     pub normal_histogram: [usize; HISTOGRAM_DECADES],
     /// Contacts per decade of tangential force.
     pub tangential_histogram: [usize; HISTOGRAM_DECADES],
+    /// Normal-force statistics of the bonds inside one coarse aggregate (a bonded
+    /// cluster here, a rigid clump in PFC, where they are no contacts): kept out of
+    /// everything above.
+    pub internal: ForceStats,
 }
 
 /// Per-layer contact statistics for layers 0..n_layers (0 = top). A contact belongs to
 /// the layer of its two particles; one across an interface counts in the upper layer
-/// (the smaller index), and contacts of layers ≥ n_layers are left out.
+/// (the smaller index), and contacts of layers ≥ n_layers are left out. Contacts
+/// between two particles of one aggregate (`cluster_of` equal and not `u32::MAX`) are
+/// counted apart in [`LayerContactStats::internal`].
 pub fn layer_contact_stats(
     contacts: &[ContactForce],
     tag_of: impl Fn(u32) -> u32,
+    cluster_of: impl Fn(u32) -> u32,
     n_layers: usize,
 ) -> Vec<LayerContactStats> {
     let mut out = vec![LayerContactStats::default(); n_layers];
@@ -143,6 +150,11 @@ pub fn layer_contact_stats(
         };
         let fn_signed = c.force.dot(&c.normal);
         let fn_ = fn_signed.abs();
+        let cluster = cluster_of(c.i);
+        if cluster != u32::MAX && cluster == cluster_of(j) {
+            s.internal.add(fn_);
+            continue;
+        }
         let ft = (c.force - c.normal * fn_signed).norm();
         let pair = phase_pair_index(phase_of(ti) as usize, phase_of(tj) as usize);
         s.normal[pair].add(fn_);
@@ -262,7 +274,21 @@ mod tests {
             contact(2, 3, 5.0), // interface 0–1: counts in layer 0
             contact(3, 4, 0.5), // interface 1–3: layer 1, coarse–base
         ];
-        let s = layer_contact_stats(&contacts, |g| tags[g as usize], 2);
+        // 2 and 5 are one aggregate: their bond is internal
+        let clusters = [u32::MAX, u32::MAX, 7, u32::MAX, u32::MAX, 7];
+        let tags = [
+            tags[0],
+            tags[1],
+            tags[2],
+            tags[3],
+            tags[4],
+            tag(0, Phase::Coarse),
+        ];
+        let mut contacts = contacts;
+        contacts.push(contact(2, 5, 50.0));
+        let s = layer_contact_stats(&contacts, |g| tags[g as usize], |g| clusters[g as usize], 2);
+        assert_eq!(s[0].internal.count, 1);
+        assert_eq!(s[0].internal.max, 50.0);
         assert_eq!(s.len(), 2);
         let mm = phase_pair_index(0, 0);
         let mc = phase_pair_index(1, 0);
