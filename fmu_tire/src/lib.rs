@@ -96,7 +96,7 @@ const fn int(
 }
 
 /// Number of `tire_fem::Params` fields exposed as parameters (value references 1..).
-pub const N_PARAMS: usize = 45;
+pub const N_PARAMS: usize = 46;
 
 /// The variable table.
 pub const VARIABLES: &[Variable] = &[
@@ -470,6 +470,15 @@ pub const VARIABLES: &[Variable] = &[
         0.0,
         1.0,
         "Pre-roll of the initialization at speed > 0 (hub held): steady rolling tread and spin at t = 0",
+    ),
+    real(
+        43,
+        "single_solve_tolerance",
+        1e-7,
+        "m",
+        0.0,
+        1e-3,
+        "Accept a sub-step after one solve when the contact forces re-evaluated at its result move the belt by less than this (estimate of the next fixed-point update; 0 = always iterate to tolerance)",
     ),
     Variable::int_parameter(
         Vr::DriveMode as u32,

@@ -1,5 +1,7 @@
 //! Accuracy and cost of the cheaper settings against the full model (reference:
-//! default mesh 100 × 7, tread_sub 4, fixed point to 1e-8 m). Each variant rolls the
+//! default mesh 100 × 7, tread_sub 4, envelope solve, fixed point iterated to 1e-8 m,
+//! i.e. `single_solve_tolerance = 0`; the default single-solve acceptance is one of
+//! the variants). Each variant rolls the
 //! same 0.05 s at 30 m/s from the static 5 kN equilibrium (free rolling and k = −1);
 //! reported: max |ΔF_z| and |ΔF_x| of the hub forces over the run (relative to 5 kN),
 //! the relative L2 difference of the F_z field at the end (per grid node, and summed
@@ -88,6 +90,13 @@ fn run(p: Params, envelope: bool, speed: f64, slip: Option<f64>, n: usize) -> Ru
         }
     }
     let cpu_per_step = cpu_sum / n as f64;
+    let c = tire.counters();
+    eprintln!(
+        "  (single-solve sub-steps {} of {}, solves per sub-step {:.2})",
+        c.single_solve,
+        c.substeps,
+        c.iterations as f64 / c.substeps as f64
+    );
     Run {
         fz,
         fx,
@@ -102,10 +111,15 @@ fn main() {
     let speed: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(30.0);
     let dur: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.05);
     let n = (dur / 1e-4).round() as usize;
-    let d = Params::default();
+    // the reference and every variant but the single-solve ones iterate the fixed
+    // point to `tolerance` (single_solve_tolerance = 0)
+    let d = Params {
+        single_solve_tolerance: 0.0,
+        ..Params::default()
+    };
     let variants: Vec<(&str, Params, bool)> = vec![
         ("reference (envelope solve)", d.clone(), true),
-        ("default (circulant solve)", d.clone(), false),
+        ("iterated (circulant solve)", d.clone(), false),
         (
             "tolerance 1e-10",
             Params {
@@ -118,6 +132,22 @@ fn main() {
             "fast: max_iterations 1",
             Params {
                 max_iterations: 1,
+                ..d.clone()
+            },
+            false,
+        ),
+        (
+            "default: single solve 1e-7",
+            Params {
+                single_solve_tolerance: 1e-7,
+                ..d.clone()
+            },
+            false,
+        ),
+        (
+            "single solve < 1e-6 m",
+            Params {
+                single_solve_tolerance: 1e-6,
                 ..d.clone()
             },
             false,

@@ -86,8 +86,10 @@ impl ContactGrid {
         if !(gx >= 0.0 && gy >= 0.0 && gx <= (self.nx - 1) as f64 && gy <= (self.ny - 1) as f64) {
             return None;
         }
-        let ix = (gx.floor() as usize).min(self.nx - 2);
-        let iy = (gy.floor() as usize).min(self.ny - 2);
+        // gx, gy ≥ 0 here, so truncation is the floor (and avoids a libm call on the
+        // x86-64 baseline, which has no SSE4.1 rounding instruction)
+        let ix = (gx as usize).min(self.nx - 2);
+        let iy = (gy as usize).min(self.ny - 2);
         Some(CellLoc {
             ix,
             iy,

@@ -139,6 +139,18 @@ pub struct Params {
     /// 1 = "fast mode": one solve per sub-step with the contact and frame forces of
     /// the predictor (semi-explicit; stable while c_n A ≪ a₀ m, i.e. h ≲ 1e-4 s).
     pub max_iterations: usize,
+    /// Single-solve acceptance threshold [m]: after the first solve of a sub-step the
+    /// contact is evaluated again at the result (this is the next fixed-point pass);
+    /// if the contact forces changed so little that the local displacement response
+    /// max_i |Δf_i|/(a₀ m_i) (rim: |ΔQ_θ| R_b/(a₀ I_rim)) — an estimate of the next
+    /// fixed-point update — is below this value, the sub-step is accepted after one
+    /// solve, with the forces and tread states of the re-evaluation (consistent with
+    /// the accepted displacement). Otherwise the fixed point continues to `tolerance`
+    /// as usual. 0 = off. Default 1e-7 (4e-5 of the mean normal tread
+    /// deflection at 5 kN; measured errors against the fully iterated model in README
+    /// "Time integration"), range [0, 1e-3].
+    #[serde(default)]
+    pub single_solve_tolerance: f64,
     /// Pre-roll time of `initialize` at speed > 0 [s]: after the equilibrium, the tire
     /// rolls this long at the start inputs with the hub held, so the tread deflection of
     /// rolling and (torque mode) the free-rolling spin are established before t = 0;
@@ -194,6 +206,7 @@ impl Default for Params {
             newmark_dissipation: 0.05,
             tolerance: 1e-8,
             max_iterations: 40,
+            single_solve_tolerance: 1e-7,
             preroll_time: 0.06,
         }
     }
@@ -499,6 +512,12 @@ impl Params {
             1,
             1000,
             "1 <= max_iterations <= 1000",
+        )?;
+        check(
+            "single_solve_tolerance",
+            p.single_solve_tolerance,
+            (0.0..=1e-3).contains(&p.single_solve_tolerance),
+            "0 <= single_solve_tolerance <= 1e-3 m",
         )?;
         check(
             "preroll_time",

@@ -199,6 +199,9 @@ pub struct Counters {
     pub factorizations: u64,
     /// Sub-steps halved after non-convergence.
     pub halvings: u64,
+    /// Sub-steps accepted after one solve (`single_solve_tolerance`).
+    #[serde(default)]
+    pub single_solve: u64,
     /// Tread points evaluated (window search).
     pub tread_evaluations: u64,
     /// Time in contact search and brush forces [s].
@@ -434,6 +437,8 @@ pub struct Tire {
     gaps: GapCache,
     /// Indices of the active tips of `state.tips` (kept with every change of them).
     active: Vec<u32>,
+    /// Contact forces of the first fixed-point pass (single-solve acceptance).
+    fc_prev: Vec<f64>,
 }
 
 impl Tire {
@@ -520,6 +525,7 @@ impl Tire {
             uz_max: 0.0,
             gaps,
             active: Vec::new(),
+            fc_prev: vec![0.0; n],
             envelope_solver: false,
             params,
             model,
@@ -1522,6 +1528,7 @@ impl Tire {
         // (rigid road only; bound from the change of the iterate, see `GapCache`)
         let mut skip_margin: Option<f64> = None;
         let mut umax = 0.0f64;
+        let single_tol = self.params.single_solve_tolerance;
         for it in 0..self.params.max_iterations {
             iters = it + 1;
             let st = &self.state;
@@ -1574,6 +1581,30 @@ impl Tire {
             let t1 = Instant::now();
             self.counters.t_contact += (t1 - t0).as_secs_f64();
             self.counters.tread_evaluations += nevals as u64;
+            // single-solve acceptance: the contact forces at the first solution x₁
+            // against those at the predictor x₀ that produced it
+            if single_tol > 0.0 {
+                if it == 1 {
+                    let est = single_solve_estimate(
+                        &self.model,
+                        &self.fc,
+                        &self.fc_prev,
+                        a0,
+                        if prescribed {
+                            None
+                        } else {
+                            Some(self.params.rim_inertia)
+                        },
+                    );
+                    if est < single_tol {
+                        self.counters.single_solve += 1;
+                        converged = true;
+                        break;
+                    }
+                } else if it == 0 {
+                    self.fc_prev.copy_from_slice(&self.fc);
+                }
+            }
             // frame forces of the iterate (kinematics, rotating-frame forces and the
             // frame term of the translation damper) and rhs = rhs0 + f, one pass
             let st = &self.state;
@@ -1594,7 +1625,7 @@ impl Tire {
                     ah: a_hub,
                     damper: (ch > 0.0).then_some((sd, vc)),
                 },
-                &mut self.fc,
+                &self.fc,
                 &self.rhs0,
                 &mut self.rhs,
             );
@@ -2118,22 +2149,16 @@ struct FrameArgs<'a> {
 /// damper (sidewall/air hysteresis of the rigid-ring mode: F = −c_h v̄ on the belt
 /// centre of mass, distributed by mass, reacting on the rim; only the frame part
 /// Ω e_y × ū of v̄ = Uᵀu̇ + Ω e_y × ū is applied here, the u̇ part is implicit in the
-/// effective matrix) added to `f` (which holds the contact forces), and rhs = rhs0 + f
-/// for the belt DOFs. Returns the nonlinear rim-row term.
-fn frame_forces_rhs(
-    model: &Model,
-    g: FrameArgs,
-    f: &mut [f64],
-    rhs0: &[f64],
-    rhs: &mut [f64],
-) -> f64 {
+/// effective matrix), and rhs = rhs0 + (f + frame forces) for the belt DOFs, `f` being
+/// the contact forces (left unchanged). Returns the nonlinear rim-row term.
+fn frame_forces_rhs(model: &Model, g: FrameArgs, f: &[f64], rhs0: &[f64], rhs: &mut [f64]) -> f64 {
     let rim = model.rim_dof;
     let [a0, a2, a3, hg1, hg] = g.coef;
     let (omega, omega_dot, ah) = (g.omega, g.omega_dot, g.ah);
     let w2 = omega * omega;
     let mut trim = 0.0;
     for (((((((fc, r), r0), xs), (us, vs)), as_), xr), &m) in f[..rim]
-        .chunks_exact_mut(3)
+        .chunks_exact(3)
         .zip(rhs[..rim].chunks_exact_mut(3))
         .zip(rhs0[..rim].chunks_exact(3))
         .zip(g.x[..rim].chunks_exact(3))
@@ -2146,24 +2171,57 @@ fn frame_forces_rhs(
         let ud: [f64; 3] = std::array::from_fn(|c| vs[c] + hg1 * as_[c] + hg * ua[c]);
         let u = [xs[0], xs[1], xs[2]];
         let rr = [xr[0] + u[0], xr[1] + u[1], xr[2] + u[2]];
-        fc[0] -= m * (2.0 * omega * ud[2] - w2 * rr[0] + omega_dot * u[2] + ah[0]);
-        fc[1] -= m * ah[1];
-        fc[2] -= m * (-2.0 * omega * ud[0] - w2 * rr[2] - omega_dot * u[0] + ah[2]);
+        let mut f = [fc[0], fc[1], fc[2]];
+        f[0] -= m * (2.0 * omega * ud[2] - w2 * rr[0] + omega_dot * u[2] + ah[0]);
+        f[1] -= m * ah[1];
+        f[2] -= m * (-2.0 * omega * ud[0] - w2 * rr[2] - omega_dot * u[0] + ah[2]);
         let eyu = u[2] * ua[0] - u[0] * ua[2];
         let xu = 2.0 * (xr[0] * u[0] + xr[2] * u[2]) + u[0] * u[0] + u[2] * u[2];
         let ru = rr[0] * ud[0] + rr[2] * ud[2];
         let rah = rr[2] * ah[0] - rr[0] * ah[2];
         trim -= m * (eyu + omega_dot * xu + 2.0 * omega * ru + rah);
         if let Some((s, vc)) = g.damper {
-            fc[0] += s * m * vc[0];
-            fc[1] += s * m * vc[1];
-            fc[2] += s * m * vc[2];
+            f[0] += s * m * vc[0];
+            f[1] += s * m * vc[1];
+            f[2] += s * m * vc[2];
         }
         for c in 0..3 {
-            r[c] = r0[c] + fc[c];
+            r[c] = r0[c] + f[c];
         }
     }
     trim
+}
+
+/// Local displacement response of a change of the contact forces `f − f0`:
+/// max over the belt DOFs of |Δf_i|/(a₀ m_i) and, in torque mode, |ΔQ_θ| R_b/(a₀ I_rim)
+/// for the rim row — the mass-dominated part of A⁻¹Δf (a₀ m is ≈ 700× the tread
+/// stiffness of a node at h = 1e-4 s), i.e. an estimate of the next fixed-point update.
+fn single_solve_estimate(
+    model: &Model,
+    f: &[f64],
+    f0: &[f64],
+    a0: f64,
+    rim_inertia: Option<f64>,
+) -> f64 {
+    let rim = model.rim_dof;
+    let mut e = 0.0f64;
+    for ((fa, fb), &m) in f[..rim]
+        .chunks_exact(3)
+        .zip(f0[..rim].chunks_exact(3))
+        .zip(&model.mass)
+    {
+        let d = (fa[0] - fb[0])
+            .abs()
+            .max((fa[1] - fb[1]).abs())
+            .max((fa[2] - fb[2]).abs())
+            / m;
+        e = e.max(d);
+    }
+    let mut est = e / a0;
+    if let Some(i) = rim_inertia {
+        est = est.max((f[rim] - f0[rim]).abs() * model.rb / (a0 * i));
+    }
+    if est.is_finite() { est } else { f64::INFINITY }
 }
 
 /// Road gaps of the last contact evaluation, to skip tread points that provably stay
