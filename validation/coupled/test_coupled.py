@@ -17,7 +17,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import scenelib as sl  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENES = ["seed000_pass", "tire_quartercar_rigid", "quartercar_road", "pavement_moving_patch"]
+SCENES = ["seed000_pass", "seed001_pass", "seed002_plate", "tire_quartercar_rigid", "quartercar_road",
+          "pavement_moving_patch"]
 
 
 def master_binary():

@@ -54,6 +54,17 @@ enum Cmd {
         #[arg(long)]
         quick: bool,
     },
+    /// Seeds 001 and 002 reproduced (validation/coupled/seed001.py, seed002.py): the
+    /// class-B road pass over the four-layer pavement and the static axle load on the
+    /// three-layer specimen. Long: about 10-20 min each on the 2-core machine.
+    Seeds {
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Only this seed: 001 or 002.
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// Stability stress test of the coupling (validation/coupled/stability.py).
     Stability {
         /// Output folder.
@@ -320,6 +331,20 @@ fn main() -> Result<()> {
                 &out,
                 if quick { &["--quick"] } else { &["--with-dem"] },
             )?;
+        }
+        Cmd::Seeds { out, only } => {
+            let scripts: &[&str] = match only.as_deref() {
+                None => &[
+                    "validation/coupled/seed001.py",
+                    "validation/coupled/seed002.py",
+                ],
+                Some("001") => &["validation/coupled/seed001.py"],
+                Some("002") => &["validation/coupled/seed002.py"],
+                Some(other) => bail!("--only {other}: expected 001 or 002"),
+            };
+            for script in scripts {
+                coupled_script(script, &out, &["--progress"])?;
+            }
         }
         Cmd::BenchAbi => {
             run(cargo().args([
