@@ -532,6 +532,7 @@ impl<M: ContactModel> Simulation<M> {
     /// Restore a state saved by [`Simulation::save_state`] (reuses allocations).
     pub fn restore_state(&mut self, s: &State<M::History>) {
         self.state.clone_from(s);
+        self.xr_fresh = false;
         self.disp_bound = f64::INFINITY;
         self.in_valid = false;
         self.state.particles.ensure_sleep_arrays();
@@ -722,6 +723,16 @@ impl<M: ContactModel> Simulation<M> {
     /// On error (blow-up, periodic box too small) the state is left as it was at the
     /// failing step: restore a saved state (rollback) to continue.
     fn steps(&mut self, n: u64, dt: f64) -> Result<(), DemError> {
+        // `xr_fresh` is only ever true between a drift and the force evaluation of the same
+        // step; whatever way this call ends (also by an error between the two), it is false
+        // afterwards, so a later direct `compute_forces` or a restored state refills `xr`
+        self.xr_fresh = false;
+        let r = self.steps_inner(n, dt);
+        self.xr_fresh = false;
+        r
+    }
+
+    fn steps_inner(&mut self, n: u64, dt: f64) -> Result<(), DemError> {
         if n == 0 {
             return Ok(());
         }

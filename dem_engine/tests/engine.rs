@@ -404,3 +404,32 @@ fn parallel_list_build_equals_serial() {
     }
     assert_eq!(lists[0], lists[1]);
 }
+
+/// A force evaluation after a step that failed between its drift and its forces (blow-up)
+/// sees the positions as they are then, not the ones the failed drift wrote to the engine's
+/// packed copy.
+#[test]
+fn forces_after_a_failed_step_use_current_positions() {
+    let mut p = Particles::default();
+    let a = p.add_sphere(Vector3::zeros(), R, 2500.0);
+    let b = p.add_sphere(Vector3::new(1.999 * R, 0.0, 0.0), R, 2500.0);
+    let prm = Params {
+        max_speed: 0.5,
+        ..params(1e-7)
+    };
+    let mut sim = Simulation::new(HertzMindlin::material(1e7, 0.3, 0.5, 0.5), prm, p).unwrap();
+    sim.state
+        .particles
+        .set_velocity(b, Vector3::new(-1.0, 0.0, 0.0), Vector3::zeros());
+    let e = sim.run(1).unwrap_err();
+    assert!(matches!(e, DemError::BlowUp { .. }), "{e}");
+    // the spheres are in contact where the failed step left them ...
+    let ib = sim.state.particles.idx(b);
+    let ia = sim.state.particles.idx(a);
+    assert!(sim.state.particles.pos[ib].x - sim.state.particles.pos[ia].x < 2.0 * R);
+    // ... but are pulled apart before the next evaluation: no contact force
+    sim.state.particles.pos[ib].x += 10.0 * R;
+    sim.compute_forces(1e-7);
+    assert_eq!(sim.state.particles.force[ib], Vector3::zeros());
+    assert_eq!(sim.state.particles.force[ia], Vector3::zeros());
+}
