@@ -268,7 +268,7 @@ pub const VARIABLES: &[Variable] = &[
     real(
         20,
         "damp_radial",
-        500.0,
+        150.0,
         "N.s/m2",
         0.0,
         1e6,
@@ -277,7 +277,7 @@ pub const VARIABLES: &[Variable] = &[
     real(
         21,
         "damp_tangential",
-        416.0,
+        125.0,
         "N.s/m2",
         0.0,
         1e6,
@@ -456,7 +456,7 @@ pub const VARIABLES: &[Variable] = &[
     real(
         41,
         "belt_translation_damping",
-        6000.0,
+        7000.0,
         "N.s/m",
         0.0,
         1e5,

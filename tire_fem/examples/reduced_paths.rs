@@ -145,9 +145,17 @@ fn main() {
             false,
         ),
         (
-            "single solve < 1e-6 m",
+            "single solve < 1e-8 m",
             Params {
-                single_solve_tolerance: 1e-6,
+                single_solve_tolerance: 1e-8,
+                ..d.clone()
+            },
+            false,
+        ),
+        (
+            "single solve < 3e-8 m",
+            Params {
+                single_solve_tolerance: 3e-8,
                 ..d.clone()
             },
             false,

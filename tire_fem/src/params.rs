@@ -68,17 +68,20 @@ pub struct Params {
     /// this puts the largest lateral contact stresses on the shoulder ribs (seed 000
     /// Fig. 4c). It also stiffens the shoulders radially. Default 1.0, range [-2, 2].
     pub found_lateral_coupling: f64,
-    /// Radial foundation damping c_r [N·s/m²]. Default 500, range [0, 1e6].
-    /// The rigid-ring vertical damping is πR_b(c_r + c_t) = 850 N·s/m (seed 001).
+    /// Radial foundation damping c_r [N·s/m²]. Default 150, range [0, 1e6].
+    /// Viscous, so it makes a rolling resistance ∝ speed (≈ 84 % of the model's):
+    /// calibrated with `damp_tangential` to F_x = 0.28 / 0.56 / 0.92 % of F_z at
+    /// 10 / 20 / 30 m/s (below the 1 % of issue 6 up to 30 m/s; README "Damping").
     pub damp_radial: f64,
-    /// Tangential foundation damping c_t [N·s/m²]. Default 416, range [0, 1e6].
+    /// Tangential foundation damping c_t [N·s/m²]. Default 125, range [0, 1e6].
     pub damp_tangential: f64,
     /// Belt-translation damper c_h [N·s/m]: viscous force −c_h v̄ on the belt centre
     /// of mass relative to the rim (hysteresis of the sidewall/air in the rigid-ring
     /// mode). It damps hub-vs-belt vertical/longitudinal motion but does no work in
     /// steady rolling, so it adds vertical damping without rolling resistance.
-    /// Default 6000 (effective vertical damping ≈ 850 N·s/m at 5–10 Hz, seed 001),
-    /// range [0, 1e5].
+    /// Default 7000 (with c_r, c_t: vertical damping of the loaded tire 967 / 748
+    /// N·s/m at 5 / 10 Hz standing, 722 N·s/m at 10 Hz and 20 m/s vs seed 001's
+    /// 850 N·s/m), range [0, 1e5].
     pub belt_translation_damping: f64,
     /// Lateral foundation damping c_y [N·s/m²]. Default 200, range [0, 1e6].
     pub damp_lateral: f64,
@@ -143,10 +146,10 @@ pub struct Params {
     /// contact is evaluated again at the result (this is the next fixed-point pass);
     /// if the contact forces changed so little that the local displacement response
     /// max_i |Δf_i|/(a₀ m_i) (rim: |ΔQ_θ| R_b/(a₀ I_rim)) — an estimate of the next
-    /// fixed-point update — is below this value, the sub-step is accepted after one
-    /// solve, with the forces and tread states of the re-evaluation (consistent with
-    /// the accepted displacement). Otherwise the fixed point continues to `tolerance`
-    /// as usual. 0 = off. Default 1e-7 (4e-5 of the mean normal tread
+    /// fixed-point update — is below this value and at most 10 % of the contact
+    /// points slide, the sub-step is accepted after one solve, with the forces and
+    /// tread states of the re-evaluation (consistent with the accepted displacement).
+    /// Otherwise the fixed point continues to `tolerance` as usual. 0 = off. Default 1e-7 (4e-5 of the mean normal tread
     /// deflection at 5 kN; measured errors against the fully iterated model in README
     /// "Time integration"), range [0, 1e-3].
     #[serde(default)]
@@ -182,10 +185,10 @@ impl Default for Params {
             found_tangential_pressure: 0.5,
             found_lateral: 2.0e5,
             found_lateral_coupling: 1.0,
-            damp_radial: 500.0,
-            damp_tangential: 416.0,
+            damp_radial: 150.0,
+            damp_tangential: 125.0,
             damp_lateral: 200.0,
-            belt_translation_damping: 6000.0,
+            belt_translation_damping: 7000.0,
             tread_normal_stiffness: 2.5e8,
             tread_shear_stiffness: 1.2e8,
             ribs: 5,

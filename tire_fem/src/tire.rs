@@ -1596,7 +1596,12 @@ impl Tire {
                             Some(self.params.rim_inertia)
                         },
                     );
-                    if est < single_tol {
+                    // not under substantial sliding: the return-mapped friction makes
+                    // the contact forces non-smooth in x there (the fixed point can
+                    // cycle), and a locked wheel on the lightly damped belt drifts
+                    // measurably from the iterated solution with one solve per step
+                    let sliding = self.points.iter().filter(|p| p.sliding).count();
+                    if est < single_tol && 10 * sliding <= self.points.len() {
                         self.counters.single_solve += 1;
                         converged = true;
                         break;

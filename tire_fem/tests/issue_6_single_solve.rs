@@ -1,7 +1,8 @@
 //! The single-solve acceptance (`single_solve_tolerance`, the default) against the fully
-//! iterated fixed point (`single_solve_tolerance = 0`): same hub forces and contact field
-//! to well below the 0.5 % accuracy budget, free rolling and locked wheel at 30 m/s,
-//! and most sub-steps really take one solve.
+//! iterated fixed point (`single_solve_tolerance = 0`) at 30 m/s: same hub forces and
+//! contact field to well below the 0.5 % accuracy budget in free rolling (most
+//! sub-steps really take one solve) and under a braking torque; a sliding (locked)
+//! wheel is always iterated.
 use tire_fem::{DriveMode, Inputs, Params, Tire};
 
 struct Run {
@@ -12,7 +13,7 @@ struct Run {
     substeps: u64,
 }
 
-fn run(single: f64, slip: Option<f64>, steps: usize) -> Run {
+fn run(single: f64, slip: Option<f64>, torque: f64, steps: usize) -> Run {
     let p = Params {
         single_solve_tolerance: single,
         ..Params::default()
@@ -28,6 +29,7 @@ fn run(single: f64, slip: Option<f64>, steps: usize) -> Run {
             DriveMode::Torque
         },
         slip: slip.unwrap_or(0.0),
+        drive_torque: torque,
         ..Inputs::default()
     };
     tire.initialize(&inp).unwrap();
@@ -53,13 +55,24 @@ fn run(single: f64, slip: Option<f64>, steps: usize) -> Run {
     r
 }
 
-fn compare(slip: Option<f64>, force_bound: f64, field_bound: f64) {
+/// Compares the default with the iterated run; `min_single` = least fraction of
+/// sub-steps that must have been accepted after one solve.
+fn compare(slip: Option<f64>, torque: f64, force_bound: f64, field_bound: f64, min_single: f64) {
     let steps = 200;
-    let full = run(0.0, slip, steps);
-    let fast = run(Params::default().single_solve_tolerance, slip, steps);
+    let full = run(0.0, slip, torque, steps);
+    let fast = run(
+        Params::default().single_solve_tolerance,
+        slip,
+        torque,
+        steps,
+    );
     assert_eq!(full.single, 0);
+    println!(
+        "{} of {} sub-steps with one solve",
+        fast.single, fast.substeps
+    );
     assert!(
-        fast.single * 10 > fast.substeps * 9,
+        fast.single as f64 >= min_single * fast.substeps as f64,
         "{} of {} sub-steps with one solve",
         fast.single,
         fast.substeps
@@ -78,21 +91,26 @@ fn compare(slip: Option<f64>, force_bound: f64, field_bound: f64) {
         den += b.iter().map(|y| y * y).sum::<f64>();
     }
     let dfield = (num / den).sqrt();
-    println!("{slip:?}: dFz {dfz:.2e} dFx {dfx:.2e} field RMS {dfield:.2e} (of F_z)");
+    println!("{slip:?} {torque} N·m: dFz {dfz:.2e} dFx {dfx:.2e} field RMS {dfield:.2e} (of F_z)");
     assert!(dfz < force_bound && dfx < force_bound, "{dfz:e} {dfx:e}");
     assert!(dfield < field_bound, "{dfield:e}");
-    // and the runs are not trivially the same
-    assert!(dfz > 0.0 || dfield > 0.0);
 }
 
 #[test]
 fn single_solve_free_rolling_matches_the_iterated_fixed_point() {
-    // measured 1.1e-4 / 4.7e-4 of F_z and 2.6e-3 field RMS over 0.05 s
-    compare(None, 2e-3, 5e-3);
+    // measured 7.7e-5 / 5.5e-4 of F_z and 2.7e-3 field RMS over 0.05 s
+    compare(None, 0.0, 2e-3, 5e-3, 0.9);
 }
 
 #[test]
-fn single_solve_locked_wheel_matches_the_iterated_fixed_point() {
-    // measured 5e-6 / 1.1e-5 and 2.5e-5
-    compare(Some(-1.0), 2e-4, 1e-3);
+fn single_solve_under_braking_torque_matches_the_iterated_fixed_point() {
+    // −900 N·m: > 10 % of the points slide, so the sub-steps are iterated (measured
+    // 2e-5: the runs differ only by single-solve steps of the pre-roll)
+    compare(None, -900.0, 2e-3, 5e-3, 0.0);
+}
+
+#[test]
+fn locked_wheel_is_iterated_because_it_slides() {
+    // every contact point slides: the acceptance is off, the runs are the same
+    compare(Some(-1.0), 0.0, 1e-9, 1e-9, 0.0);
 }
