@@ -288,8 +288,14 @@ impl Pavement {
             if clusters[a] != u32::MAX && clusters[a] == clusters[b] {
                 return (2 + 2 * la) as u8;
             }
-            // mastic of the softer layer at an interface
+            // the softer layer's material at an interface
             let l = if layer_e[la] <= layer_e[lb] { la } else { lb };
+            if clusters[a] != u32::MAX && clusters[b] != u32::MAX {
+                // two aggregates touching: stone on stone, the aggregate stiffness (seed
+                // 002 Table 3: the balls of coarse aggregates are 110x stiffer than the
+                // mastic's, so the aggregate skeleton carries the load)
+                return (2 + 2 * l) as u8;
+            }
             (1 + 2 * l) as u8
         };
         let mut sim = Simulation::new(law, engine, p)?;
