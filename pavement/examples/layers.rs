@@ -73,7 +73,7 @@ fn main() {
         );
     }
     let t1 = std::time::Instant::now();
-    let cal = calibrate_layers(&sp, 0.1e6).expect("calibration");
+    let cal = calibrate_layers(&sp, 0.1e6, 0.35).expect("calibration");
     println!(
         "virtual confined compression (0.1 MPa, frictionless side walls), {:.1} s:",
         t1.elapsed().as_secs_f64()

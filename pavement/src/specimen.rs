@@ -431,6 +431,53 @@ impl Specimen {
     /// The lattice is bonded in place, so it is at equilibrium by construction (no
     /// settling: the bonds start unloaded).
     fn layered(spec: &SpecimenSpec) -> Specimen {
+        Self::layered_from(spec, &spec.kind.layers(), None)
+    }
+
+    /// A homogeneous block of layer `layer`'s material of a layered kind (seed 002 / 001),
+    /// made by the same generator as the layered specimen (gradation, clusters, voids, the
+    /// layer's bond materials through its tags) but filling the whole `spec` box: for
+    /// calibrating the layer's modulus away from the other layers and from interfaces.
+    /// Aggregates are limited to the diameter `max_aggregate` (the layer's thickness in the
+    /// specimen it stands for: the generator skips classes larger than the layer).
+    pub fn layer_block(
+        spec: &SpecimenSpec,
+        layer: usize,
+        max_aggregate: f64,
+    ) -> Result<Specimen, SpecimenError> {
+        spec.validate()?;
+        let layers = spec.kind.layers();
+        let Some(def) = layers.get(layer) else {
+            return Err(SpecimenError::Invalid {
+                name: "layer",
+                value: layer as f64,
+                expected: "a layer of a layered kind (seed 002: 0..3, seed 001: 0..4)",
+            });
+        };
+        if !(max_aggregate.is_finite() && max_aggregate > 0.0) {
+            return Err(SpecimenError::Invalid {
+                name: "max_aggregate",
+                value: max_aggregate,
+                expected: "must be positive (m)",
+            });
+        }
+        let one = LayerDef { share: 1.0, ..*def };
+        Ok(Self::layered_from(
+            spec,
+            &[one],
+            Some((layer, max_aggregate)),
+        ))
+    }
+
+    /// The generator of [`Specimen::layered`] for the given layers; `block = Some((l,
+    /// d_max))`: one layer standing for layer `l` (tags, seed stream), aggregates ≤ d_max.
+    fn layered_from(
+        spec: &SpecimenSpec,
+        layers: &[LayerDef],
+        block: Option<(usize, f64)>,
+    ) -> Specimen {
+        let layer_id = |li: usize| block.map_or(li, |(l, _)| l) as u32;
+        let d_cap = block.map_or(f64::INFINITY, |(_, d)| d);
         let r = spec.r_max;
         let a = 2.0 * r;
         let (nx, ny, nz) = (
@@ -438,11 +485,10 @@ impl Specimen {
             (spec.width / a).floor() as usize,
             (spec.thickness / a).floor() as usize,
         );
-        let layers = spec.kind.layers();
         // Layer of a depth (share boundaries of the total thickness).
         let mut bounds = Vec::new();
         let mut acc = 0.0;
-        for l in &layers {
+        for l in layers {
             acc += l.share * spec.thickness;
             bounds.push(acc);
         }
@@ -471,7 +517,9 @@ impl Specimen {
             }
         }
         let mut cluster = vec![u32::MAX; n];
-        let mut rng = Rng(spec.seed ^ 0x5eed_0002);
+        let mut rng = Rng(spec.seed
+            ^ 0x5eed_0002
+            ^ block.map_or(0, |(l, _)| (l as u64 + 1) * 0x9e37_79b9_7f4a_7c15));
         let mut next_cluster = 0u32;
         let mut top = 0.0;
         for (li, l) in layers.iter().enumerate() {
@@ -501,7 +549,7 @@ impl Specimen {
                     tries += 1;
                     let d = dmin + (dmax - dmin) * rng.next();
                     let rad = 0.5 * d;
-                    if d > h || d > spec.length || d > spec.width {
+                    if d > h || d > d_cap || d > spec.length || d > spec.width {
                         continue;
                     }
                     let c0 = Vector3::new(
@@ -618,7 +666,7 @@ impl Specimen {
                     };
                     s.pos.push(site(i, j, k));
                     s.radius.push(r);
-                    s.tag.push(tag(li as u32, phase));
+                    s.tag.push(tag(layer_id(li), phase));
                     s.cluster.push(cluster[m]);
                 }
             }

@@ -203,8 +203,12 @@ pub const LATTICE_TEST_MODULUS: f64 = 5e8;
 pub struct LayerModulus {
     /// Layer index.
     pub layer: usize,
-    /// Lattice planes of the layer used for the strain.
+    /// Lattice planes of the layer (first, last).
     pub planes: (usize, usize),
+    /// Lattice planes between which the strain was measured: the layer's planes without
+    /// the loaded top plane of the specimen and without the layer's own first and last
+    /// plane (interfaces), when at least two planes are left; otherwise all its planes.
+    pub gauge: (usize, usize),
     /// Constrained (oedometric) modulus M = σ_v/ε_v [Pa].
     pub constrained: f64,
     /// Lateral stress ratio K0 = σ_h/σ_v on the frictionless side walls.
@@ -213,6 +217,9 @@ pub struct LayerModulus {
     pub nu: f64,
     /// Young's modulus E = M (1+ν)(1−2ν)/(1−ν) [Pa].
     pub e: f64,
+    /// The constrained modulus from all the layer's planes (loaded top plane and
+    /// interface planes included: the earlier definition) [Pa], for comparison.
+    pub constrained_all_planes: f64,
 }
 
 /// Virtual test: the specimen in its mould with frictionless side walls under a uniform
@@ -222,7 +229,11 @@ pub struct LayerModulus {
 /// hence M, K0, ν, E of the layer as built (bonds, packing, voids, aggregates). For
 /// lattice-based specimens (seed 002 / 001 kinds; a `Lattice` is given elastic bonds of
 /// modulus [`LATTICE_TEST_MODULUS`], whose affine value the test must return).
-pub fn calibrate_layers(specimen: &Specimen, p: f64) -> Result<Vec<LayerModulus>, String> {
+pub fn calibrate_layers(
+    specimen: &Specimen,
+    p: f64,
+    bond_nu: f64,
+) -> Result<Vec<LayerModulus>, String> {
     let s = &specimen.spec;
     let a = 2.0 * s.r_max;
     let params = PavementParams {
@@ -232,13 +243,11 @@ pub fn calibrate_layers(specimen: &Specimen, p: f64) -> Result<Vec<LayerModulus>
             kk: 1e20,
             ck: 1e20,
         },
+        nu: bond_nu,
         gravity: false,
         local_damping: 0.7,
         friction: 0.0,
-        cohesion: Some(Cohesion {
-            min_bonds: 0,
-            ..Cohesion::for_r_min(s.r_min)
-        }),
+        cohesion: Some(Cohesion::for_r_min(s.r_min)),
         ..PavementParams::default()
     };
     // Full-cover grid: one node per s/2 cell over the footprint.
@@ -306,21 +315,32 @@ pub fn calibrate_layers(specimen: &Specimen, p: f64) -> Result<Vec<LayerModulus>
         if k1 <= k0 {
             continue;
         }
-        let strain = (u[k1] - u[k0]) / ((k1 - k0) as f64 * a); // compression: u[k0] < u[k1]
+        // Gauge planes: away from the loaded top plane (its balls over voids sink into them,
+        // a surface effect, not the layer's bulk response) and from the interfaces.
+        let (g0, g1) = if k1 >= k0 + 3 {
+            (k0 + 1, k1 - 1)
+        } else if k0 == 0 && k1 >= 2 {
+            (1, k1)
+        } else {
+            (k0, k1)
+        };
+        let strain = (u[g1] - u[g0]) / ((g1 - g0) as f64 * a); // compression: u[g0] < u[g1]
         let constrained = p / strain.abs().max(1e-300);
-        // side walls are walls 1..=4 (model.rs); their normal force on this layer's planes
+        let constrained_all_planes =
+            p / ((u[k1] - u[k0]) / ((k1 - k0) as f64 * a)).abs().max(1e-300);
+        // side walls are walls 1..=4 (model.rs); their normal force on the gauge planes
         let mut fh = 0.0;
         for cf in forces
             .iter()
             .filter(|c| c.wall.is_some_and(|w| (1..=4).contains(&w)))
         {
             let k = plane_of(pave.initial_positions()[cf.i as usize].z).min(nz - 1);
-            if (k0..=k1).contains(&k) {
+            if (g0..=g1).contains(&k) {
                 fh += cf.force.norm();
             }
         }
         let _ = pp;
-        let h = (k1 - k0 + 1) as f64 * a;
+        let h = (g1 - g0 + 1) as f64 * a;
         let sigma_h = fh / (2.0 * (s.length + s.width) * h);
         let k0r = sigma_h / p;
         let nu = k0r / (1.0 + k0r);
@@ -328,10 +348,12 @@ pub fn calibrate_layers(specimen: &Specimen, p: f64) -> Result<Vec<LayerModulus>
         out.push(LayerModulus {
             layer: l,
             planes: (k0, k1),
+            gauge: (g0, g1),
             constrained,
             k0: k0r,
             nu,
             e,
+            constrained_all_planes,
         });
     }
     Ok(out)
@@ -345,43 +367,76 @@ fn pave_tags(pave: &Pavement) -> Vec<u32> {
 /// Result of [`layered_circular_load`].
 #[derive(Debug, Clone)]
 pub struct LayeredCheck {
-    /// Particles.
+    /// Particles (after pruning loose balls with fewer than 3 bonds).
     pub particles: usize,
     /// The layered-elastic system used (per-layer calibrated E, ν; rigid base).
     pub system: LayeredSystem,
     /// Pressure (applied force / π a²) [Pa] and radius [m].
     pub load: (f64, f64),
-    /// Median deflection of the top-plane particles within 1.5 spacings of the axis, and the
-    /// layered-elastic value at depth s/2 [m], down positive.
+    /// Deflection, same definition on both sides: DEM — the work-conjugate mean
+    /// Σ F_i u_i / Σ F_i over the loaded balls (vertical force and displacement); layered
+    /// — the mean of u_z over the loaded disk at the depth of the top balls' centres
+    /// (s/2) [m], down positive.
     pub deflection: (f64, f64),
-    /// (depth, DEM σ_zz averaged over the columns within 1.5 spacings of the axis,
-    /// layered σ_zz on the axis) at every plane interface [m, Pa].
-    pub stress: Vec<(f64, f64, f64)>,
+    /// Loaded balls (nonzero vertical load).
+    pub loaded: usize,
+    /// Median deflection of the top-plane balls within max(1.5 s, a/2) of the axis, and the
+    /// layered value on the axis at depth s/2 [m] (secondary: a local measure).
+    pub axis_deflection: (f64, f64),
+    /// (depth, DEM σ_zz over the columns within max(1.5 s, a/2) of the axis, layered σ_zz
+    /// averaged over the same columns' centres, layered σ_zz on the axis) at every plane
+    /// interface [m, Pa].
+    pub stress: Vec<(f64, f64, f64, f64)>,
+    /// (depth, DEM σ_zz over the columns whose centres lie within the loaded circle r ≤ a,
+    /// layered σ_zz averaged over the same columns' centres) at every plane interface
+    /// [m, Pa]: an average over the load's footprint, less sensitive to the single
+    /// aggregates and voids under the axis.
+    pub disk_stress: Vec<(f64, f64, f64)>,
+    /// (depth of the plane's centres, DEM mean u_z of the plane's balls in the columns within
+    /// max(1.5 s, a/2) of the axis, layered u_z averaged over the same columns' centres) for
+    /// every lattice plane [m]: where the two deflections part.
+    pub profile: Vec<(f64, f64, f64)>,
     /// Bonds at the start and intact at the end.
     pub bonds: (usize, usize),
+    /// DEM time simulated [s] and the relative change of the deflection over the last
+    /// settling chunk.
+    pub settled: (f64, f64),
 }
 
 /// A lattice-based (layered) specimen under a uniform pressure `p` on a circle of radius
 /// `a` centred on its top, static (local damping 0.7, gravity off), against the layered
 /// elastic solution with each layer's calibrated modulus `moduli` (from
-/// [`calibrate_layers`] on the same specimen) on a rigid bonded base. Layer thicknesses are
-/// those of the specimen's lattice planes.
+/// [`calibrate_layers`] on the same specimen) on a rigid bonded
+/// base. Layer thicknesses are those of the specimen's lattice planes. Balls with fewer
+/// than 3 bonds are pruned (as in the calibration).
 pub fn layered_circular_load(
     specimen: &Specimen,
     moduli: &[LayerModulus],
     a: f64,
     p: f64,
+    bond_nu: f64,
 ) -> Result<LayeredCheck, String> {
     let s = &specimen.spec;
     let sp = 2.0 * s.r_max;
     let nz = (s.thickness / sp).floor() as usize;
+    if a <= sp || 2.0 * a >= s.length.min(s.width) {
+        return Err(format!(
+            "load radius {a} m must exceed one spacing ({sp} m) and fit the specimen"
+        ));
+    }
     let params = PavementParams {
+        // a `Lattice` gets the elastic bonds of the calibration (layered kinds use their
+        // seeds' bond materials whatever this is)
+        burgers: BurgersElement {
+            km: LATTICE_TEST_MODULUS,
+            cm: 1e20,
+            kk: 1e20,
+            ck: 1e20,
+        },
+        nu: bond_nu,
         gravity: false,
         local_damping: 0.7,
-        cohesion: Some(Cohesion {
-            min_bonds: 0,
-            ..Cohesion::for_r_min(s.r_min)
-        }),
+        cohesion: Some(Cohesion::for_r_min(s.r_min)),
         ..PavementParams::default()
     };
     let d = 0.25 * sp;
@@ -399,8 +454,19 @@ pub fn layered_circular_load(
     pave.set_field(0.5 * s.length, &zero, &zero, &fz);
     let pressure = -pave.applied_force().z / (std::f64::consts::PI * a * a);
     let bonds0 = pave.bonds();
+    // loaded balls and their vertical loads
+    let loads: Vec<(u32, f64)> = {
+        let pp = &pave.simulation().state.particles;
+        (0..pave.len() as u32)
+            .map(|g| (g, -pp.ext_force[pp.idx(g)].z))
+            .filter(|&(_, f)| f != 0.0)
+            .collect()
+    };
+    let total: f64 = loads.iter().map(|&(_, f)| f).sum();
     let centre = Vector3::new(0.5 * s.length, 0.5 * s.width, 0.0);
-    let rho = 1.5 * sp;
+    // columns averaged for the stress and the profile: within max(1.5 s, a/2) of the axis
+    // (the aggregates are up to several spacings across: a wider average is less noisy)
+    let rho = (1.5 * sp).max(0.5 * a);
     let plane_of = |z: f64| ((-z / sp) - 0.5).round().max(0.0) as usize;
     let near: Vec<u32> = (0..pave.len() as u32)
         .filter(|&g| {
@@ -413,9 +479,29 @@ pub fn layered_circular_load(
         .copied()
         .filter(|&g| plane_of(pave.initial_positions()[g as usize].z) == 0)
         .collect();
-    // median: a top ball left without bonds by the voids drops into the hole below it
-    // (≈ 2 mm, whatever the load) and must not dominate a mean
     let deflect = |pave: &Pavement| {
+        loads
+            .iter()
+            .map(|&(g, f)| -f * pave.tracked_displacement_of(g).z)
+            .sum::<f64>()
+            / total
+    };
+    let e_max = moduli.iter().map(|l| l.e).fold(1e8, f64::max);
+    let wave = s.thickness / (10.0 * e_max / s.density).sqrt();
+    let mut last = 0.0;
+    let (mut t, mut change) = (0.0, f64::INFINITY);
+    for _ in 0..60 {
+        pave.advance(10.0 * wave).map_err(|e| e.to_string())?;
+        t += 10.0 * wave;
+        let w = deflect(&pave);
+        change = ((w - last) / w).abs();
+        last = w;
+        if change < 1e-4 {
+            break;
+        }
+    }
+    let w = deflect(&pave);
+    let w_axis = {
         let mut u: Vec<f64> = top
             .iter()
             .map(|&g| -pave.tracked_displacement_of(g).z)
@@ -423,18 +509,6 @@ pub fn layered_circular_load(
         u.sort_by(f64::total_cmp);
         u.get(u.len() / 2).copied().unwrap_or(0.0)
     };
-    let e_max = moduli.iter().map(|l| l.e).fold(1e8, f64::max);
-    let wave = s.thickness / (10.0 * e_max / s.density).sqrt();
-    let mut last = 0.0;
-    for _ in 0..60 {
-        pave.advance(10.0 * wave).map_err(|e| e.to_string())?;
-        let w = deflect(&pave);
-        if ((w - last) / w).abs() < 1e-4 {
-            break;
-        }
-        last = w;
-    }
-    let w = deflect(&pave);
     // layers from the specimen's planes
     let tags = pave_tags(&pave);
     let mut plane_layer = vec![usize::MAX; nz];
@@ -445,6 +519,9 @@ pub fn layered_circular_load(
     let mut layers = Vec::new();
     for l in moduli {
         let planes = plane_layer.iter().filter(|&&x| x == l.layer).count();
+        if planes == 0 {
+            continue;
+        }
         layers.push(Layer {
             e: l.e,
             nu: l.nu.clamp(0.0, 0.49),
@@ -456,18 +533,23 @@ pub fn layered_circular_load(
         base: Base::Rigid,
     };
     system.validate()?;
-    let deflection = (w, system.axis(pressure, a, 0.5 * sp, 400.0).uz);
+    let deflection = (w, system.disk_mean(pressure, a, 0.5 * sp, 400.0).uz);
+    let axis_deflection = (w_axis, system.axis(pressure, a, 0.5 * sp, 400.0).uz);
     // stress at plane interfaces: vertical contact forces between planes k, k+1 of the
     // columns near the axis, over their cells
     let forces = pave.simulation().contact_forces();
     let near_set: std::collections::HashSet<u32> = near.iter().copied().collect();
-    let cells = {
-        let mut cols = std::collections::HashSet::new();
+    let columns: Vec<f64> = {
+        let mut cols = std::collections::BTreeSet::new();
         for &g in &near {
             let c = pave.initial_positions()[g as usize];
             cols.insert(((c.x / sp) as i64, (c.y / sp) as i64));
         }
-        cols.len()
+        cols.iter()
+            .map(|&(i, j)| {
+                ((i as f64 + 0.5) * sp - centre.x).hypot((j as f64 + 0.5) * sp - centre.y)
+            })
+            .collect()
     };
     let mut sum = vec![0.0; nz];
     for cf in &forces {
@@ -487,21 +569,181 @@ pub fn layered_circular_load(
         let up = if ki < kj { cf.force.z } else { -cf.force.z };
         sum[ki.min(kj)] += up;
     }
+    let mut profile = Vec::new();
+    for k in 0..nz {
+        let balls: Vec<u32> = near
+            .iter()
+            .copied()
+            .filter(|&g| plane_of(pave.initial_positions()[g as usize].z) == k)
+            .collect();
+        if balls.is_empty() {
+            continue;
+        }
+        let z = (k as f64 + 0.5) * sp;
+        let dem = balls
+            .iter()
+            .map(|&g| -pave.tracked_displacement_of(g).z)
+            .sum::<f64>()
+            / balls.len() as f64;
+        let lay = columns
+            .iter()
+            .map(|&r| system.at(pressure, a, r, z, 400.0).uz)
+            .sum::<f64>()
+            / columns.len() as f64;
+        profile.push((z, dem, lay));
+    }
     let mut stress = Vec::new();
     for (k, f) in sum.iter().enumerate().take(nz - 1) {
         let z = (k + 1) as f64 * sp;
+        let mean = columns
+            .iter()
+            .map(|&r| system.at(pressure, a, r, z, 400.0).szz)
+            .sum::<f64>()
+            / columns.len() as f64;
         stress.push((
             z,
-            -f / (cells as f64 * sp * sp),
+            -f / (columns.len() as f64 * sp * sp),
+            mean,
             system.axis(pressure, a, z, 400.0).szz,
         ));
     }
+    // the same over the columns inside the loaded circle
+    let disk_stress = {
+        let inside = |g: u32| {
+            let c = pave.initial_positions()[g as usize];
+            (c.x - centre.x).hypot(c.y - centre.y) <= a
+        };
+        let mut cols = std::collections::BTreeSet::new();
+        for g in (0..pave.len() as u32).filter(|&g| inside(g)) {
+            let c = pave.initial_positions()[g as usize];
+            cols.insert(((c.x / sp) as i64, (c.y / sp) as i64));
+        }
+        let radii: Vec<f64> = cols
+            .iter()
+            .map(|&(i, j)| {
+                ((i as f64 + 0.5) * sp - centre.x).hypot((j as f64 + 0.5) * sp - centre.y)
+            })
+            .collect();
+        let mut sum = vec![0.0; nz];
+        for cf in &forces {
+            let Some(j) = cf.j else { continue };
+            if !(inside(cf.i) && inside(j)) {
+                continue;
+            }
+            let (ki, kj) = (
+                plane_of(pave.initial_positions()[cf.i as usize].z),
+                plane_of(pave.initial_positions()[j as usize].z),
+            );
+            if ki.abs_diff(kj) != 1 || cf.normal.z.abs() < 0.9 {
+                continue;
+            }
+            sum[ki.min(kj)] += if ki < kj { cf.force.z } else { -cf.force.z };
+        }
+        sum.iter()
+            .enumerate()
+            .take(nz - 1)
+            .map(|(k, f)| {
+                let z = (k + 1) as f64 * sp;
+                let lay = radii
+                    .iter()
+                    .map(|&r| system.at(pressure, a, r, z, 400.0).szz)
+                    .sum::<f64>()
+                    / radii.len() as f64;
+                (z, -f / (radii.len() as f64 * sp * sp), lay)
+            })
+            .collect()
+    };
     Ok(LayeredCheck {
         particles: pave.len(),
         system,
         load: (pressure, a),
         deflection,
+        loaded: loads.len(),
+        axis_deflection,
         stress,
+        disk_stress,
+        profile,
         bonds: (bonds0, pave.bonds()),
+        settled: (t, change),
     })
+}
+
+/// The layers of a lattice-based specimen as [`LayerModulus`] records with a nominal
+/// modulus `e` and Poisson ratio `nu` (no test run): the starting point of
+/// [`calibrate_by_plate`] when the confined test is skipped (the back-calculated E does not
+/// depend on the starting E; ν is then the nominal one).
+pub fn nominal_layers(specimen: &Specimen, e: f64, nu: f64) -> Vec<LayerModulus> {
+    let sp = 2.0 * specimen.spec.r_max;
+    let nz = (specimen.spec.thickness / sp).floor() as usize;
+    let plane_of = |z: f64| ((-z / sp) - 0.5).round().max(0.0) as usize;
+    let nl = specimen.spec.kind.layers().len().max(1);
+    let mut planes = vec![(usize::MAX, 0usize); nl];
+    for (c, &t) in specimen.pos.iter().zip(&specimen.tag) {
+        let (k, l) = (
+            plane_of(c.z).min(nz.saturating_sub(1)),
+            (crate::specimen::layer_of(t) as usize).min(nl - 1),
+        );
+        planes[l] = (planes[l].0.min(k), planes[l].1.max(k));
+    }
+    planes
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.0 != usize::MAX)
+        .map(|(layer, &p)| LayerModulus {
+            layer,
+            planes: p,
+            gauge: p,
+            constrained: e,
+            k0: 0.0,
+            nu,
+            e,
+            constrained_all_planes: e,
+        })
+        .collect()
+}
+
+/// Calibration by a virtual plate-load test, per layer: a homogeneous block of the layer's
+/// material (same generator, [`Specimen::layer_block`], aggregates no larger than the
+/// layer is thick in `specimen`), `block` = (side, thickness) [m], on a rigid bonded base,
+/// under the same circular load (radius `a`, pressure `p`) as the check; the layer's E is
+/// back-calculated from the work-conjugate deflection with the layered solution of the
+/// block (one layer, rigid base, ν of the confined test `confined`): the deflection of a
+/// homogeneous layer is ∝ 1/E at fixed ν, so `E = E_confined · w_layered / w_DEM`. The
+/// state the layer is in under a local load (shear, the loaded surface) is in the test; the
+/// other layers and the interfaces are not. Returns the moduli and each block's check.
+pub fn calibrate_by_plate(
+    specimen: &Specimen,
+    confined: &[LayerModulus],
+    block: (f64, f64),
+    a: f64,
+    p: f64,
+    bond_nu: f64,
+) -> Result<Vec<(LayerModulus, LayeredCheck)>, String> {
+    let s = &specimen.spec;
+    let sp = 2.0 * s.r_max;
+    let mut out = Vec::new();
+    for c in confined {
+        let h = (c.planes.1 - c.planes.0 + 1) as f64 * sp;
+        let spec = SpecimenSpec {
+            length: block.0,
+            width: block.0,
+            thickness: block.1,
+            ..s.clone()
+        };
+        let b = Specimen::layer_block(&spec, c.layer, h).map_err(|e| e.to_string())?;
+        let r = layered_circular_load(&b, std::slice::from_ref(c), a, p, bond_nu)?;
+        let (w, wl) = r.deflection;
+        if !(w.is_finite() && w > 0.0) {
+            return Err(format!(
+                "plate test of layer {}: deflection {w} is not positive",
+                c.layer
+            ));
+        }
+        let m = LayerModulus {
+            e: c.e * wl / w,
+            ..c.clone()
+        };
+        out.push((m, r));
+    }
+    Ok(out)
 }

@@ -17,7 +17,7 @@ fn the_virtual_test_returns_the_lattice_affine_modulus_and_seed_002_layer_moduli
         ..SpecimenSpec::default()
     })
     .unwrap();
-    let c = calibrate_layers(&lattice, 1e5).unwrap();
+    let c = calibrate_layers(&lattice, 1e5, 0.35).unwrap();
     assert_eq!(c.len(), 1);
     let err = c[0].constrained / LATTICE_TEST_MODULUS - 1.0;
     assert!(
@@ -37,7 +37,7 @@ fn the_virtual_test_returns_the_lattice_affine_modulus_and_seed_002_layer_moduli
         ..SpecimenSpec::default()
     };
     let s = Specimen::generate(&spec).unwrap();
-    let c = calibrate_layers(&s, 1e5).unwrap();
+    let c = calibrate_layers(&s, 1e5, 0.35).unwrap();
     assert_eq!(c.len(), 3);
     for l in &c {
         // voids (3–5 %) cut columns of the regular mastic: softer than the 500 MPa
