@@ -1455,28 +1455,19 @@ impl PavementFmu {
         {
             fill(values, vr, &|l| probe(l, true, k));
         }
+        // per layer and phase pair, index layer · pairs + pair
         let pairs = pavement::stats::PHASE_PAIRS.len();
-        let pair = |i: usize| (i / pairs, i % pairs);
-        fill(values, Vr::PairContacts, &|i| {
-            let (l, q) = pair(i);
-            layers[l].normal[q].count as f64
-        });
-        fill(values, Vr::PairFnSum, &|i| {
-            let (l, q) = pair(i);
-            layers[l].normal[q].sum
-        });
-        fill(values, Vr::PairFnMax, &|i| {
-            let (l, q) = pair(i);
-            layers[l].normal[q].max
-        });
-        fill(values, Vr::PairFtSum, &|i| {
-            let (l, q) = pair(i);
-            layers[l].tangential[q].sum
-        });
-        fill(values, Vr::PairFtMax, &|i| {
-            let (l, q) = pair(i);
-            layers[l].tangential[q].max
-        });
+        type PairStat = fn(&pavement::stats::LayerContactStats, usize) -> f64;
+        let pair_stats: [(Vr, PairStat); 5] = [
+            (Vr::PairContacts, |s, q| s.normal[q].count as f64),
+            (Vr::PairFnSum, |s, q| s.normal[q].sum),
+            (Vr::PairFnMax, |s, q| s.normal[q].max),
+            (Vr::PairFtSum, |s, q| s.tangential[q].sum),
+            (Vr::PairFtMax, |s, q| s.tangential[q].max),
+        ];
+        for (vr, stat) in pair_stats {
+            fill(values, vr, &|i| stat(&layers[i / pairs], i % pairs));
+        }
         fill(values, Vr::LayerInternalBonds, &|l| {
             layers[l].internal.count as f64
         });

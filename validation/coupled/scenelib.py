@@ -148,3 +148,34 @@ def rel_l2(a, b):
 def resample(t, y, t_ref):
     """y(t) linearly interpolated at t_ref (runs with different macro steps)."""
     return np.interp(t_ref, t, y)
+
+
+def reproduce(name, title, scene, metrics, statements, plots, report, doc):
+    """The command line of a seed reproduction script: runs `scene` once through the
+    master into <out>/<name>, then metrics(run) -> statements(m) -> plots(run, m, out) ->
+    report(out, m, rows, figs); writes metrics.json and prints the statements."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--master", required=True, help="the master binary")
+    ap.add_argument("--scene", default=str(scene))
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--progress", action="store_true", help="show the master's progress bar")
+    ap.add_argument("--reuse", action="store_true", help="read an earlier identical run instead of rerunning")
+    a = ap.parse_args()
+    out = Path(a.out) / name
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"{name}: {title}", flush=True)
+    run = run_master(Path(a.master), Path(a.scene), out, quiet=not a.progress, reuse=a.reuse)
+    if not run.ok:
+        print(f"{name} run failed: {last_line(run.message)}", file=sys.stderr)
+        sys.exit(1)
+    m = metrics(run)
+    rows = statements(m)
+    figs = plots(run, m, out)
+    report(out, m, rows, figs)
+    (out / "metrics.json").write_text(json.dumps(
+        {"metrics": m, "statements": [{"statement": s, "ours": o, "agrees": k} for s, o, k in rows]}, indent=2))
+    print(f"report: {out / 'report.md'}  (run {run.wall:.0f} s)")
+    for s, o, k in rows:
+        print(f"  [{'agrees' if k else 'differs'}] {s}: {o}")

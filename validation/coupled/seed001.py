@@ -20,8 +20,6 @@ Axes: ours x rolling (longitudinal), y lateral, z up.
 Usage: python validation/coupled/seed001.py --master target/release/master --out results
 """
 
-import argparse
-import json
 import platform
 import sys
 import time
@@ -208,29 +206,8 @@ def report(out, m, rows, figs):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--master", required=True, help="the master binary")
-    ap.add_argument("--scene", default=str(ROOT / "scenes" / "seed001_pass"))
-    ap.add_argument("--out", default="results")
-    ap.add_argument("--progress", action="store_true", help="show the master's progress bar")
-    ap.add_argument("--reuse", action="store_true", help="read an earlier identical run instead of rerunning")
-    a = ap.parse_args()
-    out = Path(a.out) / "seed001"
-    out.mkdir(parents=True, exist_ok=True)
-    print("seed 001: quarter car on a class-B road at 20 m/s, FEM tire, layered DEM pavement", flush=True)
-    run = sl.run_master(Path(a.master), Path(a.scene), out, quiet=not a.progress, reuse=a.reuse)
-    if not run.ok:
-        print(f"seed 001 run failed: {sl.last_line(run.message)}", file=sys.stderr)
-        sys.exit(1)
-    m = metrics(run)
-    rows = statements(m)
-    figs = plots(run, m, out)
-    report(out, m, rows, figs)
-    (out / "metrics.json").write_text(json.dumps(
-        {"metrics": m, "statements": [{"statement": s, "ours": o, "agrees": k} for s, o, k in rows]}, indent=2))
-    print(f"report: {out / 'report.md'}  (run {run.wall:.0f} s)")
-    for s, o, k in rows:
-        print(f"  [{'agrees' if k else 'differs'}] {s}: {o}")
+    sl.reproduce("seed001", "quarter car on a class-B road at 20 m/s, FEM tire, layered DEM pavement", ROOT / "scenes" / "seed001_pass",
+                 metrics, statements, plots, report, __doc__)
 
 
 if __name__ == "__main__":

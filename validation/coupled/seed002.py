@@ -18,8 +18,6 @@ there) are left out of every statistic and counted apart.
 Usage: python validation/coupled/seed002.py --master target/release/master --out results
 """
 
-import argparse
-import json
 import platform
 import sys
 import time
@@ -154,7 +152,7 @@ def statements(m):
     return rows
 
 
-def plots(m, out):
+def plots(run, m, out):
     figs = []
     edges = [f"1e{k - 4}" for k in range(DECADES + 1)]
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharey="row")
@@ -187,7 +185,8 @@ def plots(m, out):
     axes[0].set_ylabel("share [%]")
     axes[1].plot(x, 100 * (1 - np.array(FIG6_COARSE_NORMAL_SHARE)), "k_", ms=30, mew=2, label="seed 002: coarse above")
     axes[2].plot(x, 100 * (1 - np.array(FIG6_COARSE_TANGENTIAL_SHARE)), "k_", ms=30, mew=2)
-    axes[1].legend(fontsize=8, loc="lower right")
+    axes[0].legend(fontsize=7, loc="lower left")
+    axes[1].legend(fontsize=7, loc="lower left")
     fig.suptitle("Seed 002 Fig. 6 analogue: shares by phase pair")
     fig.tight_layout()
     fig.savefig(out / "fig06_shares.png", dpi=120)
@@ -254,29 +253,8 @@ def report(out, m, rows, figs):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--master", required=True, help="the master binary")
-    ap.add_argument("--scene", default=str(ROOT / "scenes" / "seed002_plate"))
-    ap.add_argument("--out", default="results")
-    ap.add_argument("--progress", action="store_true", help="show the master's progress bar")
-    ap.add_argument("--reuse", action="store_true", help="read an earlier identical run instead of rerunning")
-    a = ap.parse_args()
-    out = Path(a.out) / "seed002"
-    out.mkdir(parents=True, exist_ok=True)
-    print("seed 002: static standard axle load on the three-layer specimen (pavement FMU alone)", flush=True)
-    run = sl.run_master(Path(a.master), Path(a.scene), out, quiet=not a.progress, reuse=a.reuse)
-    if not run.ok:
-        print(f"seed 002 run failed: {sl.last_line(run.message)}", file=sys.stderr)
-        sys.exit(1)
-    m = metrics(run)
-    rows = statements(m)
-    figs = plots(m, out)
-    report(out, m, rows, figs)
-    (out / "metrics.json").write_text(json.dumps(
-        {"metrics": m, "statements": [{"statement": s, "ours": o, "agrees": k} for s, o, k in rows]}, indent=2))
-    print(f"report: {out / 'report.md'}  (run {run.wall:.0f} s)")
-    for s, o, k in rows:
-        print(f"  [{'agrees' if k else 'differs'}] {s}: {o}")
+    sl.reproduce("seed002", "static standard axle load on the three-layer specimen (pavement FMU alone)", ROOT / "scenes" / "seed002_plate",
+                 metrics, statements, plots, report, __doc__)
 
 
 if __name__ == "__main__":
