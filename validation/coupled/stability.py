@@ -18,6 +18,7 @@ Fixed-step limits are compared with the split quarter car's theoretical Jacobi l
 Writes <out>/stability/stability.md, stability.json, stability.png.
 
 Usage: python validation/coupled/stability.py --master target/release/master --out results [--quick] [--with-dem]
+       [--speeds 60] [--tread 4]   (a part of the sweep)
 """
 
 import argparse
@@ -84,14 +85,16 @@ def main():
     ap.add_argument("--with-dem", action="store_true", help="also a few runs of the seed 000 scene")
     ap.add_argument("--stop", type=float, default=0.3, help="simulated time per run [s]")
     ap.add_argument("--timeout", type=float, default=300, help="wall-time limit per run [s]")
+    ap.add_argument("--speeds", type=float, nargs="+", help="only these speeds [m/s] (default: the sweep's)")
+    ap.add_argument("--tread", type=float, nargs="+", help="only these tread-stiffness factors (default: 1 and 4)")
     a = ap.parse_args()
     out = Path(a.out) / "stability"
     out.mkdir(parents=True, exist_ok=True)
     master = Path(a.master)
     rigid = ROOT / "scenes" / "tire_quartercar_rigid"
     steps = [1e-3, 1e-2, 3e-2] if a.quick else [1e-4, 1e-3, 5e-3, 1e-2, 2e-2, 3e-2, 4e-2]
-    speeds = [30.0, 60.0] if a.quick else [10.0, 20.0, 30.0, 60.0]
-    stiff = [1.0] if a.quick else [1.0, 4.0]
+    speeds = a.speeds or ([30.0, 60.0] if a.quick else [10.0, 20.0, 30.0, 60.0])
+    stiff = a.tread or ([1.0] if a.quick else [1.0, 4.0])
     rows = []
     t0 = time.perf_counter()
     for f_t in stiff:
