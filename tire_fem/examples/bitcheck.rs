@@ -3,7 +3,8 @@
 //! on the rigid road, free rolling at 10 m/s on a displaced surface field, all with a
 //! small hub oscillation. Two builds that print the same hashes compute bit-identical
 //! results (used to verify exact refactorings of the sub-step).
-//! `cargo run --release -p tire_fem --example bitcheck -- [steps]`
+//! `cargo run --release -p tire_fem --example bitcheck -- [steps]` (`TIRE_PARAMS` JSON
+//! overrides the parameters)
 use tire_fem::{DriveMode, Inputs, Params, Tire};
 fn h(acc: &mut u64, v: f64) {
     *acc = (*acc ^ v.to_bits()).wrapping_mul(0x100000001b3);
@@ -19,7 +20,16 @@ fn main() {
         ("slip-0.05", DriveMode::Slip, -0.05, false, 30.0),
         ("free10field", DriveMode::Torque, 0.0, true, 10.0),
     ] {
-        let p = Params::default();
+        // parameter overrides as JSON in TIRE_PARAMS (e.g. older defaults, to compare
+        // with an older build)
+        let mut pv = serde_json::to_value(Params::default()).unwrap();
+        if let Ok(s) = std::env::var("TIRE_PARAMS") {
+            let o: serde_json::Value = serde_json::from_str(&s).unwrap();
+            for (k, x) in o.as_object().unwrap() {
+                pv[k] = x.clone();
+            }
+        }
+        let p: Params = serde_json::from_value(pv).unwrap();
         let r0 = p.radius;
         let n = p.grid_nx * p.grid_ny;
         let uz: Vec<f64> = (0..n).map(|i| 4e-4 * ((i as f64 * 0.37).sin())).collect();

@@ -1824,32 +1824,6 @@ impl Tire {
         self.input_power_with(torque, ax, az)
     }
 
-    /// Rate of change of the belt's angular momentum about the axle (+y) [N·m],
-    /// d/dt Σ m (r × v)_y = Σ m (r × a)_y with the ground-frame node accelerations
-    /// relative to the hub (hub acceleration included).
-    fn belt_angular_momentum_rate(&self) -> f64 {
-        let rim = self.model.rim_dof;
-        let st = &self.state;
-        let theta = st.u[rim];
-        let omega = st.v[rim];
-        let omega_dot = st.a[rim];
-        let ah = rot_t(theta, [st.hub_accel[0], 0.0, st.hub_accel[1]]);
-        let mut dl = 0.0;
-        for (a, x) in self.model.xref.iter().enumerate() {
-            let m = self.model.mass[a];
-            let u = &st.u[3 * a..3 * a + 3];
-            let ud = &st.v[3 * a..3 * a + 3];
-            let ua = &st.a[3 * a..3 * a + 3];
-            let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
-            let acc = [
-                ua[0] + 2.0 * omega * ud[2] - omega * omega * r[0] + omega_dot * r[2] + ah[0],
-                ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0] + ah[2],
-            ];
-            dl += m * (r[2] * acc[0] - r[0] * acc[1]);
-        }
-        dl
-    }
-
     /// Power delivered to the tire by the hub (kinematic translation) and the rim
     /// (drive torque, or the torque needed to impose ω in slip mode).
     fn input_power_with(&mut self, torque: f64, accel_x: f64, hub_az: f64) -> f64 {
@@ -1968,12 +1942,19 @@ impl Tire {
         out.contact_force = fsum;
         out.contact_moment = msum;
         out.contact_points = n_pts;
-        // hub force through the foundations (sidewall + air) onto the rim
+        // hub force through the foundations (sidewall + air) onto the rim, the belt
+        // centre-of-mass velocity (translation damper) and the rate of the belt's
+        // angular momentum about the axle, d/dt Σ m (r × v)_y = Σ m (r × a)_y with the
+        // ground-frame node accelerations relative to the hub, in one pass over the nodes
+        let omega_dot = st.a[rim];
+        let ah = rot_t(theta, [st.hub_accel[0], 0.0, st.hub_accel[1]]);
         let mut fr = [0.0; 3];
-        let mut my = 0.0;
+        let mut vm = [0.0; 3];
+        let mut dl = 0.0;
         for (a, x) in self.model.xref.iter().enumerate() {
             let u = &st.u[3 * a..3 * a + 3];
             let ud = &st.v[3 * a..3 * a + 3];
+            let ua = &st.a[3 * a..3 * a + 3];
             let kb = &self.model.kblock[a];
             let cb = &self.model.cblock[a];
             let f = [
@@ -1984,12 +1965,22 @@ impl Tire {
             for c in 0..3 {
                 fr[c] += f[c];
             }
-            my += x[2] * f[0] - x[0] * f[2];
+            let m = self.model.mass[a];
+            vm[0] += m * (ud[0] + omega * u[2]);
+            vm[1] += m * ud[1];
+            vm[2] += m * (ud[2] - omega * u[0]);
+            let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
+            let acc = [
+                ua[0] + 2.0 * omega * ud[2] - omega * omega * r[0] + omega_dot * r[2] + ah[0],
+                ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0] + ah[2],
+            ];
+            dl += m * (r[2] * acc[0] - r[0] * acc[1]);
         }
         // belt-translation damper acts between belt centre of mass and rim
         let ch = self.params.belt_translation_damping;
         if ch > 0.0 {
-            let vc = cm_velocity(&self.model, &st.u, &st.v, omega);
+            let im = 1.0 / self.model.belt_mass;
+            let vc = [vm[0] * im, vm[1] * im, vm[2] * im];
             for c in 0..3 {
                 fr[c] += ch * vc[c];
             }
@@ -1998,11 +1989,9 @@ impl Tire {
         out.hub_fx = fg[0];
         out.hub_fy = fg[1];
         out.hub_fz = fg[2];
-        let _ = my; // sidewall-path torque with reference levers (diagnostic only)
         // torque of the tire on the rim from the belt's angular-momentum balance:
         // T = Σ Q_θ(contact) − dL_belt/dt (exact for the discrete model)
         let q_contact: f64 = self.points.iter().map(|p| p.q_theta).sum();
-        let dl = self.belt_angular_momentum_rate();
         let out = &mut self.out;
         out.hub_my = q_contact - dl;
         out.x_w = st.x_w;
