@@ -1929,7 +1929,12 @@ fn closed_pass<M: ContactModel, const PER: bool>(
 ) {
     let nr = c.row1 - c.row0;
     let np = hist.len();
+    // the law and its constants as locals: the compiler then keeps them in registers
+    // instead of reloading them through `ctx` after every store of the loop
+    let model = ctx.model.clone();
+    let lc = *lc;
     let mut k = Kern {
+        model: &model,
         ctx,
         r0c: c.row0,
         part: &ctx.partner[base..base + np],
@@ -1939,7 +1944,7 @@ fn closed_pass<M: ContactModel, const PER: bool>(
         to: &mut to[..nr],
         sbuf,
         s: 0,
-        lc,
+        lc: &lc,
     };
     let pairs = list.chunks_exact(2);
     let rem = pairs.remainder();
@@ -1965,6 +1970,7 @@ struct Kern<'a, 'c, M: ContactModel> {
     sbuf: &'a mut [Spill; LIST],
     s: usize,
     lc: &'a LawConsts,
+    model: &'a M,
 }
 
 impl<M: ContactModel> Kern<'_, '_, M> {
@@ -2026,7 +2032,7 @@ impl<M: ContactModel> Kern<'_, '_, M> {
         };
         let dt = ctx.dt;
         let mut hh = [self.hist[k0], self.hist[k1]];
-        let pf = ctx.model.force2(&g, &mut hh, dt, self.lc);
+        let pf = self.model.force2(&g, &mut hh, dt, self.lc);
         let fc = pf.ft - nrm.scale(pf.fn_);
         let tq = nrm.cross(&pf.ft);
         let mut ti = tq.scale(li);

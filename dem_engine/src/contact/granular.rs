@@ -258,7 +258,7 @@ impl TangentialLaw for Mindlin {
     #[inline(always)]
     fn kt2(&self, d: F2, r: F2, a: F2) -> F2 {
         let z = F2::splat(0.0);
-        let aa = if a.gt(z).0 == [true, true] {
+        let aa = if a.gt(z).all() {
             a
         } else {
             F2::select(a.gt(z), a, (r * d).sqrt())
@@ -396,10 +396,10 @@ impl<N: NormalLaw, D: DampingLaw, T: TangentialLaw> ContactModel for Granular<N,
         let p2 = m2 - q;
         let z = F2::splat(0.0);
         let resc = q.gt(m2 * 1e-12).and(p2.gt(z));
-        if resc.any() {
-            let s = F2::select(resc, (m2 / p2).sqrt(), F2::splat(1.0));
-            xi = xi.scale(s);
-        }
+        // branch-free: in the anchor bed one of the two lanes needs the rescale in ~60 % of
+        // the calls, an unpredictable branch
+        let s = F2::select(resc, (m2 / p2).sqrt(), F2::splat(1.0));
+        xi = xi.scale(s);
         let (fe, sn, a) = self.normal.elastic2(g.overlap, g.r_eff);
         let gn = self.damping.gamma2(sn, g.m_eff);
         let fn_ = fe - gn * g.vn;

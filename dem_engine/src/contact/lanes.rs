@@ -11,9 +11,10 @@ use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct F2(pub [f64; 2]);
 
-/// Two lane masks.
+/// Two lane masks, each all ones (true) or all zeros (false), as a packed compare produces
+/// them, so that [`F2::select`] is three bitwise operations (`andpd`/`andnpd`/`orpd`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct M2(pub [bool; 2]);
+pub struct M2(pub [u64; 2]);
 
 impl F2 {
     /// Both lanes `v`.
@@ -39,26 +40,32 @@ impl F2 {
     /// `self > o` per lane.
     #[inline(always)]
     pub fn gt(self, o: Self) -> M2 {
-        M2([self.0[0] > o.0[0], self.0[1] > o.0[1]])
+        M2([mask(self.0[0] > o.0[0]), mask(self.0[1] > o.0[1])])
     }
     /// `self >= o` per lane.
     #[inline(always)]
     pub fn ge(self, o: Self) -> M2 {
-        M2([self.0[0] >= o.0[0], self.0[1] >= o.0[1]])
+        M2([mask(self.0[0] >= o.0[0]), mask(self.0[1] >= o.0[1])])
     }
-    /// Lane-wise `if m { a } else { b }`.
+    /// Lane-wise `if m { a } else { b }` (bitwise: the unselected value may be anything,
+    /// NaN included).
     #[inline(always)]
     pub fn select(m: M2, a: Self, b: Self) -> Self {
-        F2([
-            if m.0[0] { a.0[0] } else { b.0[0] },
-            if m.0[1] { a.0[1] } else { b.0[1] },
-        ])
+        let s =
+            |l: usize| f64::from_bits((a.0[l].to_bits() & m.0[l]) | (b.0[l].to_bits() & !m.0[l]));
+        F2([s(0), s(1)])
     }
     /// Lane `l`.
     #[inline(always)]
     pub fn lane(self, l: usize) -> f64 {
         self.0[l]
     }
+}
+
+/// All ones for true, zero for false.
+#[inline(always)]
+fn mask(b: bool) -> u64 {
+    (b as u64).wrapping_neg()
 }
 
 impl M2 {
@@ -70,7 +77,17 @@ impl M2 {
     /// True if any lane is set.
     #[inline(always)]
     pub fn any(self) -> bool {
-        self.0[0] | self.0[1]
+        (self.0[0] | self.0[1]) != 0
+    }
+    /// True if both lanes are set.
+    #[inline(always)]
+    pub fn all(self) -> bool {
+        (self.0[0] & self.0[1]) != 0
+    }
+    /// Lane `l` as a bool.
+    #[inline(always)]
+    pub fn lane(self, l: usize) -> bool {
+        self.0[l] != 0
     }
 }
 
