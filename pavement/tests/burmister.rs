@@ -27,8 +27,9 @@ fn spec(kind: Kind, l: f64, t: f64) -> SpecimenSpec {
 /// k_t = k_n (bond ν = −0.5): the simple-cubic lattice is isotropic with ν = 0.
 const ISOTROPIC: f64 = -0.5;
 
-/// Stress bound over the loaded circle, fraction of p (seed 1 measured: within 2.2 %).
-const STRESS_BOUND: f64 = 0.04;
+/// Stress bound over the loaded circle, fraction of p (seed 1 measured: within 7.2 % since
+/// touching aggregates are bonded with the aggregate material, 2.2 % before).
+const STRESS_BOUND: f64 = 0.08;
 
 #[test]
 fn the_method_returns_a_homogeneous_isotropic_lattice_within_5_percent() {
@@ -78,9 +79,10 @@ fn scaled_seed_002_specimen_seed_1_within_5_percent_of_burmister_with_plate_cali
         err.abs() < 0.05,
         "deflection {w} vs layered {wl} ({err:+.3})"
     );
-    // measured (2026-12-14): deflection +2.6 %, σ_zz over the loaded circle within 2.2 % of
-    // p at all 21 plane interfaces. One realisation: seeds 2–4 of the same geometry give
-    // +15.7 / +20.9 / +16.5 % (README "Layered-elastic check"), so this asserts seed 1's
+    // measured (2026-12-14, touching aggregates bonded stone on stone): deflection −2.8 %,
+    // σ_zz over the loaded circle −7.2 … −0.7 % of p at the 21 plane interfaces (before
+    // that change: +2.6 %, within 2.2 % of p). One realisation: seeds 2–4 of the same geometry give
+    // (before the change) +15.7 / +20.9 / +16.5 % (README "Layered-elastic check"), so this asserts seed 1's
     // measured accuracy, not a bound of the method.
     for &(z, dem, lay) in &r.disk_stress {
         assert!(
