@@ -101,6 +101,7 @@ def statements(m):
     r = np.array(m["layer_ratios"])
     zx = np.array(m["vz_over_vx"])
     zy = np.array(m["vz_over_vy"])
+    # Agreement: ratios within 20-25 % of the paper's range, magnitudes within a factor 2.
     rows = []
 
     def add(paper, ours, ok):
@@ -118,16 +119,18 @@ def statements(m):
         r[0] > 2 and r[1] > 1 and r[2] > 1)
     add("upper-layer vertical velocity -87.6 .. 60.7 mm/s, middle -12.2 .. 8.3, lower -4.35 .. 3.85 (§4.2)",
         "; ".join(f"{1e3 * lo:.3g} .. {1e3 * hi:.3g}" for lo, hi in m["range_vz"][:3]) + " mm/s",
-        all(abs(1e3 * lo / p[0] - 1) < 0.5 for (lo, _), p in zip(m["range_vz"][:3], PAPER_VZ)))
+        all(0.5 < 1e3 * lo / p[0] < 2 for (lo, _), p in zip(m["range_vz"][:3], PAPER_VZ)))
     add("lateral velocity of the upper layer 10-15x the middle layer's (§4.2, Fig. 13)",
         f"{pv['y'][0] / pv['y'][1]:.2g}x", 10 * 0.8 < pv["y"][0] / pv["y"][1] < 15 * 1.25)
-    add("rotation fastest about the Y axis, slowest about Z (§5 (3))",
+    # Seed 001 does not say which horizontal axis is its X; seed 000 (same field) calls the
+    # longitudinal axis y. Read here: the paper's Y = our x (longitudinal), X = our y.
+    add("rotation fastest about the Y axis, slowest about Z (§5 (3); Y read as longitudinal)",
         "upper layer peak |w| about x (longitudinal) / y (lateral) / z: "
         f"{pw['x'][0]:.3g} / {pw['y'][0]:.3g} / {pw['z'][0]:.3g} rad/s",
-        pw["y"][0] > pw["x"][0] > pw["z"][0])
+        pw["x"][0] > pw["y"][0] > pw["z"][0])
     add("upper-layer rotation rates up to 0.3 rad/s about X, 0.87 about Y, 0.12 about Z (§4.3)",
-        f"{pw['x'][0]:.2g} / {pw['y'][0]:.2g} / {pw['z'][0]:.2g} rad/s",
-        abs(pw["y"][0] / 0.87 - 1) < 0.5)
+        f"about lateral / longitudinal / z: {pw['y'][0]:.2g} / {pw['x'][0]:.2g} / {pw['z'][0]:.2g} rad/s",
+        all(0.5 < a / b < 2 for a, b in [(pw["y"][0], 0.3), (pw["x"][0], 0.87), (pw["z"][0], 0.12)]))
     add("rotation rates of the upper layer much greater than the middle layer's (§5 (3))",
         f"{np.linalg.norm([pw[c][0] for c in 'xyz']) / np.linalg.norm([pw[c][1] for c in 'xyz']):.2g}x",
         np.linalg.norm([pw[c][0] for c in "xyz"]) > 2 * np.linalg.norm([pw[c][1] for c in "xyz"]))

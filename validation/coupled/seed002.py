@@ -109,6 +109,8 @@ def statements(m):
     a10 = np.array(m["normal_above_10N"])
     t10 = np.array(m["tangential_above_10N"])
     mid = np.array(m["normal_0p01_to_1N"])
+    # Agreement: shares within 10 (counts) or 15 (force sums) percentage points, magnitudes
+    # within a factor 2 of the paper's value or range.
     rows = []
 
     def add(paper, ours, ok):
@@ -117,7 +119,8 @@ def statements(m):
     add("contacts in mastic about 50 %, coarse-mastic about 40 %, coarse about 10 % (Fig. 6)",
         "mastic " + rng(100 * cs[:, 0], "{:.0f}") + " %, coarse-mastic " + rng(100 * cs[:, 1], "{:.0f}")
         + " %, coarse " + rng(100 * cs[:, 2], "{:.0f}") + " % (upper..lower)",
-        np.all(abs(cs[:, 0] - 0.5) < 0.15) and np.all(abs(cs[:, 1] - 0.4) < 0.15) and np.all(cs[:, 2] < 0.2))
+        np.all(abs(cs[:, 0] - 0.5) < 0.1) and np.all(abs(cs[:, 1] - 0.4) < 0.1)
+        and np.all((cs[:, 2] > 0.05) & (cs[:, 2] < 0.2)))
     add("coarse aggregates carry 43 / 64 / 75 % of the normal force sum (upper / middle / lower, Fig. 6)",
         " / ".join(f"{100 * x:.0f}" for x in ns) + " %",
         np.all(abs(ns - FIG6_COARSE_NORMAL_SHARE) < 0.15))
@@ -133,7 +136,8 @@ def statements(m):
         np.all((mn[:, 1] > 0.1) & (mn[:, 1] < 1.4)) and np.all((mn[:, 0] > 0.05) & (mn[:, 0] < 1.0)))
     add("mean tangential force in coarse aggregates about 2 N, coarse-mastic 0.05-0.15 N, mastic 0.03-0.07 N (Fig. 7)",
         f"coarse {rng(mt[:, 2])} N, coarse-mastic {rng(mt[:, 1])} N, mastic {rng(mt[:, 0])} N",
-        np.all((mt[:, 2] > 1) & (mt[:, 2] < 4)))
+        np.all((mt[:, 2] > 1) & (mt[:, 2] < 4)) and np.all((mt[:, 1] > 0.025) & (mt[:, 1] < 0.3))
+        and np.all((mt[:, 0] > 0.015) & (mt[:, 0] < 0.14)))
     add("coarse aggregates bear most of the load: their mean forces are much larger than the others' (Fig. 7)",
         "coarse / mastic mean normal force " + " / ".join(f"{a / b:.1f}x" for a, b in zip(mn[:, 2], mn[:, 0])),
         np.all(mn[:, 2] > 3 * mn[:, 0]))
