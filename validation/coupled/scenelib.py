@@ -66,6 +66,11 @@ def last_line(message, default="failed without a message"):
     return lines[-1] if lines else default
 
 
+def md_cell(text):
+    """Text for a Markdown table cell (|x| would end the cell)."""
+    return text.replace("|", "\\|")
+
+
 def read_results(path):
     """results.csv -> {name: np.array}; the header is `time [s],comp.var [unit],...`."""
     with open(path, newline="") as f:

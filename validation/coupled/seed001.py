@@ -193,7 +193,7 @@ def report(out, m, rows, figs):
              f"at rest), {m['dem_steps']} were taken (dt {m['dt']:.3g} s, {m['particles']} balls, bonds "
              f"{m['bonds_start']} -> {m['bonds_end']}). Wall {m['wall_s']:.0f} s, CPU {m['cpu_s']:.0f} s.", "",
              "## The paper's statements beside ours", "", "| statement (seed 001) | ours | agrees |", "|---|---|---|"]
-    lines += [f"| {s} | {o} | {'yes' if k else 'no'} |" for s, o, k in rows]
+    lines += [f"| {s} | {sl.md_cell(o)} | {'yes' if k else 'no'} |" for s, o, k in rows]
     lines += ["", "## Peak velocities and rotation rates of the observation particles", "",
               "| layer | lateral vy [mm/s] | longitudinal vx [mm/s] | vertical vz [mm/s] | wx [rad/s] | wy [rad/s] | "
               "wz [rad/s] |", "|---|---|---|---|---|---|---|"]

@@ -230,7 +230,7 @@ def report(out, m, rows, figs):
              f"(load + weight; it moved by {100 * m['bottom_drift_last_quarter']:.2f} % over the last quarter of "
              f"the run); wall {m['wall_s']:.0f} s, CPU {m['cpu_s']:.0f} s.", "",
              "## The paper's statements beside ours", "", "| statement (seed 002) | ours | agrees |", "|---|---|---|"]
-    lines += [f"| {s} | {o} | {'yes' if k else 'no'} |" for s, o, k in rows]
+    lines += [f"| {s} | {sl.md_cell(o)} | {'yes' if k else 'no'} |" for s, o, k in rows]
     lines += ["", "## Table 4: maximum contact force per layer [N] (ours / seed 002)", "",
               "| layer | normal, mastic | normal, coarse-mastic | normal, coarse | tangential, mastic | "
               "tangential, coarse-mastic | tangential, coarse |", "|---|---|---|---|---|---|---|"]
