@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[2]
 LAYERS = ["upper (AC-13)", "middle (HMAC-20)", "lower (ATB-25)", "base"]
 SPEED = 20.0
 SPECIMEN_X0, SPECIMEN_LENGTH = 30.0, 0.4  # road position of the specimen (the scene)
+PROBE_X = SPECIMEN_X0 + 0.4 * SPECIMEN_LENGTH  # the observation particles (probe_x_fraction 0.4)
 # Seed 001 §4.2: vertical velocity ranges per layer [mm/s] (upper, middle, lower).
 PAPER_VZ = [(-87.63, 60.7), (-12.2, 8.34), (-4.35, 3.85)]
 
@@ -155,7 +156,7 @@ def plots(run, m, out):
 
     t, f = run.fields()
     sel = t >= m["t_on"] - 1e-12
-    x_rel = (SPEED * t[sel] - SPECIMEN_X0 - SPECIMEN_LENGTH / 2) * 1e3  # wheel ahead of the probes [mm]
+    x_rel = (SPEED * t[sel] - PROBE_X) * 1e3  # wheel centre past the probes [mm] (x_w = v t)
     for name, kind, comps, unit, scale in [
         ("fig13_15_velocities.png", "v", [("y", "lateral (Fig. 13)"), ("x", "longitudinal (Fig. 14)"),
                                           ("z", "vertical (Fig. 15)")], "mm/s", 1e3),
@@ -170,7 +171,7 @@ def plots(run, m, out):
             ax.set_ylabel(unit)
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=8, ncol=4)
-        axes[-1].set_xlabel("wheel centre relative to the observation particles [mm]")
+        axes[-1].set_xlabel("wheel centre past the observation particles [mm]")
         fig.suptitle("Seed 001 analogue: observation particles at each layer's mid-depth")
         fig.tight_layout()
         fig.savefig(out / name, dpi=120)
