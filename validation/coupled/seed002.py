@@ -118,7 +118,7 @@ def statements(m):
 
     add("contacts in mastic about 50 %, coarse-mastic about 40 %, coarse about 10 % (Fig. 6)",
         "mastic " + rng(100 * cs[:, 0], "{:.0f}") + " %, coarse-mastic " + rng(100 * cs[:, 1], "{:.0f}")
-        + " %, coarse " + rng(100 * cs[:, 2], "{:.0f}") + " % (upper..lower)",
+        + " %, coarse " + rng(100 * cs[:, 2], "{:.1f}") + " % (upper..lower)",
         np.all(abs(cs[:, 0] - 0.5) < 0.1) and np.all(abs(cs[:, 1] - 0.4) < 0.1)
         and np.all((cs[:, 2] > 0.05) & (cs[:, 2] < 0.2)))
     add("coarse aggregates carry 43 / 64 / 75 % of the normal force sum (upper / middle / lower, Fig. 6)",
