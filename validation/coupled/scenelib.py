@@ -22,9 +22,11 @@ from read_fields import read_fields  # noqa: E402
 
 # Hub height [m] at which the FEM tire (defaults: 185/65R15, 2.2 bar) carries 5 kN in
 # steady free rolling on a rigid road, measured with the tire FMU alone (hub held, 0.03 s,
-# mean hub_fz, 2026-12-14 tire): at 0.2794 m 4992 N (10 m/s), 4976 N (20), 4942 N (30); slope ~1.9e5 N/m.
+# mean hub_fz over the last 0.02 s, tire of 2026-12-14 04:30 UTC with the recalibrated
+# foundation dampers): at 0.2794 m 4983 N (10 m/s), 4942 N (20), 4861 N (30); slope
+# 1.94e5 N/m; at the heights below 5002 / 5000 / 4993 N.
 # The quarter car starts at equilibrium at this height, so there is no drop transient.
-HUB_HEIGHT_5KN = {10.0: 0.2794, 20.0: 0.2793, 30.0: 0.2791}
+HUB_HEIGHT_5KN = {10.0: 0.2793, 20.0: 0.2791, 30.0: 0.2787}
 
 
 def hub_height(speed):
