@@ -261,6 +261,8 @@ pub struct Simulation<M: ContactModel> {
     xr: Vec<Xr>,
     /// `xr` was written by the drift of the current step (no fill needed)
     xr_fresh: bool,
+    /// the drift advanced only `xr` (`particles.pos` is behind, see [`Simulation::sync_pos`])
+    pos_stale: bool,
     pool: Option<rayon::ThreadPool>,
     /// (any external force, any external torque), refreshed at every `run`/`advance`/`step`
     ext_any: (bool, bool),
@@ -335,6 +337,7 @@ impl<M: ContactModel> Simulation<M> {
             bufs: Vec::new(),
             xr: Vec::new(),
             xr_fresh: false,
+            pos_stale: false,
             pool,
             ext_any: (true, true),
             disp_bound: f64::INFINITY,
@@ -581,6 +584,7 @@ impl<M: ContactModel> Simulation<M> {
 
     /// Stage: rebuild the neighbour list now (normally automatic).
     pub fn rebuild_neighbors(&mut self) -> Result<(), DemError> {
+        self.sync_pos();
         let t0 = Instant::now();
         let skin = self.skin();
         neighbor::rebuild_with_pool(
@@ -728,8 +732,32 @@ impl<M: ContactModel> Simulation<M> {
         // afterwards, so a later direct `compute_forces` or a restored state refills `xr`
         self.xr_fresh = false;
         let r = self.steps_inner(n, dt);
+        self.sync_pos();
         self.xr_fresh = false;
         r
+    }
+
+    /// Copy the positions advanced in `xr` by a position-only-in-`xr` drift back to
+    /// `particles.pos` (no-op when they are current).
+    fn sync_pos(&mut self) {
+        if !self.pos_stale {
+            return;
+        }
+        self.pos_stale = false;
+        let pos = &mut self.state.particles.pos;
+        if self.xr.len() != pos.len() {
+            return; // cannot happen: the drift wrote `xr` for every sphere
+        }
+        let f = |(x, r): (&mut V3, &Xr)| *x = V3::new(r.0[0], r.0[1], r.0[2]);
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                pos.par_iter_mut()
+                    .zip(self.xr.par_iter())
+                    .with_min_len(8192)
+                    .for_each(f)
+            }),
+            None => pos.iter_mut().zip(self.xr.iter()).for_each(f),
+        }
     }
 
     fn steps_inner(&mut self, n: u64, dt: f64) -> Result<(), DemError> {
@@ -743,15 +771,29 @@ impl<M: ContactModel> Simulation<M> {
         );
         if !self.state.forces_valid {
             self.ensure_list()?;
-            self.compute_forces(dt);
+            self.compute_forces_in(dt, true);
+        }
+        // Without clumps, bonds and sleeping (the only code reading positions between a
+        // drift and the next one), the drift advances the packed records alone and
+        // `particles.pos` is brought up to date when needed (rebuild, blow-up check) and
+        // when the call returns: half the position traffic of the kick.
+        let lazy = self.state.clumps.is_empty()
+            && self.state.bonds.is_empty()
+            && self.params.sleep.is_none()
+            && self.n_asleep == 0
+            && self.params.viscous_damping == 0.0
+            && self.params.local_damping == 0.0;
+        if lazy && !self.xr_fresh {
+            self.fill_xr();
         }
         for s in 0..n {
             let h = if s == 0 { 0.5 * dt } else { dt };
             let t0 = Instant::now();
-            let (bad, v2max) = self.kick(h, true, dt);
+            let (bad, v2max) = self.kick_with(h, true, dt, lazy);
             // the drift wrote the packed positions; clumps move their spheres afterwards
             // and sleepers are skipped by the drift, so then they are refilled
             self.xr_fresh = self.state.clumps.is_empty() && self.n_asleep == 0;
+            self.pos_stale = lazy;
             if self.params.track_orientation {
                 let p = &mut self.state.particles;
                 for (q, w) in p.orient.iter_mut().zip(&p.omega) {
@@ -765,6 +807,7 @@ impl<M: ContactModel> Simulation<M> {
             let t1 = Instant::now();
             self.counters.integration += t1 - t0;
             if bad {
+                self.sync_pos();
                 self.check_blowup(dt)?;
             }
             let rb = if self.state.clumps.is_empty() {
@@ -777,6 +820,7 @@ impl<M: ContactModel> Simulation<M> {
                 if self.state.neighbors.valid && self.disp_bound + wmax <= half {
                     false
                 } else {
+                    self.sync_pos();
                     let d2 = self.max_displacement2();
                     let rb = self.needs_rebuild_given(d2);
                     self.disp_bound = if d2.is_finite() {
@@ -791,9 +835,10 @@ impl<M: ContactModel> Simulation<M> {
             };
             self.counters.contact_detection += t1.elapsed();
             if rb {
+                self.sync_pos();
                 self.rebuild_neighbors()?;
             }
-            self.compute_forces(dt);
+            self.compute_forces_in(dt, true);
             if self.params.sleep.is_some() {
                 self.sleep_update();
             }
@@ -818,6 +863,12 @@ impl<M: ContactModel> Simulation<M> {
     /// particle is non-finite or faster than `max_speed` (checked after the kick), and the
     /// largest squared displacement since the last neighbour-list build (after the drift).
     fn kick(&mut self, h: f64, drift: bool, dt: f64) -> (bool, f64) {
+        self.kick_with(h, drift, dt, false)
+    }
+
+    /// [`Simulation::kick`]; with `lazy` the drift advances the positions in `xr` only
+    /// (which must be current), not `particles.pos`.
+    fn kick_with(&mut self, h: f64, drift: bool, dt: f64, lazy: bool) -> (bool, f64) {
         let p = &mut self.state.particles;
         let n = p.pos.len();
         let kp = KickParams {
@@ -828,6 +879,7 @@ impl<M: ContactModel> Simulation<M> {
             al: self.params.local_damping,
             vmax2: self.params.max_speed * self.params.max_speed,
             jump2: (self.params.max_velocity_jump / (2.0 * h / dt).max(1.0)).powi(2),
+            lazy,
         };
         self.xr.resize(n, Xr::default());
         let sl = KickSlices {
@@ -946,6 +998,36 @@ impl<M: ContactModel> Simulation<M> {
     /// `state.particles.force/torque`, clump totals and wall reactions. `dt` is the step the
     /// incremental laws (tangential spring, Burgers, bonds) advance by.
     pub fn compute_forces(&mut self, dt: f64) {
+        self.sync_pos();
+        self.compute_forces_in(dt, false);
+    }
+
+    /// Fill `xr` from the positions and radii (parallel on the pool).
+    fn fill_xr(&mut self) {
+        let p = &self.state.particles;
+        let n = p.len();
+        self.xr.resize(n, Xr::default());
+        let fill = |(o, (x, r)): (&mut Xr, (&V3, &f64))| *o = Xr([x.x, x.y, x.z, *r]);
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                self.xr
+                    .par_iter_mut()
+                    .zip(p.pos.par_iter().zip(p.radius.par_iter()))
+                    .with_min_len(8192)
+                    .for_each(fill)
+            }),
+            None => self
+                .xr
+                .iter_mut()
+                .zip(p.pos.iter().zip(p.radius.iter()))
+                .for_each(fill),
+        }
+        self.xr_fresh = true;
+    }
+
+    /// [`Simulation::compute_forces`]; `in_steps`: called by the stepper, which keeps `xr`
+    /// current across the force evaluation (positions may then be only in `xr`).
+    fn compute_forces_in(&mut self, dt: f64, in_steps: bool) {
         let t0 = Instant::now();
         let threads = self.params.threads;
         let n = self.state.particles.len();
@@ -965,23 +1047,7 @@ impl<M: ContactModel> Simulation<M> {
         torque.resize(n, V3::zeros());
         self.state.neighbors.ensure_row_of();
         if !self.xr_fresh || self.xr.len() != n {
-            let p = &self.state.particles;
-            self.xr.resize(n, Xr::default());
-            let fill = |(o, (x, r)): (&mut Xr, (&V3, &f64))| *o = Xr([x.x, x.y, x.z, *r]);
-            match &self.pool {
-                Some(pool) => pool.install(|| {
-                    self.xr
-                        .par_iter_mut()
-                        .zip(p.pos.par_iter().zip(p.radius.par_iter()))
-                        .with_min_len(8192)
-                        .for_each(fill)
-                }),
-                None => self
-                    .xr
-                    .iter_mut()
-                    .zip(p.pos.iter().zip(p.radius.iter()))
-                    .for_each(fill),
-            }
+            self.fill_xr();
         }
         {
             let st = &mut self.state;
@@ -1056,7 +1122,9 @@ impl<M: ContactModel> Simulation<M> {
         self.bond_forces(dt);
         self.clump_forces();
         self.state.forces_valid = true;
-        self.xr_fresh = false;
+        if !in_steps {
+            self.xr_fresh = false;
+        }
         self.counters.forces += t0.elapsed();
     }
 
@@ -1632,8 +1700,21 @@ fn contact_sphere_sphere<H: History>(
 /// Geometry of sphere i against a wall; `None` when not overlapping.
 #[inline(always)]
 fn wall_geom<H: History>(p: &Particles, i: usize, w: &Wall, h: &mut H) -> Option<(PairGeom, f64)> {
+    wall_geom_at(p, i, &p.pos[i], w, h)
+}
+
+/// [`wall_geom`] with the sphere's position `x` given (the force kernel reads it from the
+/// packed records).
+#[inline(always)]
+fn wall_geom_at<H: History>(
+    p: &Particles,
+    i: usize,
+    x: &V3,
+    w: &Wall,
+    h: &mut H,
+) -> Option<(PairGeom, f64)> {
     let ri = p.radius[i];
-    let dist = w.distance(&p.pos[i]);
+    let dist = w.distance(x);
     if dist >= ri {
         if *h != H::default() {
             *h = H::default();
@@ -1662,17 +1743,19 @@ fn wall_geom<H: History>(p: &Particles, i: usize, w: &Wall, h: &mut H) -> Option
 }
 
 /// Sphere–plane kernel: force and torque on sphere i from wall `w`.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn contact_sphere_plane<M: ContactModel>(
     m: &M,
     p: &Particles,
     i: usize,
+    x: &V3,
     w: &Wall,
     h: &mut M::History,
     dt: f64,
     lc: &LawConsts,
 ) -> Option<(V3, V3)> {
-    let (g, li) = wall_geom(p, i, w, h)?;
+    let (g, li) = wall_geom_at(p, i, x, w, h)?;
     let PairForce { fn_, ft } = m.force_with(&g, h, dt, lc);
     let f = ft - g.normal * fn_;
     let mut t = g.normal.cross(&ft) * li;
@@ -1780,10 +1863,16 @@ fn process_chunk<M: ContactModel>(
         {
             continue; // a sleeper on a wall at rest: frozen
         }
+        // the position from the packed records (the stepper may have advanced only those)
+        let x = ctx
+            .xr
+            .get(i)
+            .map_or(ctx.p.pos[i], |r| V3::new(r.0[0], r.0[1], r.0[2]));
         if let Some((fc, tc)) = contact_sphere_plane(
             ctx.model,
             ctx.p,
             i,
+            &x,
             &ctx.walls[wp.w as usize],
             &mut wp.h,
             ctx.dt,
@@ -2095,6 +2184,9 @@ struct KickParams {
     al: f64,
     vmax2: f64,
     jump2: f64,
+    /// drift `xr` only (positions read from it, `x` untouched); only with the fast path (no
+    /// damping, no sleepers), which the stepper guarantees
+    lazy: bool,
 }
 
 /// Equal-length slices of the particle arrays one kick pass works on.
@@ -2202,7 +2294,30 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
     let drift = kp.drift;
     let mut bad = false;
     let mut v2max = 0.0f64;
-    if kp.cv == 0.0 && kp.al == 0.0 && asleep.is_none() {
+    if kp.cv == 0.0 && kp.al == 0.0 && asleep.is_none() && kp.lazy && drift {
+        for k in 0..n {
+            let (mi, mr) = (im[k], ii[k]);
+            let mut dv2 = 0.0;
+            if mi > 0.0 {
+                let dv = f[k] * (mi * h);
+                v[k] += dv;
+                dv2 = dv.norm_squared();
+            }
+            if mr > 0.0 {
+                w[k] += t[k] * (mr * h);
+            }
+            let o = xr[k].0;
+            let xn = V3::new(o[0], o[1], o[2]) + v[k] * dt;
+            xr[k] = Xr([xn.x, xn.y, xn.z, o[3]]);
+            let v2 = v[k].norm_squared();
+            let w2 = w[k].norm_squared();
+            bad |= over(dv2, jump2) | over(v2, vmax2) | over(w2, f64::MAX);
+            if v2 > v2max {
+                v2max = v2;
+            }
+        }
+        let _ = (x, r);
+    } else if kp.cv == 0.0 && kp.al == 0.0 && asleep.is_none() {
         for k in 0..n {
             let (mi, mr) = (im[k], ii[k]);
             let mut dv2 = 0.0;
