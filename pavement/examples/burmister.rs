@@ -2,7 +2,7 @@
 //! each layer's calibrated modulus (virtual confined test on the same specimen first, strain
 //! gauged on the layers' interior planes).
 //!
-//! `cargo run --release -p pavement --example burmister -- [002|001] [length] [thickness] [a] [p] [bond_nu] [seed] [confined|plate|plate0]`
+//! `cargo run --release -p pavement --example burmister -- [002|001|lattice|block<l>] [length] [thickness] [a] [p] [bond_nu] [seed] [confined|plate|plate0] [single|twin]`
 //! (`lattice`: a homogeneous simple-cubic lattice through the same pipeline; defaults 002, 0.1 m, 0.09 m, a = 0.012 m, p = 0.1 MPa, bond_nu = −0.5: k_t = k_n, an isotropic lattice; 0.35
 //! is the seeds' conversion, k_t = 0.37 k_n; mode `confined`: layers from the confined test
 //! on the specimen itself, `plate`: then a plate-load test on a block of each layer's
@@ -11,7 +11,7 @@
 
 use pavement::specimen::{Kind, Specimen, SpecimenSpec};
 use pavement::verify::{
-    calibrate_by_plate, calibrate_layers, layered_circular_load, nominal_layers,
+    calibrate_by_plate, calibrate_layers, layered_patches_load, nominal_layers,
 };
 
 fn main() {
@@ -19,14 +19,24 @@ fn main() {
     let kind = match args.first().map(String::as_str) {
         Some("001") => Kind::Seed001,
         Some("lattice") => Kind::Lattice,
+        Some(k) if k.starts_with("block") => Kind::Seed002,
         _ => Kind::Seed002,
     };
     let num = |k: usize, d: f64| args.get(k).and_then(|a| a.parse().ok()).unwrap_or(d);
     let (l, t, a, p) = (num(1, 0.1), num(2, 0.09), num(3, 0.012), num(4, 0.1e6));
     let bond_nu = num(5, -0.5);
+    // `twin`: seed 003's two patches, centres 0.318/0.109 a apart (0.10 m clear at full
+    // size), along x; the specimen is longer by that distance
+    let twin = args.get(8).is_some_and(|m| m == "twin");
+    let gap = (2.0 * 0.109 + 0.10) / 0.109 * a;
+    let centres: Vec<f64> = if twin {
+        vec![-0.5 * gap, 0.5 * gap]
+    } else {
+        vec![0.0]
+    };
     let spec = SpecimenSpec {
         kind,
-        length: l,
+        length: if twin { l + gap } else { l },
         width: l,
         thickness: t,
         r_min: 0.002,
@@ -34,9 +44,19 @@ fn main() {
         density: 2400.0,
         seed: num(6, 1.0) as u64,
     };
-    let (sp, _) =
+    // `block<l>`: a homogeneous block of seed 002's layer l instead of the layered specimen
+    // (no interfaces: separates them from the realisation scatter)
+    let block = args
+        .first()
+        .and_then(|k| k.strip_prefix("block"))
+        .and_then(|l| l.parse::<usize>().ok());
+    let sp = if let Some(layer) = block {
+        Specimen::layer_block(&spec, layer, t).expect("block")
+    } else {
         Specimen::load_or_generate(&spec, &std::env::temp_dir().join("tirepave-specimens"))
-            .expect("specimen");
+            .expect("specimen")
+            .0
+    };
     let t0 = std::time::Instant::now();
     let mode = args.get(7).map_or("confined", String::as_str);
     let cal = if mode == "plate0" {
@@ -74,7 +94,7 @@ fn main() {
     };
     let t_cal = t0.elapsed().as_secs_f64();
     println!("calibration {t_cal:.0} s");
-    let r = layered_circular_load(&sp, &cal, a, p, bond_nu).expect("load");
+    let r = layered_patches_load(&sp, &cal, a, p, bond_nu, &centres).expect("load");
     let st = &r.bonds;
     println!("bonds intact {} of {}", st.1, st.0);
     println!(

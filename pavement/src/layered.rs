@@ -302,6 +302,22 @@ impl LayeredSystem {
         })
     }
 
+    /// Mean vertical displacement and stress over a disk of radius `a` whose centre lies at
+    /// distance `d` from the axis of the load (radius `a`, pressure `p`): the disk average
+    /// of `J0(ξ|r − d|)` is `J0(ξd) · 2 J1(ξa)/(ξa)` (Graf's addition theorem). With `d = 0`
+    /// this is [`LayeredSystem::disk_mean`]; summing over loads gives superposed patches.
+    pub fn disk_mean_at(&self, p: f64, a: f64, d: f64, z: f64, xi_max_a: f64) -> AxisResponse {
+        self.integrate(p, a, z, xi_max_a, |xi| {
+            let x = xi * a;
+            let m = if x < 1e-8 {
+                1.0
+            } else {
+                2.0 * bessel_j1(x) / x
+            };
+            m * bessel_j0(xi * d)
+        })
+    }
+
     fn integrate(
         &self,
         p: f64,
@@ -464,6 +480,15 @@ mod tests {
         let mean = sys.disk_mean(p, a, 0.0, 400.0).uz;
         let want = 16.0 / (3.0 * std::f64::consts::PI) * c;
         assert!((mean - want).abs() < 3e-4 * want, "{mean} vs {want}");
+        // off-centre disk: d = 0 is the disk mean; far away the load acts as a point
+        // force P = p π a²: w = P (1 − ν²)/(π E d)
+        let same = sys.disk_mean_at(p, a, 0.0, 0.0, 400.0).uz;
+        assert!((same - mean).abs() < 1e-9 * mean, "{same} vs {mean}");
+        let d = 8.0 * a;
+        let far = sys.disk_mean_at(p, a, d, 0.0, 400.0).uz;
+        let point =
+            p * std::f64::consts::PI * a * a * (1.0 - nu * nu) / (std::f64::consts::PI * e * d);
+        assert!((far - point).abs() < 0.01 * point, "{far} vs {point}");
         // below the surface the disk mean of σ_zz is smaller than the axis value
         let (m, ax) = (
             sys.disk_mean(p, a, a, 400.0).szz,

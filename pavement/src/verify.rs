@@ -416,12 +416,33 @@ pub fn layered_circular_load(
     p: f64,
     bond_nu: f64,
 ) -> Result<LayeredCheck, String> {
+    layered_patches_load(specimen, moduli, a, p, bond_nu, &[0.0])
+}
+
+/// [`layered_circular_load`] with several circular patches of radius `a` centred at the
+/// x offsets `centres` from the specimen's centre (seed 003's twin patches: two), the
+/// layered solution by superposition. Deflection: the work-conjugate mean over all loaded
+/// balls ↔ the mean over the patches of each patch's disk mean of all patches' u_z
+/// ([`LayeredSystem::disk_mean_at`]); the "axis" columns are those around the specimen's
+/// centre (between twin patches), the "disk" columns those inside any patch.
+pub fn layered_patches_load(
+    specimen: &Specimen,
+    moduli: &[LayerModulus],
+    a: f64,
+    p: f64,
+    bond_nu: f64,
+    centres: &[f64],
+) -> Result<LayeredCheck, String> {
     let s = &specimen.spec;
+    if centres.is_empty() {
+        return Err("at least one patch centre is needed".into());
+    }
+    let reach = centres.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     let sp = 2.0 * s.r_max;
     let nz = (s.thickness / sp).floor() as usize;
-    if a <= sp || 2.0 * a >= s.length.min(s.width) {
+    if a <= sp || 2.0 * a >= s.width || 2.0 * (a + reach) >= s.length {
         return Err(format!(
-            "load radius {a} m must exceed one spacing ({sp} m) and fit the specimen"
+            "load radius {a} m (patches at x offsets {centres:?} m) must exceed one spacing ({sp} m) and fit the specimen"
         ));
     }
     let params = PavementParams {
@@ -441,18 +462,23 @@ pub fn layered_circular_load(
     };
     let d = 0.25 * sp;
     let m = 2 * ((a / d).ceil() as usize + 1) + 1;
+    let mx = 2 * (((a + reach) / d).ceil() as usize + 1) + 1;
     let grid = Grid {
-        nx: m,
+        nx: mx,
         ny: m,
         dx: d,
         dy: d,
         y_centre: 0.5 * s.width,
     };
     let mut pave = Pavement::new(specimen, params, grid).map_err(|e| e.to_string())?;
-    let fz = crate::loads::pressure_field(m, m, d, d, p, 16, |x, y| x * x + y * y < a * a);
-    let zero = vec![0.0; m * m];
+    let fz = crate::loads::pressure_field(mx, m, d, d, p, 16, |x, y| {
+        centres.iter().any(|c| (x - c).powi(2) + y * y < a * a)
+    });
+    let zero = vec![0.0; mx * m];
     pave.set_field(0.5 * s.length, &zero, &zero, &fz);
-    let pressure = -pave.applied_force().z / (std::f64::consts::PI * a * a);
+    let pressure = -pave.applied_force().z / (centres.len() as f64 * std::f64::consts::PI * a * a);
+    // layered σ_zz / u_z at a point (x, y offsets from the specimen's centre), superposed
+    let off = |x: f64, y: f64| -> Vec<f64> { centres.iter().map(|c| (x - c).hypot(y)).collect() };
     let bonds0 = pave.bonds();
     // loaded balls and their vertical loads
     let loads: Vec<(u32, f64)> = {
@@ -533,13 +559,38 @@ pub fn layered_circular_load(
         base: Base::Rigid,
     };
     system.validate()?;
-    let deflection = (w, system.disk_mean(pressure, a, 0.5 * sp, 400.0).uz);
-    let axis_deflection = (w_axis, system.axis(pressure, a, 0.5 * sp, 400.0).uz);
+    let deflection = (
+        w,
+        centres
+            .iter()
+            .map(|c| {
+                centres
+                    .iter()
+                    .map(|o| {
+                        system
+                            .disk_mean_at(pressure, a, (c - o).abs(), 0.5 * sp, 400.0)
+                            .uz
+                    })
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / centres.len() as f64,
+    );
+    let sum_at = |x: f64, y: f64, z: f64, uz: bool| -> f64 {
+        off(x, y)
+            .iter()
+            .map(|&r| {
+                let v = system.at(pressure, a, r, z, 400.0);
+                if uz { v.uz } else { v.szz }
+            })
+            .sum()
+    };
+    let axis_deflection = (w_axis, sum_at(0.0, 0.0, 0.5 * sp, true));
     // stress at plane interfaces: vertical contact forces between planes k, k+1 of the
     // columns near the axis, over their cells
     let forces = pave.simulation().contact_forces();
     let near_set: std::collections::HashSet<u32> = near.iter().copied().collect();
-    let columns: Vec<f64> = {
+    let columns: Vec<(f64, f64)> = {
         let mut cols = std::collections::BTreeSet::new();
         for &g in &near {
             let c = pave.initial_positions()[g as usize];
@@ -547,7 +598,10 @@ pub fn layered_circular_load(
         }
         cols.iter()
             .map(|&(i, j)| {
-                ((i as f64 + 0.5) * sp - centre.x).hypot((j as f64 + 0.5) * sp - centre.y)
+                (
+                    (i as f64 + 0.5) * sp - centre.x,
+                    (j as f64 + 0.5) * sp - centre.y,
+                )
             })
             .collect()
     };
@@ -587,7 +641,7 @@ pub fn layered_circular_load(
             / balls.len() as f64;
         let lay = columns
             .iter()
-            .map(|&r| system.at(pressure, a, r, z, 400.0).uz)
+            .map(|&(x, y)| sum_at(x, y, z, true))
             .sum::<f64>()
             / columns.len() as f64;
         profile.push((z, dem, lay));
@@ -597,31 +651,36 @@ pub fn layered_circular_load(
         let z = (k + 1) as f64 * sp;
         let mean = columns
             .iter()
-            .map(|&r| system.at(pressure, a, r, z, 400.0).szz)
+            .map(|&(x, y)| sum_at(x, y, z, false))
             .sum::<f64>()
             / columns.len() as f64;
         stress.push((
             z,
             -f / (columns.len() as f64 * sp * sp),
             mean,
-            system.axis(pressure, a, z, 400.0).szz,
+            sum_at(0.0, 0.0, z, false),
         ));
     }
     // the same over the columns inside the loaded circle
     let disk_stress = {
         let inside = |g: u32| {
             let c = pave.initial_positions()[g as usize];
-            (c.x - centre.x).hypot(c.y - centre.y) <= a
+            centres
+                .iter()
+                .any(|o| (c.x - centre.x - o).hypot(c.y - centre.y) <= a)
         };
         let mut cols = std::collections::BTreeSet::new();
         for g in (0..pave.len() as u32).filter(|&g| inside(g)) {
             let c = pave.initial_positions()[g as usize];
             cols.insert(((c.x / sp) as i64, (c.y / sp) as i64));
         }
-        let radii: Vec<f64> = cols
+        let radii: Vec<(f64, f64)> = cols
             .iter()
             .map(|&(i, j)| {
-                ((i as f64 + 0.5) * sp - centre.x).hypot((j as f64 + 0.5) * sp - centre.y)
+                (
+                    (i as f64 + 0.5) * sp - centre.x,
+                    (j as f64 + 0.5) * sp - centre.y,
+                )
             })
             .collect();
         let mut sum = vec![0.0; nz];
@@ -646,7 +705,7 @@ pub fn layered_circular_load(
                 let z = (k + 1) as f64 * sp;
                 let lay = radii
                     .iter()
-                    .map(|&r| system.at(pressure, a, r, z, 400.0).szz)
+                    .map(|&(x, y)| sum_at(x, y, z, false))
                     .sum::<f64>()
                     / radii.len() as f64;
                 (z, -f / (radii.len() as f64 * sp * sp), lay)

@@ -8,7 +8,7 @@
 use pavement::specimen::{Kind, Specimen, SpecimenSpec};
 use pavement::verify::{
     LATTICE_TEST_MODULUS, calibrate_by_plate, calibrate_layers, layered_circular_load,
-    nominal_layers,
+    layered_patches_load, nominal_layers,
 };
 
 fn spec(kind: Kind, l: f64, t: f64) -> SpecimenSpec {
@@ -51,6 +51,41 @@ fn the_method_returns_a_homogeneous_isotropic_lattice_within_5_percent() {
         assert!(
             (dem - lay).abs() < 0.03 * r.load.0,
             "z = {z}: DEM {dem} vs layered {lay}"
+        );
+    }
+}
+
+#[test]
+fn seed_003s_twin_patches_on_the_isotropic_lattice_match_the_superposed_solution() {
+    // two patches a = 1 cm, centres 0.318/0.109 a apart (seed 003's geometry scaled), on
+    // a 0.089 × 0.06 × 0.06 m lattice (the narrow mould concentrates the stress near the
+    // base: up to 3.1 % of p there; 0.08 m wide and 0.09 m deep, example `burmister --
+    // lattice 0.08 0.09 0.01 1e5 -0.5 1 confined twin`: deflection +4.5 %, stress within
+    // 2.4 % of p)
+    let a = 0.01;
+    let gap = (2.0 * 0.109 + 0.10) / 0.109 * a;
+    let mut sp = spec(Kind::Lattice, 0.06, 0.06);
+    sp.length += gap;
+    let s = Specimen::generate(&sp).unwrap();
+    let cal = calibrate_layers(&s, 1e5, ISOTROPIC).unwrap();
+    let r = layered_patches_load(&s, &cal, a, 1e5, ISOTROPIC, &[-0.5 * gap, 0.5 * gap]).unwrap();
+    assert!(r.settled.1 < 1e-3, "not settled {:?}", r.settled);
+    let (w, wl) = r.deflection;
+    assert!(
+        (w / wl - 1.0).abs() < 0.06,
+        "deflection {w} vs layered {wl}"
+    );
+    for &(z, dem, lay) in &r.disk_stress {
+        assert!(
+            (dem - lay).abs() < 0.04 * r.load.0,
+            "z = {z}: DEM {dem} vs layered {lay}"
+        );
+    }
+    // between the patches (the "axis" columns) the two loads superpose
+    for &(z, dem, lay, _) in &r.stress {
+        assert!(
+            (dem - lay).abs() < 0.04 * r.load.0,
+            "z = {z}: DEM {dem} vs layered {lay} between the patches"
         );
     }
 }
