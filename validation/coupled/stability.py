@@ -12,6 +12,7 @@ unstable; --with-dem adds a few runs of the full seed 000 scene). Each run is cl
                          first-quarter amplitude and 50 % of the static load; t = first time
                          that happened (detected here from the recorded history)
   rejected-and-recovered adaptive runs that rejected steps and still completed (h_min given)
+  unfinished (t = ...)   still running at the wall-time limit (--timeout): not an instability
 
 Fixed-step limits are compared with the split quarter car's theoretical Jacobi limit
 (master/README.md: ~31 / 25 / 22 ms for extrapolation 0 / 1 / 2 with the point tire).
@@ -55,6 +56,10 @@ ALGORITHMS = {
 def classify(run, algorithm):
     if not run.ok:
         last = sl.last_line(run.message)
+        if "time limit" in last:
+            # not an instability: the run was still going (e.g. adaptive at a tiny step)
+            t = run.col("time") if (run.out / "results.csv").is_file() and run.has("time") else []
+            return "unfinished", float(t[-1]) if len(t) else float("nan"), last
         m = re.search(r"stopped at t = ([0-9.eE+-]+)", last)
         if m:
             t_fail = float(m.group(1))
@@ -163,7 +168,8 @@ def main():
     (out / "stability.json").write_text(json.dumps({"rigid": rows, "dem": dem_rows}, indent=2))
     # map: step vs speed, one panel per algorithm (free rolling, default tread)
     fig, axes = plt.subplots(1, len(ALGORITHMS), figsize=(4 * len(ALGORITHMS), 3.5), squeeze=False)
-    colour = {"stable": "tab:green", "unstable": "tab:red", "rejected-and-recovered": "tab:orange"}
+    colour = {"stable": "tab:green", "unstable": "tab:red", "rejected-and-recovered": "tab:orange",
+              "unfinished": "tab:gray"}
     for ax, alg in zip(axes[0], ALGORITHMS):
         for x in rows:
             if x["algorithm"] == alg and x["tread_factor"] == stiff[0]:
