@@ -1978,8 +1978,11 @@ fn overlap_lanes<H: History>(
         let kk = (a + k) as u32;
         list[m & (LIST - 1)] = kk;
         m += closed as usize;
-        list[ob & (LIST - 1)] = kk;
-        ob -= (was > closed) as usize;
+        if was > closed {
+            // rare (a few pairs per step): a well-predicted branch, no call
+            list[ob & (LIST - 1)] = kk;
+            ob -= 1;
+        }
     }
     for &k in &list[(ob + 1).min(LIST)..] {
         reset_history(hist, k as usize);
