@@ -126,3 +126,29 @@ fn scaled_seed_002_specimen_seed_1_within_5_percent_of_burmister_with_plate_cali
         );
     }
 }
+
+/// Full size (the seed's 0.18 m, 0.16 × 0.16 m, a = 2 cm = 5 spacings, 68949 balls; blocks
+/// of ~38400): the same check as the example `burmister -- 002 0.16 0.18 0.02 1e5 -0.5 1
+/// plate0`, which measured deflection +3.2 % and footprint stress within 2.7 % of p
+/// (7–20 min in release). `cargo test --release -p pavement --test burmister -- --ignored`
+#[test]
+#[ignore = "7-20 min: the full-size seed-002 specimen of README"]
+fn full_size_seed_002_within_5_percent_of_burmister() {
+    let s = Specimen::generate(&spec(Kind::Seed002, 0.16, 0.18)).unwrap();
+    let nominal = nominal_layers(&s, 5e8, 0.0);
+    let blocks = calibrate_by_plate(&s, &nominal, (0.16, 0.10), 0.02, 1e5, ISOTROPIC).unwrap();
+    let cal: Vec<_> = blocks.into_iter().map(|(m, _)| m).collect();
+    let r = layered_circular_load(&s, &cal, 0.02, 1e5, ISOTROPIC).unwrap();
+    assert_eq!(r.bonds.0, r.bonds.1, "bonds broke");
+    let (w, wl) = r.deflection;
+    assert!(
+        (w / wl - 1.0).abs() < 0.05,
+        "deflection {w} vs layered {wl}"
+    );
+    for &(z, dem, lay) in &r.disk_stress {
+        assert!(
+            (dem - lay).abs() < 0.04 * r.load.0,
+            "z = {z}: DEM {dem} vs layered {lay}"
+        );
+    }
+}
