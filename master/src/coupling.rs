@@ -1310,7 +1310,11 @@ impl Master {
                     err = err.max(e);
                     dp = d;
                 }
-                if err > 1.0 && h_try > self.set.h_min * (1.0 + 1e-12) {
+                // At h_min the step is accepted whatever its error. The margin must exceed
+                // the snap to the stop time above (up to 1e-9 relative): a last remainder
+                // of h_min (1 + 6e-11), left by round-off in the clock, was rejected, cut
+                // back to h_min, snapped up again and rejected forever.
+                if err > 1.0 && h_try > self.set.h_min * (1.0 + 1e-6) {
                     self.restore_all(0)?;
                     self.stats.rejected += 1;
                     let fac = (0.9 * err.powf(-1.0 / (p as f64 + 1.0))).clamp(0.2, 0.9);

@@ -220,6 +220,36 @@ fn adaptive_step_control_tracks_tolerance_and_handles_discard() {
 }
 
 #[test]
+fn adaptive_run_pinned_at_the_minimum_step_reaches_the_stop_time() {
+    // An unreachable tolerance pins the step at h_min. After 1999 steps of 1e-5 s the clock
+    // carries round-off, so the last remainder is h_min (1 + 6e-11): it must be accepted
+    // (it cannot be reduced), not rejected forever (the seed 000 adaptive run stalled so).
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut set = settings(1e-3, 1, Algorithm::Jacobi);
+        set.stop = 0.02;
+        set.adaptive = true;
+        set.err_abs = 1e-15;
+        set.err_rel = 1e-15;
+        set.h_min = 1e-5;
+        let mut m = Master::new(system(), set).unwrap();
+        let mut obs = VecObserver::default();
+        let _ = tx.send(
+            m.run(&mut obs)
+                .map(|st| (st.t_end, st.h_min_used, st.steps)),
+        );
+    });
+    let (t_end, h_min_used, steps) = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("the adaptive run did not reach its stop time within 60 s")
+        .unwrap();
+    assert!(
+        (t_end - 0.02).abs() < 1e-12 && h_min_used >= 1e-5 * (1.0 - 1e-9) && steps >= 2000,
+        "t_end {t_end}, h_min_used {h_min_used}, {steps} steps"
+    );
+}
+
+#[test]
 fn parallel_jacobi_equals_serial() {
     let run = |threads: usize| {
         let mut set = settings(1.0 / 400.0, 2, Algorithm::Jacobi);
