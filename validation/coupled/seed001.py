@@ -210,8 +210,8 @@ def report(out, m, rows, figs):
 
 
 def main():
-    sl.reproduce("seed001", "quarter car on a class-B road at 20 m/s, FEM tire, layered DEM pavement", ROOT / "scenes" / "seed001_pass",
-                 metrics, statements, plots, report, __doc__)
+    sl.reproduce("seed001", "quarter car on a class-B road at 20 m/s, FEM tire, layered DEM pavement",
+                 ROOT / "scenes" / "seed001_pass", metrics, statements, plots, report, __doc__)
 
 
 if __name__ == "__main__":

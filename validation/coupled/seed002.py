@@ -257,8 +257,8 @@ def report(out, m, rows, figs):
 
 
 def main():
-    sl.reproduce("seed002", "static standard axle load on the three-layer specimen (pavement FMU alone)", ROOT / "scenes" / "seed002_plate",
-                 metrics, statements, plots, report, __doc__)
+    sl.reproduce("seed002", "static standard axle load on the three-layer specimen (pavement FMU alone)",
+                 ROOT / "scenes" / "seed002_plate", metrics, statements, plots, report, __doc__)
 
 
 if __name__ == "__main__":
