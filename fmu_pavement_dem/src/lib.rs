@@ -1362,7 +1362,8 @@ impl PavementFmu {
         let pave = self.live()?;
         let (c, layers) = pave.all_contact_stats(LAYERS);
         values.set_int(Vr::Bonds, pave.bonds() as i64);
-        let top = pave.motion_stats(1)[0];
+        let motion = pave.motion_stats(LAYERS);
+        let top = motion[0];
         let phase = |a: usize, b: usize| c.by_phase[a][b];
         for (vr, n) in [
             (Vr::Contacts, c.all.count),
@@ -1397,7 +1398,7 @@ impl PavementFmu {
         {
             *h = n as f64;
         }
-        self.refresh_layers(values, &layers)
+        self.refresh_layers(values, &layers, &motion)
     }
 
     /// The per-layer outputs: motion statistics, the observation particles, contact
@@ -1407,6 +1408,7 @@ impl PavementFmu {
         &mut self,
         values: &mut Values,
         layers: &[pavement::stats::LayerContactStats],
+        motion: &[pavement::stats::MotionStats],
     ) -> Result<(), ModelError> {
         let config = self.model.config();
         let (fx, fy) = (
@@ -1416,7 +1418,6 @@ impl PavementFmu {
         let cached = self.probes.take();
         let pave = self.live()?;
         let probes = cached.unwrap_or_else(|| pave.probes(fx, fy, LAYERS));
-        let motion = pave.motion_stats(LAYERS);
         let probe_motion: Vec<_> = probes
             .iter()
             .map(|g| g.map(|g| pave.particle_motion(g)))

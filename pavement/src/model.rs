@@ -649,15 +649,15 @@ impl Pavement {
 
     /// Contact statistics of the current state (computed on demand).
     pub fn contact_stats(&self) -> crate::stats::ContactStats {
-        self.all_contact_stats(0).0
+        crate::stats::contact_stats(&self.sim.contact_forces(), |g| self.tag_of(g))
     }
 
     /// Per-layer contact statistics by phase pair (computed on demand).
     pub fn layer_contact_stats(&self, layers: usize) -> Vec<crate::stats::LayerContactStats> {
-        self.all_contact_stats(layers).1
+        self.layer_stats_of(&self.sim.contact_forces(), layers)
     }
 
-    /// Both contact statistics from one pass over the contact forces.
+    /// Both contact statistics from one extraction of the contact forces.
     pub fn all_contact_stats(
         &self,
         layers: usize,
@@ -665,17 +665,29 @@ impl Pavement {
         crate::stats::ContactStats,
         Vec<crate::stats::LayerContactStats>,
     ) {
-        let p = &self.sim.state.particles;
         let contacts = self.sim.contact_forces();
-        let tag = |g: u32| p.tag[p.idx(g)];
         (
-            crate::stats::contact_stats(&contacts, tag),
-            crate::stats::layer_contact_stats(
-                &contacts,
-                tag,
-                |g| self.cluster.get(g as usize).copied().unwrap_or(u32::MAX),
-                layers,
-            ),
+            crate::stats::contact_stats(&contacts, |g| self.tag_of(g)),
+            self.layer_stats_of(&contacts, layers),
+        )
+    }
+
+    /// Tag of the particle with permanent id `g`.
+    fn tag_of(&self, g: u32) -> u32 {
+        let p = &self.sim.state.particles;
+        p.tag[p.idx(g)]
+    }
+
+    fn layer_stats_of(
+        &self,
+        contacts: &[dem_engine::ContactForce],
+        layers: usize,
+    ) -> Vec<crate::stats::LayerContactStats> {
+        crate::stats::layer_contact_stats(
+            contacts,
+            |g| self.tag_of(g),
+            |g| self.cluster.get(g as usize).copied().unwrap_or(u32::MAX),
+            layers,
         )
     }
 
