@@ -166,6 +166,11 @@ fn bad_parameters_and_inputs_are_refused_by_name() {
     let i = f.instantiate("thick", PavementFmu::INFO.instantiation_token);
     assert_eq!(i.set_f64(&[Vr::Thickness as u32], &[-0.04]), ERROR);
     assert!(i.logged(&["'thickness'"]));
+    // an observation point off the specimen, or not a number
+    assert_eq!(i.set_f64(&[Vr::ProbeXFraction as u32], &[1.5]), ERROR);
+    assert!(i.logged(&["probe_x_fraction"]), "{:?}", i.messages());
+    assert_eq!(i.set_f64(&[Vr::ProbeYFraction as u32], &[f64::NAN]), ERROR);
+    assert!(i.logged(&["'probe_y_fraction'"]));
 
     // The default 41-node grid at 5 mm (0.2 m) does not fit across a 6 cm specimen.
     let i = f.instantiate("grid", PavementFmu::INFO.instantiation_token);
