@@ -70,6 +70,10 @@ def cases(quick):
               ["--step", 1e-4, "--extrapolation", 1]))
     c.append(("DEM r 4.5-7.5 mm", "model resolution", [("pavement.r_min", 0.0045), ("pavement.r_max", 0.0075)],
               ["--step", 1e-4, "--extrapolation", 1]))
+    # sleeping: particles at rest and unloaded are not integrated (the pass wakes the whole
+    # 0.3 m layer within a millisecond, pavement/README.md "Sleeping particles")
+    c.append(("sleeping on", "model resolution", [("pavement.sleep", "true")],
+              ["--step", 1e-4, "--extrapolation", 1]))
     return c
 
 

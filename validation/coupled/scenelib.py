@@ -157,6 +157,12 @@ def resample(t, y, t_ref):
     return np.interp(t_ref, t, y)
 
 
+def write_report(out, lines, figs):
+    """Writes <out>/report.md: `lines`, then a Figures section embedding `figs`."""
+    lines = list(lines) + ["", "## Figures", ""] + [f"![{f}]({f})" for f in figs]
+    (Path(out) / "report.md").write_text("\n".join(lines) + "\n")
+
+
 def reproduce(name, title, scene, metrics, statements, plots, report, doc):
     """The command line of a seed reproduction script: runs `scene` once through the
     master into <out>/<name>, then metrics(run) -> statements(m) -> plots(run, m, out) ->

@@ -204,9 +204,8 @@ def report(out, m, rows, figs):
                      f"{m['peak_w']['z'][l]:.3g} |")
     lines += ["", "Seed 001 moved a rectangle of uniform pressure in steps (0.25 MPa, its Fig. 9); here the FEM "
               "tire rolls continuously with its own pressure distribution, and the layers' balls are larger "
-              "(one r = 5 mm lattice for all layers), so the AC-13 layer is four balls thick.", "", "## Figures", ""]
-    lines += [f"![{f}]({f})" for f in figs]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
+              "(one r = 5 mm lattice for all layers), so the AC-13 layer is four balls thick."]
+    sl.write_report(out, lines, figs)
 
 
 def main():

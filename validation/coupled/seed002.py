@@ -250,10 +250,8 @@ def report(out, m, rows, figs):
               "balls, on a simple-cubic lattice (each ball has at most 6 bonded neighbours, so a coarse aggregate "
               "touches its neighbours through a few lattice faces); the loaded balls are free to move sideways "
               "(seed 002 fixes their x and y velocities); the quarter model is 0.20 x 0.16 m instead of "
-              "seed 002's load-spread size (the 0.16 m wall mirrors the twin wheel at 0.32 m).", "",
-              "## Figures", ""]
-    lines += [f"![{f}]({f})" for f in figs]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
+              "seed 002's load-spread size (the 0.16 m wall mirrors the twin wheel at 0.32 m)."]
+    sl.write_report(out, lines, figs)
 
 
 def main():
