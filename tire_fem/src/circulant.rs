@@ -46,6 +46,9 @@ pub struct Circulant {
     factors: Vec<Vec<f64>>,
     /// Dimension of each block (m, or m + 1 for n = 0 with the rim).
     dims: Vec<usize>,
+    /// Per order: the block split by the lateral mirror symmetry (`None`: the dense
+    /// inverse in `factors` is used).
+    splits: Vec<Option<Split>>,
     /// Rim DOF coupled into the order-0 block (torque mode) or prescribed.
     rim_coupled: bool,
     rim: usize,
@@ -59,6 +62,152 @@ pub struct Circulant {
     zr: Vec<f64>,
     zi: Vec<f64>,
     y2: Vec<f64>,
+    ys2: Vec<f64>,
+    zs: Vec<f64>,
+}
+
+/// Lateral mirror split of an order block. The belt is symmetric under y → −y (row
+/// j ↔ N_w − 1 − j with the lateral component reversed), so each Sₙ commutes with that
+/// reflection P and is block-diagonal in the symmetric and antisymmetric subspaces:
+/// Sₙ⁻¹ = B (BᵀSₙB)⁻¹ Bᵀ + C (CᵀSₙC)⁻¹ Cᵀ with the (unnormalised) basis vectors
+/// b = e_k + s e_k' (s = ±1, k' the mirror of k; s = 0 for an index that is its own
+/// mirror). Two dense blocks of ≈ dim/2 instead of one of dim: half the mat-vec work.
+#[derive(Debug, Clone)]
+struct Split {
+    /// (k, k', s) per basis vector: symmetric part first, then antisymmetric.
+    basis: Vec<(usize, usize, f64)>,
+    /// Number of symmetric basis vectors.
+    n_even: usize,
+    /// Dense inverses (BᵀSB)⁻¹ and (CᵀSC)⁻¹, row-major.
+    even_inv: Vec<f64>,
+    odd_inv: Vec<f64>,
+}
+
+impl Split {
+    /// The split of the symmetric `dim × dim` block `sm` (belt rows of N_w nodes with
+    /// (r, y, t) components, plus the rim as index 3 N_w when dim = 3 N_w + 1), or
+    /// `None` if `sm` does not commute with the mirror to 1e-12 relative or a part is
+    /// not positive definite.
+    fn new(sm: &[f64], dim: usize, nw: usize) -> Option<Self> {
+        let m = 3 * nw;
+        let (mut even, mut odd) = (Vec::new(), Vec::new());
+        for k in 0..dim {
+            if k == m {
+                even.push((k, k, 0.0));
+                continue;
+            }
+            let (j, r) = (k / 3, k % 3);
+            let jm = nw - 1 - j;
+            let km = 3 * jm + r;
+            let sg = if r == 1 { -1.0 } else { 1.0 };
+            if j < jm {
+                even.push((k, km, sg));
+                odd.push((k, km, -sg));
+            } else if j == jm {
+                if sg > 0.0 {
+                    even.push((k, k, 0.0));
+                } else {
+                    odd.push((k, k, 0.0));
+                }
+            }
+        }
+        let proj = |a: &[(usize, usize, f64)], b: &[(usize, usize, f64)]| -> Vec<f64> {
+            let mut out = vec![0.0; a.len() * b.len()];
+            for (i, &(k, k2, s)) in a.iter().enumerate() {
+                for (l, &(q, q2, t)) in b.iter().enumerate() {
+                    out[i * b.len() + l] = sm[k * dim + q]
+                        + t * sm[k * dim + q2]
+                        + s * sm[k2 * dim + q]
+                        + s * t * sm[k2 * dim + q2];
+                }
+            }
+            out
+        };
+        let smax = sm.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let cross = proj(&even, &odd);
+        if cross.iter().any(|v| v.abs() > 1e-12 * smax) {
+            return None;
+        }
+        let inverse = |a: Vec<f64>, n: usize| -> Option<Vec<f64>> {
+            let l = cholesky_real(&a, n)?;
+            let mut inv = vec![0.0; n * n];
+            let mut e = vec![0.0; n];
+            for q in 0..n {
+                e.iter_mut().for_each(|v| *v = 0.0);
+                e[q] = 1.0;
+                chol_solve_real(&l, n, &mut e);
+                inv[q * n..(q + 1) * n].copy_from_slice(&e);
+            }
+            Some(inv)
+        };
+        let even_inv = inverse(proj(&even, &even), even.len())?;
+        let odd_inv = inverse(proj(&odd, &odd), odd.len())?;
+        let n_even = even.len();
+        even.extend(odd);
+        Some(Self {
+            basis: even,
+            n_even,
+            even_inv,
+            odd_inv,
+        })
+    }
+}
+
+/// z = A y for a dense symmetric `dim × dim` matrix (row-major) and two right-hand
+/// sides interleaved in `y2` (re, im), results in `zr`, `zi`.
+fn symv2(inv: &[f64], dim: usize, y2: &[f64], zr: &mut [f64], zi: &mut [f64]) {
+    let mut r = 0;
+    // four rows at a time: four independent accumulator chains
+    while r + 3 < dim {
+        let a0 = &inv[r * dim..(r + 1) * dim];
+        let a1 = &inv[(r + 1) * dim..(r + 2) * dim];
+        let a2 = &inv[(r + 2) * dim..(r + 3) * dim];
+        let a3 = &inv[(r + 3) * dim..(r + 4) * dim];
+        let mut acc = [0.0f64; 8];
+        for k in 0..dim {
+            let (u, v) = (y2[2 * k], y2[2 * k + 1]);
+            acc[0] += a0[k] * u;
+            acc[1] += a0[k] * v;
+            acc[2] += a1[k] * u;
+            acc[3] += a1[k] * v;
+            acc[4] += a2[k] * u;
+            acc[5] += a2[k] * v;
+            acc[6] += a3[k] * u;
+            acc[7] += a3[k] * v;
+        }
+        for q in 0..4 {
+            zr[r + q] = acc[2 * q];
+            zi[r + q] = acc[2 * q + 1];
+        }
+        r += 4;
+    }
+    if r + 1 < dim {
+        let a0 = &inv[r * dim..(r + 1) * dim];
+        let a1 = &inv[(r + 1) * dim..(r + 2) * dim];
+        let mut acc = [0.0f64; 4];
+        for k in 0..dim {
+            let (u, v) = (y2[2 * k], y2[2 * k + 1]);
+            acc[0] += a0[k] * u;
+            acc[1] += a0[k] * v;
+            acc[2] += a1[k] * u;
+            acc[3] += a1[k] * v;
+        }
+        zr[r] = acc[0];
+        zi[r] = acc[1];
+        zr[r + 1] = acc[2];
+        zi[r + 1] = acc[3];
+        r += 2;
+    }
+    if r < dim {
+        let a0 = &inv[r * dim..(r + 1) * dim];
+        let (mut p0, mut q0) = (0.0, 0.0);
+        for k in 0..dim {
+            p0 += a0[k] * y2[2 * k];
+            q0 += a0[k] * y2[2 * k + 1];
+        }
+        zr[r] = p0;
+        zi[r] = q0;
+    }
 }
 
 fn radices_of(mut n: usize) -> Vec<usize> {
@@ -109,8 +258,10 @@ impl Circulant {
             .collect();
         let mut factors = Vec::with_capacity(blocks.len());
         let mut dims = Vec::with_capacity(blocks.len());
+        let mut splits = Vec::with_capacity(blocks.len());
         for sm in blocks {
             let dim = (sm.len() as f64).sqrt().round() as usize;
+            splits.push(Split::new(&sm, dim, nw));
             // explicit inverse from the Cholesky factor: the solve becomes a symmetric
             // mat-vec (independent axpys, no triangular dependency chain)
             let l = cholesky_real(&sm, dim)?;
@@ -135,6 +286,7 @@ impl Circulant {
             half_radices: radices_of(nc / 2),
             factors,
             dims,
+            splits,
             rim_coupled: !prescribed,
             rim: model.rim_dof,
             re: vec![0.0; nc * m],
@@ -146,6 +298,8 @@ impl Circulant {
             zr: vec![0.0; m + 1],
             zi: vec![0.0; m + 1],
             y2: vec![0.0; 2 * m + 2],
+            ys2: vec![0.0; 2 * m + 2],
+            zs: vec![0.0; 2 * m + 2],
         })
     }
 
@@ -453,43 +607,40 @@ impl Circulant {
                     }
                 }
             }
-            let inv = &self.factors[n];
             let (zr, zi) = (&mut self.zr[..dim], &mut self.zi[..dim]);
-            let mut r = 0;
-            // four rows at a time: four independent accumulator chains
-            while r + 3 < dim {
-                let a0 = &inv[r * dim..(r + 1) * dim];
-                let a1 = &inv[(r + 1) * dim..(r + 2) * dim];
-                let a2 = &inv[(r + 2) * dim..(r + 3) * dim];
-                let a3 = &inv[(r + 3) * dim..(r + 4) * dim];
-                let mut acc = [0.0f64; 8];
-                for k in 0..dim {
-                    let (u, v) = (y2[2 * k], y2[2 * k + 1]);
-                    acc[0] += a0[k] * u;
-                    acc[1] += a0[k] * v;
-                    acc[2] += a1[k] * u;
-                    acc[3] += a1[k] * v;
-                    acc[4] += a2[k] * u;
-                    acc[5] += a2[k] * v;
-                    acc[6] += a3[k] * u;
-                    acc[7] += a3[k] * v;
+            if let Some(sp) = &self.splits[n] {
+                // coordinates on the mirror basis, the two half blocks, and back
+                let ys2 = &mut self.ys2[..2 * dim];
+                for (y, &(k, k2, sg)) in ys2.chunks_exact_mut(2).zip(&sp.basis) {
+                    y[0] = y2[2 * k] + sg * y2[2 * k2];
+                    y[1] = y2[2 * k + 1] + sg * y2[2 * k2 + 1];
                 }
-                for q in 0..4 {
-                    zr[r + q] = acc[2 * q];
-                    zi[r + q] = acc[2 * q + 1];
+                let ne = sp.n_even;
+                let (zsr, zsi) = self.zs[..2 * dim].split_at_mut(dim);
+                symv2(
+                    &sp.even_inv,
+                    ne,
+                    &ys2[..2 * ne],
+                    &mut zsr[..ne],
+                    &mut zsi[..ne],
+                );
+                symv2(
+                    &sp.odd_inv,
+                    dim - ne,
+                    &ys2[2 * ne..],
+                    &mut zsr[ne..],
+                    &mut zsi[ne..],
+                );
+                zr.iter_mut().for_each(|v| *v = 0.0);
+                zi.iter_mut().for_each(|v| *v = 0.0);
+                for ((&(k, k2, sg), &a), &b) in sp.basis.iter().zip(&*zsr).zip(&*zsi) {
+                    zr[k] += a;
+                    zi[k] += b;
+                    zr[k2] += sg * a;
+                    zi[k2] += sg * b;
                 }
-                r += 4;
-            }
-            while r < dim {
-                let a0 = &inv[r * dim..(r + 1) * dim];
-                let (mut p0, mut q0) = (0.0, 0.0);
-                for k in 0..dim {
-                    p0 += a0[k] * y2[2 * k];
-                    q0 += a0[k] * y2[2 * k + 1];
-                }
-                zr[r] = p0;
-                zi[r] = q0;
-                r += 1;
+            } else {
+                symv2(&self.factors[n], dim, y2, zr, zi);
             }
             // x = D z back into the rows
             let (xr, xi) = (&mut self.re[o..o + m], &mut self.im[o..o + m]);
@@ -865,6 +1016,10 @@ mod tests {
             for prescribed in [false, true] {
                 let a = effective(&model, prescribed);
                 let mut circ = Circulant::new(&model, &a, prescribed, None).expect("circulant");
+                // the symmetric belt splits every order block by the lateral mirror
+                assert!(circ.splits.iter().all(Option::is_some), "N_c {nc}");
+                let with_damper = Circulant::new(&model, &a, prescribed, Some(2e5)).unwrap();
+                assert!(with_damper.splits.iter().all(Option::is_some));
                 let mut f = a.clone();
                 f.factorize().unwrap();
                 let b: Vec<f64> = (0..model.ndof)
@@ -884,8 +1039,47 @@ mod tests {
                     err < 1e-10 * xmax,
                     "N_c {nc} prescribed {prescribed}: err {err} vs {xmax}"
                 );
+                // the dense (unsplit) order blocks give the same solution to round-off
+                circ.splits.iter_mut().for_each(|s| *s = None);
+                let mut x3 = b.clone();
+                circ.solve_in_place(&mut x3);
+                let err = x3
+                    .iter()
+                    .zip(&x2)
+                    .map(|(p, q)| (p - q).abs())
+                    .fold(0.0, f64::max);
+                assert!(err < 1e-12 * xmax, "split vs dense: {err} vs {xmax}");
             }
         }
+    }
+
+    /// A laterally asymmetric matrix (one foundation spring changed on the first row)
+    /// is not split: the dense blocks are kept and the solve stays exact.
+    #[test]
+    fn asymmetric_belt_is_not_split() {
+        let model = Model::new(&Params::default());
+        let mut a = effective(&model, false);
+        let nw = model.nw;
+        for i in 0..model.nc {
+            let d = 3 * (i * nw) + 1;
+            let v = a.get(d, d);
+            a.add(d, d, 0.3 * v);
+        }
+        let mut circ = Circulant::new(&model, &a, false, None).expect("circulant");
+        assert!(circ.splits.iter().all(Option::is_none));
+        let mut f = a.clone();
+        f.factorize().unwrap();
+        let b: Vec<f64> = (0..model.ndof).map(|i| (i % 17) as f64 - 8.0).collect();
+        let (mut x1, mut x2) = (b.clone(), b.clone());
+        f.solve_in_place(&mut x1);
+        circ.solve_in_place(&mut x2);
+        let xmax = x1.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let err = x1
+            .iter()
+            .zip(&x2)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-10 * xmax, "{err} vs {xmax}");
     }
 
     /// `cargo test --release -p tire_fem --lib circulant_timing -- --ignored --nocapture`
@@ -925,11 +1119,29 @@ mod tests {
             circ.fft(false, true);
         }
         let tf = (cpu() - t) / reps as f64;
+        // the same without the lateral mirror split (dense 21 × 21 / 22 × 22 blocks),
+        // alternated with the split runs
+        let mut dense = circ.clone();
+        dense.splits.iter_mut().for_each(|s| *s = None);
+        let (mut ts, mut td) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..5 {
+            for (c, best) in [(&mut circ, &mut ts), (&mut dense, &mut td)] {
+                let t = cpu();
+                for _ in 0..reps {
+                    x.copy_from_slice(&b);
+                    c.solve_in_place(&mut x);
+                }
+                *best = best.min((cpu() - t) / reps as f64);
+            }
+        }
         println!(
-            "CPU time per solve: envelope {:.1} us, circulant {:.1} us (one FFT {:.1} us)",
+            "CPU time per solve: envelope {:.1} us, circulant {:.1} us (one FFT {:.1} us); \
+             best of 5: mirror-split blocks {:.1} us, dense blocks {:.1} us",
             te * 1e6,
             tc * 1e6,
-            tf * 1e6
+            tf * 1e6,
+            ts * 1e6,
+            td * 1e6
         );
     }
 

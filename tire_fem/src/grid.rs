@@ -149,15 +149,34 @@ impl ContactField {
         self.fz.iter_mut().for_each(|v| *v = 0.0);
     }
 
+    /// Sets the forces of the nodes ix0..=ix1 × iy0..=iy1 to zero (the box a mapping
+    /// touched; indices clamped to the grid).
+    pub fn clear_box(&mut self, [ix0, ix1, iy0, iy1]: [usize; 4]) {
+        let g = self.grid;
+        let (ix1, iy1) = (ix1.min(g.nx - 1), iy1.min(g.ny - 1));
+        if ix0 > ix1 {
+            return;
+        }
+        for iy in iy0..=iy1 {
+            let r = g.index(ix0, iy)..=g.index(ix1, iy);
+            self.fx[r.clone()].iter_mut().for_each(|v| *v = 0.0);
+            self.fy[r.clone()].iter_mut().for_each(|v| *v = 0.0);
+            self.fz[r].iter_mut().for_each(|v| *v = 0.0);
+        }
+    }
+
     /// Adds force `f` (on the pavement) acting at (x − x_w, y, Δz above the grid plane).
     /// Returns `false` if the point lies outside the grid (nothing is added).
     pub fn spread(&mut self, xr: f64, y: f64, dz: f64, f: [f64; 3]) -> bool {
+        self.spread_cell(xr, y, dz, f).is_some()
+    }
+
+    /// [`ContactField::spread`], returning the cell (ix, iy) whose 4 nodes
+    /// (ix..=ix+1 × iy..=iy+1) received the force, or `None` outside the grid.
+    pub fn spread_cell(&mut self, xr: f64, y: f64, dz: f64, f: [f64; 3]) -> Option<(usize, usize)> {
         let g = self.grid;
-        let Some(c) = g.locate(xr, y) else {
-            return false;
-        };
+        let c = g.locate(xr, y)?;
         let i00 = g.index(c.ix, c.iy);
-        let idx = [i00, i00 + 1, i00 + g.nx, i00 + g.nx + 1];
         let w = [
             (1.0 - c.sx) * (1.0 - c.sy),
             c.sx * (1.0 - c.sy),
@@ -173,12 +192,21 @@ impl ContactField {
         let hx = 0.5 * g.dx;
         let hy = 0.5 * g.dy;
         let off = [(-hx, -hy), (hx, -hy), (-hx, hy), (hx, hy)];
-        for q in 0..4 {
-            self.fx[idx[q]] += w[q] * f[0];
-            self.fy[idx[q]] += w[q] * f[1];
-            self.fz[idx[q]] += w[q] * f[2] + alpha * off[q].1 + beta * off[q].0;
+        // the 4 nodes as two pairs (ix, ix + 1) on the rows iy and iy + 1
+        for (row, q0) in [(i00, 0), (i00 + g.nx, 2)] {
+            let (fx, fy, fz) = (
+                &mut self.fx[row..row + 2],
+                &mut self.fy[row..row + 2],
+                &mut self.fz[row..row + 2],
+            );
+            for t in 0..2 {
+                let q = q0 + t;
+                fx[t] += w[q] * f[0];
+                fy[t] += w[q] * f[1];
+                fz[t] += w[q] * f[2] + alpha * off[q].1 + beta * off[q].0;
+            }
         }
-        true
+        Some((c.ix, c.iy))
     }
 
     /// Total force and moment about the point (x_w + px, py, pz) where the grid plane

@@ -185,6 +185,13 @@ pub struct Model {
     pub n_cols: usize,
     /// Tread points per element along the circumference.
     pub n_sub: usize,
+    /// Per tread column: the lower belt row j₀ of its two rows and the lateral
+    /// weight τ (row j₀ gets 1 − τ, row j₀ + 1 gets τ).
+    pub col_rows: Vec<(usize, f64)>,
+    /// Per tread sample along an element: the Catmull–Rom weights of the stations
+    /// (i−1, i, i+1, i+2) and those of ∂/∂s (derivative weights divided by Δs) [1/m].
+    /// A tread point's `weights` / `dweights` are these times the lateral weights.
+    pub sub_weights: Vec<([f64; 4], [f64; 4])>,
     /// Total belt mass [kg].
     pub belt_mass: f64,
     /// Damping 3×3 block per node, stored as (xx, xz, zz, yy) in the rim frame.
@@ -266,6 +273,8 @@ impl Model {
             m: Envelope::new(vec![0; 1]),
             c: Envelope::new(vec![0; 1]),
             tread: Vec::new(),
+            col_rows: Vec::new(),
+            sub_weights: Vec::new(),
             n_cols: 0,
             n_sub: p.tread_sub,
             belt_mass,
@@ -657,6 +666,21 @@ impl Model {
             }
         }
         self.tread = tread;
+        let ds = self.rb * self.dphi;
+        self.col_rows = cols
+            .iter()
+            .map(|&yc| {
+                let j0 = (((yc + 0.5 * tw) / dy).floor() as usize).min(self.nw - 2);
+                (j0, (yc - self.y[j0]) / dy)
+            })
+            .collect();
+        self.sub_weights = (0..nsub)
+            .map(|sub| {
+                let t = (sub as f64 + 0.5) / nsub as f64;
+                let dcr = catmull_rom_derivative(t);
+                (catmull_rom(t), std::array::from_fn(|q| dcr[q] / ds))
+            })
+            .collect();
     }
 }
 
@@ -862,6 +886,39 @@ mod tests {
             let r = (tp.tip_ref[0].powi(2) + tp.tip_ref[2].powi(2)).sqrt();
             let want = p.radius - tp.y * tp.y / (2.0 * p.crown_radius);
             assert!((r - want).abs() < 2e-5, "tip radius {r} vs {want}");
+        }
+    }
+
+    /// The factorised interpolation of the contact search (`col_rows`, `sub_weights`)
+    /// reproduces every tread point's nodes, weights and derivative weights.
+    #[test]
+    fn factorised_tread_weights_equal_the_point_weights() {
+        for (nc, nw, sub, cpr) in [(100usize, 7usize, 4usize, 2usize), (31, 4, 3, 1)] {
+            let p = Params {
+                n_circ: nc,
+                n_lat: nw,
+                tread_sub: sub,
+                tread_cols_per_rib: cpr,
+                ..Params::default()
+            };
+            let m = Model::new(&p);
+            for (k, tp) in m.tread.iter().enumerate() {
+                let col = k % m.n_cols;
+                let s = (k / m.n_cols) % m.n_sub;
+                let st = k / (m.n_cols * m.n_sub);
+                let (j0, tau) = m.col_rows[col];
+                let (cr, dcr) = m.sub_weights[s];
+                for q in 0..4 {
+                    let i = st as isize - 1 + q as isize;
+                    assert_eq!(tp.nodes[2 * q] as usize, m.node(i, j0));
+                    assert_eq!(tp.nodes[2 * q + 1] as usize, m.node(i, j0 + 1));
+                    for (r, lat) in [(0, 1.0 - tau), (1, tau)] {
+                        assert!((tp.weights[2 * q + r] - cr[q] * lat).abs() < 1e-15);
+                        let d = dcr[q] * lat;
+                        assert!((tp.dweights[2 * q + r] - d).abs() < 1e-13 * d.abs().max(1.0));
+                    }
+                }
+            }
         }
     }
 }

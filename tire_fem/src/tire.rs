@@ -439,6 +439,14 @@ pub struct Tire {
     active: Vec<u32>,
     /// Contact forces of the first fixed-point pass (single-solve acceptance).
     fc_prev: Vec<f64>,
+    /// `true` once the first sub-step commit after [`Tire::save_backup`] has moved the
+    /// start-of-step u, v, a into `backup` (the commit writes the new values into the
+    /// backup's buffers and swaps them, so the backup costs no copy of the vectors);
+    /// `false`: `state` still holds them and the backup's vectors are stale.
+    backup_has_uva: bool,
+    /// Grid node box (ix, iy ranges, inclusive) touched by the last field mapping:
+    /// only it is cleared before the next one (all other nodes are zero).
+    field_dirty: Option<[usize; 4]>,
 }
 
 impl Tire {
@@ -526,6 +534,8 @@ impl Tire {
             gaps,
             active: Vec::new(),
             fc_prev: vec![0.0; n],
+            backup_has_uva: false,
+            field_dirty: None,
             envelope_solver: false,
             params,
             model,
@@ -1275,12 +1285,30 @@ impl Tire {
         }
     }
 
-    /// Saves the state for rollback: everything but the tip vector, plus the list of
-    /// active tips.
+    /// Saves the state for rollback: everything but the tip vector and u, v, a, plus
+    /// the list of active tips. The start-of-step u, v, a reach the backup at the first
+    /// sub-step commit by a swap of buffers (`backup_has_uva`); until then `state`
+    /// still holds them.
     fn save_backup(&mut self) {
-        let tips = std::mem::take(&mut self.state.tips);
-        self.backup.clone_from(&self.state);
-        self.state.tips = tips;
+        let st = &mut self.state;
+        let (tips, u, v, a) = (
+            std::mem::take(&mut st.tips),
+            std::mem::take(&mut st.u),
+            std::mem::take(&mut st.v),
+            std::mem::take(&mut st.a),
+        );
+        let bk = &mut self.backup;
+        let (bu, bv, ba) = (
+            std::mem::take(&mut bk.u),
+            std::mem::take(&mut bk.v),
+            std::mem::take(&mut bk.a),
+        );
+        // the vectors are empty here, so this copies only the scalars
+        self.backup = self.state.clone();
+        (self.backup.u, self.backup.v, self.backup.a) = (bu, bv, ba);
+        let st = &mut self.state;
+        (st.tips, st.u, st.v, st.a) = (tips, u, v, a);
+        self.backup_has_uva = false;
         self.backup_tips.clear();
         let tips = &self.state.tips;
         self.backup_tips
@@ -1290,7 +1318,30 @@ impl Tire {
     /// Restores the state saved by [`Tire::save_backup`].
     fn restore_backup(&mut self) {
         let mut tips = std::mem::take(&mut self.state.tips);
-        self.state.clone_from(&self.backup);
+        let st = &mut self.state;
+        let (mut u, mut v, mut a) = (
+            std::mem::take(&mut st.u),
+            std::mem::take(&mut st.v),
+            std::mem::take(&mut st.a),
+        );
+        if self.backup_has_uva {
+            // a sub-step was committed: the start-of-step vectors are in the backup
+            let bk = &mut self.backup;
+            std::mem::swap(&mut u, &mut bk.u);
+            std::mem::swap(&mut v, &mut bk.v);
+            std::mem::swap(&mut a, &mut bk.a);
+            self.backup_has_uva = false;
+        }
+        let bk = &mut self.backup;
+        let (bu, bv, ba) = (
+            std::mem::take(&mut bk.u),
+            std::mem::take(&mut bk.v),
+            std::mem::take(&mut bk.a),
+        );
+        self.state = self.backup.clone();
+        (self.backup.u, self.backup.v, self.backup.a) = (bu, bv, ba);
+        let st = &mut self.state;
+        (st.u, st.v, st.a) = (u, v, a);
         for &k in &self.active {
             tips[k as usize] = Tip::default();
         }
@@ -1464,8 +1515,12 @@ impl Tire {
         };
         let mut yr = model.m_thth * t1r;
         let mut ut2 = [0.0; 3];
-        for (((((r0, u), v), a), (mr, &m)), b) in self.rhs0[..rim]
+        // with the predictor x = u + h v + h²/2 a and Uᵀx (frame term of the damper)
+        let hh = 0.5 * h * h;
+        let mut ux = [0.0; 3];
+        for ((((((r0, x), u), v), a), (mr, &m)), b) in self.rhs0[..rim]
             .chunks_exact_mut(3)
+            .zip(self.x[..rim].chunks_exact_mut(3))
             .zip(st.u[..rim].chunks_exact(3))
             .zip(st.v[..rim].chunks_exact(3))
             .zip(st.a[..rim].chunks_exact(3))
@@ -1477,6 +1532,8 @@ impl Tire {
             for c in 0..3 {
                 yr += mr[c] * t1[c];
                 ut2[c] += m * t2[c];
+                x[c] = u[c] + h * v[c] + hh * a[c];
+                ux[c] += m * x[c];
             }
             r0[0] = (m * t1[0] + mr[0] * t1r) + (b[0] * t2[0] + b[1] * t2[2]);
             r0[1] = (m * t1[1] + mr[1] * t1r) + b[3] * t2[1];
@@ -1486,27 +1543,20 @@ impl Tire {
         let im = 1.0 / model.belt_mass;
         let ut2 = [ut2[0] * im, ut2[1] * im, ut2[2] * im];
         let alpha_term = if prescribed { alpha_p } else { 0.0 };
-        let hh = 0.5 * h * h;
-        // predictor x = u + h v + h²/2 a, with Uᵀx for the frame term of the damper
-        let mut ux = [0.0; 3];
-        for ((((((r0, x), u), v), a), mr), &m) in self.rhs0[..rim]
-            .chunks_exact_mut(3)
-            .zip(self.x[..rim].chunks_exact_mut(3))
-            .zip(st.u[..rim].chunks_exact(3))
-            .zip(st.v[..rim].chunks_exact(3))
-            .zip(st.a[..rim].chunks_exact(3))
-            .zip(model.m_rim[..rim].chunks_exact(3))
-            .zip(&model.mass)
-        {
-            for c in 0..3 {
-                if ch > 0.0 {
-                    r0[c] += ch * m * im * ut2[c];
+        // the damper term needs the complete Uᵀ(a₁u + a₄v + a₅a): a second, lighter pass
+        if ch > 0.0 || prescribed {
+            for (r0, (mr, &m)) in self.rhs0[..rim]
+                .chunks_exact_mut(3)
+                .zip(model.m_rim[..rim].chunks_exact(3).zip(&model.mass))
+            {
+                for c in 0..3 {
+                    if ch > 0.0 {
+                        r0[c] += ch * m * im * ut2[c];
+                    }
+                    if prescribed {
+                        r0[c] -= mr[c] * alpha_term;
+                    }
                 }
-                if prescribed {
-                    r0[c] -= mr[c] * alpha_term;
-                }
-                x[c] = u[c] + h * v[c] + hh * a[c];
-                ux[c] += m * x[c];
             }
         }
         if prescribed {
@@ -1650,21 +1700,24 @@ impl Tire {
             let mut dbelt = 0.0f64;
             let mut xbig = 0.0f64;
             let mut dsum = 0.0f64;
-            for (&xn, &xo) in self.rhs[..rim].iter().zip(&self.x[..rim]) {
-                let d = (xn - xo).abs();
-                dsum += d;
-                dbelt = if d > dbelt { d } else { dbelt };
-                let xa = xn.abs();
-                xbig = if xa > xbig { xa } else { xbig };
+            ux = [0.0; 3];
+            for ((xn3, xo3), &m) in self.rhs[..rim]
+                .chunks_exact(3)
+                .zip(self.x[..rim].chunks_exact(3))
+                .zip(&self.model.mass)
+            {
+                for c in 0..3 {
+                    let (xn, xo) = (xn3[c], xo3[c]);
+                    let d = (xn - xo).abs();
+                    dsum += d;
+                    dbelt = if d > dbelt { d } else { dbelt };
+                    let xa = xn.abs();
+                    xbig = if xa > xbig { xa } else { xbig };
+                    ux[c] += m * xn;
+                }
             }
             if !dsum.is_finite() {
                 dbelt = f64::NAN;
-            }
-            ux = [0.0; 3];
-            for (xn, &m) in self.rhs[..rim].chunks_exact(3).zip(&self.model.mass) {
-                for c in 0..3 {
-                    ux[c] += m * xn[c];
-                }
             }
             umax = xbig;
             let dtheta = (self.rhs[rim] - self.x[rim]).abs();
@@ -1725,17 +1778,44 @@ impl Tire {
         // commit
         let st = &mut self.state;
         let (hg1, hg) = (h * (1.0 - gamma), h * gamma);
-        for (((u, v), a), &x) in
-            st.u.iter_mut()
-                .zip(st.v.iter_mut())
-                .zip(st.a.iter_mut())
-                .zip(&self.x)
-        {
-            let acc = a0 * (x - *u) - a2 * *v - a3 * *a;
-            *v += hg1 * *a + hg * acc;
-            *u = x;
-            *a = acc;
+        if self.backup_has_uva {
+            for (((u, v), a), &x) in
+                st.u.iter_mut()
+                    .zip(st.v.iter_mut())
+                    .zip(st.a.iter_mut())
+                    .zip(&self.x)
+            {
+                let acc = a0 * (x - *u) - a2 * *v - a3 * *a;
+                *v += hg1 * *a + hg * acc;
+                *u = x;
+                *a = acc;
+            }
+        } else {
+            // first commit since the backup: write the new values into the backup's
+            // buffers and swap, so the backup holds the start-of-step vectors
+            let bk = &mut self.backup;
+            let n = st.u.len();
+            bk.u.resize(n, 0.0);
+            bk.v.resize(n, 0.0);
+            bk.a.resize(n, 0.0);
+            for ((((un, vn), an), (&u, &v)), (&a, &x)) in
+                bk.u.iter_mut()
+                    .zip(bk.v.iter_mut())
+                    .zip(bk.a.iter_mut())
+                    .zip(st.u.iter().zip(&st.v))
+                    .zip(st.a.iter().zip(&self.x))
+            {
+                let acc = a0 * (x - u) - a2 * v - a3 * a;
+                *vn = v + (hg1 * a + hg * acc);
+                *un = x;
+                *an = acc;
+            }
+            std::mem::swap(&mut st.u, &mut bk.u);
+            std::mem::swap(&mut st.v, &mut bk.v);
+            std::mem::swap(&mut st.a, &mut bk.a);
+            self.backup_has_uva = true;
         }
+        let st = &mut self.state;
         if prescribed {
             st.u[rim] = theta_p;
             st.v[rim] = omega_p;
@@ -1882,7 +1962,11 @@ impl Tire {
         let theta = st.u[rim];
         let omega = st.v[rim];
         let out = &mut self.out;
-        out.field.clear();
+        // only the node box of the previous mapping can be non-zero
+        if let Some(b) = self.field_dirty.take() {
+            out.field.clear_box(b);
+        }
+        let mut dirty = [usize::MAX, 0, usize::MAX, 0];
         let (hx, hy) = self.grid.half_extent();
         let mut fsum = [0.0; 3];
         let mut msum = [0.0; 3];
@@ -1895,7 +1979,16 @@ impl Tire {
         for p in &self.points {
             let fp = [-p.f[0], -p.f[1], -p.f[2]];
             let xr = p.tip.x - st.x_w;
-            if !out.field.spread(xr, p.tip.y, p.z - st.road_height, fp) {
+            let cell = out.field.spread_cell(xr, p.tip.y, p.z - st.road_height, fp);
+            if let Some((ix, iy)) = cell {
+                dirty = [
+                    dirty[0].min(ix),
+                    dirty[1].max(ix + 1),
+                    dirty[2].min(iy),
+                    dirty[3].max(iy + 1),
+                ];
+            } else {
+                self.field_dirty = (dirty[0] <= dirty[1]).then_some(dirty);
                 return Err(TireError::GridTooSmall {
                     x: xr,
                     y: p.tip.y,
@@ -1923,6 +2016,7 @@ impl Tire {
                 mrr += xr * nk;
             }
         }
+        self.field_dirty = (dirty[0] <= dirty[1]).then_some(dirty);
         let n_pts = self.points.len();
         if n_pts > 0 && nsum > 0.0 {
             let ds_sub = self.params.radius * self.model.dphi / self.model.n_sub as f64;
@@ -2376,10 +2470,32 @@ fn eval_contact(
     // the two edge elements first: contact there is reported before any force has been
     // added, so the caller can grow the window and evaluate again
     let order = [i_lo - 1, i_hi].into_iter().chain(i_lo..i_hi);
+    // Factorised interpolation: a tread point's base is Σ_q c_q [(1 − τ) u(i_q, j₀) +
+    // τ u(i_q, j₀ + 1)] over the 4 Catmull–Rom stations i_q of its element, with c_q
+    // shared by all columns of a sample and τ, j₀ by all samples of a column. So per
+    // (element, sample) the station rows are interpolated once along the circumference
+    // (4 contiguous axpys over the 3 N_w DOFs of a station: `ur` for u, `vr` for
+    // ∂u/∂s), and each column only blends two rows. The forces go back the same way:
+    // accumulated per row (`fa`: force, `fb`: the ψ-term) and spread onto the 4
+    // stations once per sample.
+    let nw = model.nw;
+    let sn = 3 * nw;
+    const MAXR: usize = 3 * 41;
+    debug_assert!(sn <= MAXR);
+    let mut ur = [0.0f64; MAXR];
+    let mut vr = [0.0f64; MAXR];
+    let mut fa = [0.0f64; MAXR];
+    let mut fb = [0.0f64; MAXR / 3];
     for e in order {
         let st = e.rem_euclid(nc) as usize;
         let edge = e == i_lo - 1 || e == i_hi;
+        let stations: [usize; 4] =
+            std::array::from_fn(|q| (e - 1 + q as isize).rem_euclid(nc) as usize);
         for sub in 0..nsub {
+            let (cr, dcr) = model.sub_weights[sub];
+            let mut prepared = false;
+            let mut touched = false;
+            let mut et = [0.0; 3];
             for col in 0..ncols {
                 let k = (st * nsub + sub) * ncols + col;
                 let tp = &model.tread[k];
@@ -2395,24 +2511,24 @@ fn eval_contact(
                     continue;
                 }
                 evaluated += 1;
-                // base displacement
-                let mut ub = [0.0; 3];
-                for q in 0..8 {
-                    let nd = 3 * tp.nodes[q] as usize;
-                    let wq = tp.weights[q];
-                    ub[0] += wq * u[nd];
-                    ub[1] += wq * u[nd + 1];
-                    ub[2] += wq * u[nd + 2];
+                if !prepared {
+                    let [s0, s1, s2, s3] = stations.map(|i| &u[i * sn..(i + 1) * sn]);
+                    for r in 0..sn {
+                        ur[r] = cr[0] * s0[r] + cr[1] * s1[r] + cr[2] * s2[r] + cr[3] * s3[r];
+                        vr[r] = dcr[0] * s0[r] + dcr[1] * s1[r] + dcr[2] * s2[r] + dcr[3] * s3[r];
+                    }
+                    prepared = true;
                 }
+                let (j0, tau) = model.col_rows[col];
+                let (o0, o1, t1) = (3 * j0, 3 * j0 + 3, 1.0 - tau);
+                // base displacement
+                let ub: [f64; 3] = std::array::from_fn(|c| t1 * ur[o0 + c] + tau * ur[o1 + c]);
                 // the tread axis follows the belt-surface rotation ψ = n·∂u/∂s:
                 // tip offset h n → h (n − ψ t)
-                let mut psi = 0.0;
-                let et = tp.tangent;
-                for q in 0..8 {
-                    let nd = 3 * tp.nodes[q] as usize;
-                    // e_r(φ) = (t_z·(−1)·(−1)…): e_r = (−sin φ, 0, −cos φ) = (−t_z, 0, t_x)
-                    psi += tp.dweights[q] * (-et[2] * u[nd] + et[0] * u[nd + 2]);
-                }
+                et = tp.tangent;
+                // e_r(φ) = (−sin φ, 0, −cos φ) = (−t_z, 0, t_x)
+                let psi = -et[2] * (t1 * vr[o0] + tau * vr[o1])
+                    + et[0] * (t1 * vr[o0 + 2] + tau * vr[o1 + 2]);
                 let hp = tp.depth * psi;
                 let t0 = [
                     tp.tip_ref[0] + ub[0] - hp * et[0],
@@ -2559,14 +2675,17 @@ fn eval_contact(
                 });
                 // virtual work of the rotation term: −h (F·t) δψ
                 let ft = -tp.depth * (fr[0] * et[0] + fr[2] * et[2]);
-                for q in 0..8 {
-                    let nd = 3 * tp.nodes[q] as usize;
-                    let wq = tp.weights[q];
-                    let dq = tp.dweights[q] * ft;
-                    f[nd] += wq * fr[0] - dq * et[2];
-                    f[nd + 1] += wq * fr[1];
-                    f[nd + 2] += wq * fr[2] + dq * et[0];
+                if !touched {
+                    fa[..sn].iter_mut().for_each(|v| *v = 0.0);
+                    fb[..nw].iter_mut().for_each(|v| *v = 0.0);
+                    touched = true;
                 }
+                for c in 0..3 {
+                    fa[o0 + c] += t1 * fr[c];
+                    fa[o1 + c] += tau * fr[c];
+                }
+                fb[j0] += t1 * ft;
+                fb[j0 + 1] += tau * ft;
                 // rim row: ∂P₀/∂θ = Q (e_y × t₀) with t₀ the undeformed tip (rim frame),
                 // so Q_θ = (e_y × t₀)·QᵀF — the lever reaches the tread surface
                 f[rim] += t0[2] * fr[0] - t0[0] * fr[2];
@@ -2600,6 +2719,18 @@ fn eval_contact(
                                 }
                             }
                         }
+                    }
+                }
+            }
+            if touched {
+                // node (i_q, j) gets c_q fa_j + (∂c_q/∂s) fb_j (−t_z, 0, t_x)
+                for (&i, (&cq, &dq)) in stations.iter().zip(cr.iter().zip(&dcr)) {
+                    let fs = &mut f[i * sn..(i + 1) * sn];
+                    for ((fn_, a), &b) in fs.chunks_exact_mut(3).zip(fa.chunks_exact(3)).zip(&fb) {
+                        let db = dq * b;
+                        fn_[0] += cq * a[0] - db * et[2];
+                        fn_[1] += cq * a[1];
+                        fn_[2] += cq * a[2] + db * et[0];
                     }
                 }
             }
