@@ -56,6 +56,21 @@ pub struct Params {
     /// sleeping particles (opt-in); default `None` (every particle is always integrated)
     #[serde(default)]
     pub sleep: Option<SleepParams>,
+    /// margin of the near-pair list as a fraction of the skin (-); default 0.06, 0 = off.
+    /// Within a `run`/`advance` call the overlap test visits only the listed pairs closer
+    /// than `R_i + R_j + near_fraction × skin` (rebuilt when the running displacement bound
+    /// exceeds half that margin); the result is bitwise the same as testing every pair.
+    #[serde(default = "default_near_fraction")]
+    pub near_fraction: f64,
+    /// with `threads > 1`, run the step loop of a `run`/`advance` call on a worker of the
+    /// engine's pool (stages fork within the pool) instead of handing every stage over from
+    /// the calling thread; default false. Same results either way.
+    #[serde(default)]
+    pub pool_loop: bool,
+}
+
+fn default_near_fraction() -> f64 {
+    0.06
 }
 
 /// Sleeping particles ([`Params::sleep`]). A free sphere that has been *quiet* — speed
@@ -104,6 +119,8 @@ impl Default for Params {
             reorder: true,
             domain: None,
             sleep: None,
+            near_fraction: default_near_fraction(),
+            pool_loop: false,
         }
     }
 }
@@ -171,6 +188,12 @@ pub struct Counters {
     /// spheres woken during the run
     #[serde(default)]
     pub woken: u64,
+    /// near-pair list builds ([`Params::near_fraction`])
+    #[serde(default)]
+    pub near_builds: u64,
+    /// pairs in the near-pair list at its last build
+    #[serde(default)]
+    pub near_pairs: usize,
 }
 
 impl std::fmt::Display for Counters {
@@ -188,8 +211,14 @@ impl std::fmt::Display for Counters {
         }
         write!(
             f,
-            "steps {}  rebuilds {}  pairs {}  contacts {}  awake {}",
-            self.steps, self.rebuilds, self.pairs, self.contacts, self.awake
+            "steps {}  rebuilds {}  pairs {}  contacts {}  awake {}  near-list builds {}  near pairs {}",
+            self.steps,
+            self.rebuilds,
+            self.pairs,
+            self.contacts,
+            self.awake,
+            self.near_builds,
+            self.near_pairs
         )
     }
 }
@@ -242,6 +271,22 @@ struct ForceBuf {
     spill: Vec<Spill>,
     /// the spill entries of the current block
     sbuf: Vec<Spill>,
+    /// near-pair list of the chunk (pair indices within the chunk, ascending), see
+    /// [`Params::near_fraction`]
+    near: Vec<u32>,
+    /// near pairs of the current block while the list is built
+    nbuf: Vec<u32>,
+}
+
+/// How the overlap pass uses the near-pair list ([`Params::near_fraction`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum NearMode {
+    /// every listed pair is tested, no near list
+    Off,
+    /// every listed pair is tested and the near list is rebuilt with this margin (m)
+    Build(f64),
+    /// only the near list is tested
+    Use,
 }
 
 /// The DEM simulation: a contact model, parameters, the state and reusable scratch.
@@ -263,11 +308,18 @@ pub struct Simulation<M: ContactModel> {
     xr_fresh: bool,
     /// the drift advanced only `xr` (`particles.pos` is behind, see [`Simulation::sync_pos`])
     pos_stale: bool,
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// (any external force, any external torque), refreshed at every `run`/`advance`/`step`
     ext_any: (bool, bool),
     /// upper bound of the largest particle displacement since the last list build (m)
     disp_bound: f64,
+    /// upper bound of the largest particle displacement since the near list was built (m)
+    near_bound: f64,
+    /// the chunks' near lists are valid for the positions of the last force evaluation
+    /// (within the current `run`/`advance` call only)
+    near_ok: bool,
+    /// near-list mode of the next force evaluation (set by the stepper)
+    near_req: NearMode,
     /// number of sleeping spheres
     n_asleep: usize,
     /// incoming pairs of every sphere (row, pair index), CSR by `in_start`; for sleeping
@@ -302,7 +354,7 @@ impl<M: ContactModel> Simulation<M> {
             });
         }
         let pool = if params.threads > 1 {
-            Some(
+            Some(std::sync::Arc::new(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(params.threads)
                     .build()
@@ -311,7 +363,7 @@ impl<M: ContactModel> Simulation<M> {
                         value: params.threads as f64,
                         expected: "a thread count the OS can start",
                     })?,
-            )
+            ))
         } else {
             None
         };
@@ -341,6 +393,9 @@ impl<M: ContactModel> Simulation<M> {
             pool,
             ext_any: (true, true),
             disp_bound: f64::INFINITY,
+            near_bound: f64::INFINITY,
+            near_ok: false,
+            near_req: NearMode::Off,
             n_asleep: 0,
             in_pairs: Vec::new(),
             in_start: Vec::new(),
@@ -596,9 +651,10 @@ impl<M: ContactModel> Simulation<M> {
             self.params.domain.as_ref(),
             self.params.reorder,
             self.params.threads,
-            self.pool.as_ref(),
+            self.pool.as_deref(),
         )?;
         self.disp_bound = 0.0;
+        self.near_ok = false;
         self.in_valid = false;
         self.xr_fresh = false;
         self.counters.rebuilds += 1;
@@ -731,7 +787,12 @@ impl<M: ContactModel> Simulation<M> {
         // step; whatever way this call ends (also by an error between the two), it is false
         // afterwards, so a later direct `compute_forces` or a restored state refills `xr`
         self.xr_fresh = false;
-        let r = self.steps_inner(n, dt);
+        let r = match self.pool.clone() {
+            // the whole loop on a worker of the pool: the parallel stages then fork inside
+            // the pool instead of being handed over from (and back to) the calling thread
+            Some(pool) if self.params.pool_loop => pool.install(|| self.steps_inner(n, dt)),
+            _ => self.steps_inner(n, dt),
+        };
         self.sync_pos();
         self.xr_fresh = false;
         r
@@ -786,6 +847,8 @@ impl<M: ContactModel> Simulation<M> {
         if lazy && !self.xr_fresh {
             self.fill_xr();
         }
+        // the near lists are trusted only for positions this call has tracked
+        self.near_ok = false;
         for s in 0..n {
             let h = if s == 0 { 0.5 * dt } else { dt };
             let t0 = Instant::now();
@@ -814,7 +877,9 @@ impl<M: ContactModel> Simulation<M> {
                 // cheap upper bound of the largest displacement since the last build
                 // (Σ max|v| dt); the exact test over all particles runs only when the bound
                 // cannot exclude a rebuild, so the decision is the exact one
-                self.disp_bound += v2max.sqrt() * dt * (1.0 + 1e-12);
+                let dmax = v2max.sqrt() * dt * (1.0 + 1e-12);
+                self.disp_bound += dmax;
+                self.near_bound += dmax;
                 let half = 0.5 * self.state.neighbors.skin;
                 let wmax = self.wall_displacement();
                 if self.state.neighbors.valid && self.disp_bound + wmax <= half {
@@ -838,6 +903,7 @@ impl<M: ContactModel> Simulation<M> {
                 self.sync_pos();
                 self.rebuild_neighbors()?;
             }
+            self.near_req = self.near_mode();
             self.compute_forces_in(dt, true);
             if self.params.sleep.is_some() {
                 self.sleep_update();
@@ -857,6 +923,36 @@ impl<M: ContactModel> Simulation<M> {
         };
         self.counters.integration += t2.elapsed();
         r
+    }
+
+    /// Near-list mode of the coming force evaluation of a step ([`Params::near_fraction`]):
+    /// used while no sphere can have moved by half the margin since the list was built
+    /// (running bound), rebuilt otherwise; off with clumps (their spheres move outside the
+    /// kick's bound), sleepers or periodic axes (the general overlap pass).
+    fn near_mode(&mut self) -> NearMode {
+        let margin = self.params.near_fraction * self.state.neighbors.skin;
+        let periodic = self
+            .params
+            .domain
+            .as_ref()
+            .is_some_and(|d| d.any_periodic());
+        if margin.is_nan()
+            || margin <= 0.0
+            || !self.state.clumps.is_empty()
+            || self.n_asleep > 0
+            || periodic
+        {
+            self.near_ok = false;
+            return NearMode::Off;
+        }
+        // a pair left out was at least `margin` apart; each sphere moved by at most
+        // `near_bound` since (10 % reserve for round-off)
+        if self.near_ok && 2.0 * self.near_bound <= 0.9 * margin {
+            NearMode::Use
+        } else {
+            self.near_bound = 0.0;
+            NearMode::Build(margin)
+        }
     }
 
     /// Half kick of free spheres (and drift if `drift`), with damping. Returns whether a
@@ -1032,8 +1128,12 @@ impl<M: ContactModel> Simulation<M> {
         let threads = self.params.threads;
         let n = self.state.particles.len();
         let nw = self.state.walls.len();
+        let mut near = std::mem::replace(&mut self.near_req, NearMode::Off);
         if self.state.neighbors.chunks.len() != threads {
             neighbor::make_chunks(&mut self.state.neighbors, threads);
+            if near == NearMode::Use {
+                near = NearMode::Build(self.params.near_fraction * self.state.neighbors.skin);
+            }
         }
         self.bufs.resize_with(threads, ForceBuf::default);
         for b in self.bufs.iter_mut() {
@@ -1066,6 +1166,7 @@ impl<M: ContactModel> Simulation<M> {
                 ext_force: self.ext_any.0,
                 ext_torque: self.ext_any.1,
                 asleep: (self.n_asleep > 0).then_some(&st.particles.asleep[..]),
+                near,
             };
             let chunks = &nl.chunks;
             if nl.touch.len() != nl.hist.len() {
@@ -1118,6 +1219,11 @@ impl<M: ContactModel> Simulation<M> {
             if let Some(f) = self.state.wall_frozen.get(w) {
                 wall.force += *f;
             }
+        }
+        self.near_ok = near != NearMode::Off;
+        if let NearMode::Build(_) = near {
+            self.counters.near_builds += 1;
+            self.counters.near_pairs = self.bufs.iter().map(|b| b.near.len()).sum();
         }
         self.bond_forces(dt);
         self.clump_forces();
@@ -1574,6 +1680,8 @@ struct Ctx<'a, M: ContactModel> {
     ext_torque: bool,
     /// sleep flags when some sphere is asleep
     asleep: Option<&'a [u8]>,
+    /// near-list mode (only with neither periodic axes nor sleepers)
+    near: NearMode,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1814,11 +1922,14 @@ fn process_chunk<M: ContactModel>(
     const BLOCK: usize = LIST / 2;
     buf.list.resize(LIST, 0);
     buf.sbuf.resize(LIST, (0, V3::zeros(), V3::zeros()));
+    buf.nbuf.resize(LIST, 0);
     let ForceBuf {
         wall,
         list,
         spill,
         sbuf,
+        near,
+        nbuf,
         ..
     } = buf;
     let mut contacts = 0usize;
@@ -1827,13 +1938,41 @@ fn process_chunk<M: ContactModel>(
     let touch = &mut touch[..npairs];
     let rows = &ctx.row_of[base..base + npairs];
     let part = &ctx.partner[base..base + npairs];
-    let (Ok(list), Ok(sbuf)) = (
+    let (Ok(list), Ok(sbuf), Ok(nbuf)) = (
         <&mut [u32; LIST]>::try_from(&mut list[..]),
         <&mut [Spill; LIST]>::try_from(&mut sbuf[..]),
+        <&mut [u32; LIST]>::try_from(&mut nbuf[..]),
     ) else {
-        return; // cannot happen: both were sized to LIST above
+        return; // cannot happen: all were sized to LIST above
     };
-    let mut a = 0usize;
+    let lanes = ctx.domain.is_none() && ctx.asleep.is_none();
+    if lanes && ctx.near == NearMode::Use {
+        // only the near pairs (same closed contacts in the same order as a full pass)
+        let mut a = 0usize;
+        while a < near.len() {
+            let b = (a + BLOCK).min(near.len());
+            let m = overlap_near(ctx.xr, rows, part, &near[a..b], touch, hist, list);
+            closed_pass::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            contacts += m;
+            a = b;
+        }
+    } else if let (true, NearMode::Build(margin)) = (lanes, ctx.near) {
+        near.clear();
+        let mut a = 0usize;
+        while a < npairs {
+            let b = (a + BLOCK).min(npairs);
+            let (m, q) = overlap_build(ctx.xr, rows, part, a, b, touch, hist, list, nbuf, margin);
+            near.extend_from_slice(&nbuf[..q.min(LIST)]);
+            closed_pass::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            contacts += m;
+            a = b;
+        }
+    }
+    let mut a = if lanes && ctx.near != NearMode::Off {
+        npairs // done above
+    } else {
+        0
+    };
     while a < npairs {
         let b = (a + BLOCK).min(npairs);
         let m = match (ctx.domain.is_some(), ctx.asleep.is_some()) {
@@ -1980,6 +2119,105 @@ fn overlap_lanes<H: History>(
         m += closed as usize;
         if was > closed {
             // rare (a few pairs per step): a well-predicted branch, no call
+            list[ob & (LIST - 1)] = kk;
+            ob -= 1;
+        }
+    }
+    for &k in &list[(ob + 1).min(LIST)..] {
+        reset_history(hist, k as usize);
+    }
+    m
+}
+
+/// [`overlap_lanes`] that also writes the near list of the block to `nbuf`: the pairs
+/// closer than `R_i + R_j + margin` and those closed at the last evaluation (whose opening
+/// must be seen). Returns (closed contacts, near pairs).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn overlap_build<H: History>(
+    xr: &[Xr],
+    rows: &[u32],
+    part: &[u32],
+    a: usize,
+    b: usize,
+    touch: &mut [u8],
+    hist: &mut [H],
+    list: &mut [u32; LIST],
+    nbuf: &mut [u32; LIST],
+    margin: f64,
+) -> (usize, usize) {
+    let nb = b - a;
+    let (rows, part, touch) = (&rows[a..b], &part[a..b], &mut touch[a..b]);
+    let (rows, part, touch) = (&rows[..nb], &part[..nb], &mut touch[..nb]);
+    let Some(n1) = xr.len().checked_sub(1) else {
+        return (0, 0);
+    };
+    let mut m = 0usize;
+    let mut q = 0usize;
+    let mut ob = LIST - 1;
+    for k in 0..nb {
+        let (pi, pj) = (
+            &xr[(rows[k] as usize).min(n1)].0,
+            &xr[(part[k] as usize).min(n1)].0,
+        );
+        let (dx, dy, dz) = (pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]);
+        let rs = pi[3] + pj[3];
+        let d2 = dx * dx + dy * dy + dz * dz;
+        let closed = (d2 < rs * rs) as u8;
+        let cut = rs + margin;
+        let was = touch[k];
+        let nearp = (d2 < cut * cut) as u8 | was;
+        touch[k] = closed;
+        let kk = (a + k) as u32;
+        list[m & (LIST - 1)] = kk;
+        m += closed as usize;
+        nbuf[q & (LIST - 1)] = kk;
+        q += nearp as usize;
+        if was > closed {
+            list[ob & (LIST - 1)] = kk;
+            ob -= 1;
+        }
+    }
+    for &k in &list[(ob + 1).min(LIST)..] {
+        reset_history(hist, k as usize);
+    }
+    (m, q)
+}
+
+/// [`overlap_lanes`] over the pairs of the near list `near` (pair indices within the chunk,
+/// ascending) instead of a range of pairs.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn overlap_near<H: History>(
+    xr: &[Xr],
+    rows: &[u32],
+    part: &[u32],
+    near: &[u32],
+    touch: &mut [u8],
+    hist: &mut [H],
+    list: &mut [u32; LIST],
+) -> usize {
+    let np = rows.len().min(part.len()).min(touch.len());
+    let (rows, part, touch) = (&rows[..np], &part[..np], &mut touch[..np]);
+    let (Some(n1), Some(np1)) = (xr.len().checked_sub(1), np.checked_sub(1)) else {
+        return 0;
+    };
+    let mut m = 0usize;
+    let mut ob = LIST - 1;
+    for &kk in near {
+        let k = (kk as usize).min(np1);
+        let (pi, pj) = (
+            &xr[(rows[k] as usize).min(n1)].0,
+            &xr[(part[k] as usize).min(n1)].0,
+        );
+        let (dx, dy, dz) = (pj[0] - pi[0], pj[1] - pi[1], pj[2] - pi[2]);
+        let rs = pi[3] + pj[3];
+        let closed = (dx * dx + dy * dy + dz * dz < rs * rs) as u8;
+        let was = touch[k];
+        touch[k] = closed;
+        list[m & (LIST - 1)] = kk;
+        m += closed as usize;
+        if was > closed {
             list[ob & (LIST - 1)] = kk;
             ob -= 1;
         }

@@ -11,6 +11,13 @@ use rand::{RngExt, SeedableRng};
 const R: f64 = 1e-3;
 
 fn packing(threads: usize) -> Simulation<HertzMindlin> {
+    packing_with(Params {
+        threads,
+        ..Params::default()
+    })
+}
+
+fn packing_with(prm: Params) -> Simulation<HertzMindlin> {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(42);
     let mut p = Particles::default();
     let a = 2.1 * R;
@@ -27,10 +34,6 @@ fn packing(threads: usize) -> Simulation<HertzMindlin> {
             }
         }
     }
-    let prm = Params {
-        threads,
-        ..Params::default()
-    };
     let mut sim = Simulation::new(HertzMindlin::material(1e7, 0.3, 0.5, 0.5), prm, p).unwrap();
     for w in Wall::box_walls(Vector3::zeros(), Vector3::new(8.0 * a, 8.0 * a, 1.0)) {
         sim.add_wall(w);
@@ -93,6 +96,72 @@ fn two_threads_are_deterministic_and_agree_with_one() {
         dmax < 1e-9 * R * 1e3,
         "1 and 2 threads differ only by summation order"
     );
+}
+
+/// Positions, velocities, angular velocities and contact histories, by permanent id.
+fn full_state(sim: &Simulation<HertzMindlin>) -> (Vec<Vector3<f64>>, Vec<[f64; 9]>) {
+    let p = &sim.state.particles;
+    let v = (0..p.len() as u32)
+        .map(|g| {
+            let i = p.idx(g);
+            let (a, b, c) = (p.vel[i], p.omega[i], p.force[i]);
+            [a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z]
+        })
+        .collect();
+    // the lists are built identically, so the histories compare pair by pair
+    let nl = &sim.state.neighbors;
+    let mut h: Vec<Vector3<f64>> = nl.hist.clone();
+    h.extend(nl.walls.iter().map(|w| w.h));
+    h.extend(positions(sim));
+    (h, v)
+}
+
+#[test]
+fn near_list_and_pool_loop_change_nothing() {
+    // the near-pair list (default on) and the step loop on a pool worker must give bitwise
+    // the same run as testing every listed pair with the loop on the calling thread; the
+    // packing settles (rebuilds, contacts opening and closing) over several run calls
+    for threads in [1, 2] {
+        let mk = |near: f64, pool_loop: bool| {
+            packing_with(Params {
+                threads,
+                near_fraction: near,
+                pool_loop,
+                ..Params::default()
+            })
+        };
+        let mut off = mk(0.0, false);
+        let mut on = mk(Params::default().near_fraction, false);
+        let mut pl = mk(Params::default().near_fraction, threads > 1);
+        for s in [&mut off, &mut on, &mut pl] {
+            for _ in 0..6 {
+                s.run(500).unwrap();
+            }
+        }
+        assert!(
+            off.counters.contacts > 100,
+            "the packing must be in contact"
+        );
+        assert!(off.counters.rebuilds > 2, "the run must rebuild the list");
+        assert_eq!(off.counters.near_builds, 0);
+        assert!(
+            on.counters.near_builds > 6 && on.counters.near_pairs < on.counters.pairs,
+            "the near list must be used and smaller than the list ({} builds, {} of {} pairs)",
+            on.counters.near_builds,
+            on.counters.near_pairs,
+            on.counters.pairs
+        );
+        println!(
+            "{threads} thread(s): near list rebuilt {} times in 3000 steps ({} list rebuilds), {} of {} pairs",
+            on.counters.near_builds,
+            on.counters.rebuilds,
+            on.counters.near_pairs,
+            on.counters.pairs
+        );
+        let r = full_state(&off);
+        assert!(r == full_state(&on), "near list: not bitwise identical");
+        assert!(r == full_state(&pl), "pool loop: not bitwise identical");
+    }
 }
 
 #[test]

@@ -54,9 +54,11 @@ struct Args {
     lig_steps: u64,
     mu: f64,
     skin: f64,
+    near: Option<f64>,
+    pool_loop: bool,
 }
 
-const USAGE: &str = "usage: dem_anchor_bench [--threads N[,M...]] [--steps N] [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec] [--liggghts-settle N] [--mu MU] [--skin M]";
+const USAGE: &str = "usage: dem_anchor_bench [--threads N[,M...]] [--steps N] [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec] [--liggghts-settle N] [--mu MU] [--skin M] [--near FRACTION] [--pool-loop]";
 
 fn parse() -> Result<Args, String> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -77,6 +79,8 @@ fn parse() -> Result<Args, String> {
         lig_steps: 2000,
         mu: 0.8,
         skin: 0.0004,
+        near: None,
+        pool_loop: false,
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -118,6 +122,10 @@ fn parse() -> Result<Args, String> {
                 a.liggghts = true;
                 flag = true;
             }
+            "--pool-loop" => {
+                a.pool_loop = true;
+                flag = true;
+            }
             "--liggghts-spec" => {
                 a.lig_spec = true;
                 flag = true;
@@ -127,6 +135,7 @@ fn parse() -> Result<Args, String> {
             "--liggghts-steps" => a.lig_steps = num(i)?,
             "--mu" => a.mu = flt(i)?,
             "--skin" => a.skin = flt(i)?,
+            "--near" => a.near = Some(flt(i)?),
             "-h" | "--help" => return Err(USAGE.into()),
             o => return Err(format!("unknown argument {o}\n{USAGE}")),
         }
@@ -410,6 +419,8 @@ fn main() {
             dt: Some(1e-5),
             skin: Some(a.skin),
             threads,
+            near_fraction: a.near.unwrap_or(Params::default().near_fraction),
+            pool_loop: a.pool_loop,
             ..Params::default()
         };
         let model = HertzMindlin::material(5e7, 0.3, 0.5, a.mu);
