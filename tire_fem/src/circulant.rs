@@ -46,9 +46,6 @@ pub struct Circulant {
     factors: Vec<Vec<f64>>,
     /// Dimension of each block (m, or m + 1 for n = 0 with the rim).
     dims: Vec<usize>,
-    /// Per order: the block split by the lateral mirror symmetry (`None`: the dense
-    /// inverse in `factors` is used).
-    splits: Vec<Option<Split>>,
     /// Rim DOF coupled into the order-0 block (torque mode) or prescribed.
     rim_coupled: bool,
     rim: usize,
@@ -62,95 +59,6 @@ pub struct Circulant {
     zr: Vec<f64>,
     zi: Vec<f64>,
     y2: Vec<f64>,
-    ys2: Vec<f64>,
-    zs: Vec<f64>,
-}
-
-/// Lateral mirror split of an order block. The belt is symmetric under y → −y (row
-/// j ↔ N_w − 1 − j with the lateral component reversed), so each Sₙ commutes with that
-/// reflection P and is block-diagonal in the symmetric and antisymmetric subspaces:
-/// Sₙ⁻¹ = B (BᵀSₙB)⁻¹ Bᵀ + C (CᵀSₙC)⁻¹ Cᵀ with the (unnormalised) basis vectors
-/// b = e_k + s e_k' (s = ±1, k' the mirror of k; s = 0 for an index that is its own
-/// mirror). Two dense blocks of ≈ dim/2 instead of one of dim: half the mat-vec work.
-#[derive(Debug, Clone)]
-struct Split {
-    /// (k, k', s) per basis vector: symmetric part first, then antisymmetric.
-    basis: Vec<(usize, usize, f64)>,
-    /// Number of symmetric basis vectors.
-    n_even: usize,
-    /// Dense inverses (BᵀSB)⁻¹ and (CᵀSC)⁻¹, row-major.
-    even_inv: Vec<f64>,
-    odd_inv: Vec<f64>,
-}
-
-impl Split {
-    /// The split of the symmetric `dim × dim` block `sm` (belt rows of N_w nodes with
-    /// (r, y, t) components, plus the rim as index 3 N_w when dim = 3 N_w + 1), or
-    /// `None` if `sm` does not commute with the mirror to 1e-12 relative or a part is
-    /// not positive definite.
-    fn new(sm: &[f64], dim: usize, nw: usize) -> Option<Self> {
-        let m = 3 * nw;
-        let (mut even, mut odd) = (Vec::new(), Vec::new());
-        for k in 0..dim {
-            if k == m {
-                even.push((k, k, 0.0));
-                continue;
-            }
-            let (j, r) = (k / 3, k % 3);
-            let jm = nw - 1 - j;
-            let km = 3 * jm + r;
-            let sg = if r == 1 { -1.0 } else { 1.0 };
-            if j < jm {
-                even.push((k, km, sg));
-                odd.push((k, km, -sg));
-            } else if j == jm {
-                if sg > 0.0 {
-                    even.push((k, k, 0.0));
-                } else {
-                    odd.push((k, k, 0.0));
-                }
-            }
-        }
-        let proj = |a: &[(usize, usize, f64)], b: &[(usize, usize, f64)]| -> Vec<f64> {
-            let mut out = vec![0.0; a.len() * b.len()];
-            for (i, &(k, k2, s)) in a.iter().enumerate() {
-                for (l, &(q, q2, t)) in b.iter().enumerate() {
-                    out[i * b.len() + l] = sm[k * dim + q]
-                        + t * sm[k * dim + q2]
-                        + s * sm[k2 * dim + q]
-                        + s * t * sm[k2 * dim + q2];
-                }
-            }
-            out
-        };
-        let smax = sm.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let cross = proj(&even, &odd);
-        if cross.iter().any(|v| v.abs() > 1e-12 * smax) {
-            return None;
-        }
-        let inverse = |a: Vec<f64>, n: usize| -> Option<Vec<f64>> {
-            let l = cholesky_real(&a, n)?;
-            let mut inv = vec![0.0; n * n];
-            let mut e = vec![0.0; n];
-            for q in 0..n {
-                e.iter_mut().for_each(|v| *v = 0.0);
-                e[q] = 1.0;
-                chol_solve_real(&l, n, &mut e);
-                inv[q * n..(q + 1) * n].copy_from_slice(&e);
-            }
-            Some(inv)
-        };
-        let even_inv = inverse(proj(&even, &even), even.len())?;
-        let odd_inv = inverse(proj(&odd, &odd), odd.len())?;
-        let n_even = even.len();
-        even.extend(odd);
-        Some(Self {
-            basis: even,
-            n_even,
-            even_inv,
-            odd_inv,
-        })
-    }
 }
 
 /// z = A y for a dense symmetric `dim × dim` matrix (row-major) and two right-hand
@@ -258,10 +166,8 @@ impl Circulant {
             .collect();
         let mut factors = Vec::with_capacity(blocks.len());
         let mut dims = Vec::with_capacity(blocks.len());
-        let mut splits = Vec::with_capacity(blocks.len());
         for sm in blocks {
             let dim = (sm.len() as f64).sqrt().round() as usize;
-            splits.push(Split::new(&sm, dim, nw));
             // explicit inverse from the Cholesky factor: the solve becomes a symmetric
             // mat-vec (independent axpys, no triangular dependency chain)
             let l = cholesky_real(&sm, dim)?;
@@ -286,7 +192,6 @@ impl Circulant {
             half_radices: radices_of(nc / 2),
             factors,
             dims,
-            splits,
             rim_coupled: !prescribed,
             rim: model.rim_dof,
             re: vec![0.0; nc * m],
@@ -298,8 +203,6 @@ impl Circulant {
             zr: vec![0.0; m + 1],
             zi: vec![0.0; m + 1],
             y2: vec![0.0; 2 * m + 2],
-            ys2: vec![0.0; 2 * m + 2],
-            zs: vec![0.0; 2 * m + 2],
         })
     }
 
@@ -608,40 +511,7 @@ impl Circulant {
                 }
             }
             let (zr, zi) = (&mut self.zr[..dim], &mut self.zi[..dim]);
-            if let Some(sp) = &self.splits[n] {
-                // coordinates on the mirror basis, the two half blocks, and back
-                let ys2 = &mut self.ys2[..2 * dim];
-                for (y, &(k, k2, sg)) in ys2.chunks_exact_mut(2).zip(&sp.basis) {
-                    y[0] = y2[2 * k] + sg * y2[2 * k2];
-                    y[1] = y2[2 * k + 1] + sg * y2[2 * k2 + 1];
-                }
-                let ne = sp.n_even;
-                let (zsr, zsi) = self.zs[..2 * dim].split_at_mut(dim);
-                symv2(
-                    &sp.even_inv,
-                    ne,
-                    &ys2[..2 * ne],
-                    &mut zsr[..ne],
-                    &mut zsi[..ne],
-                );
-                symv2(
-                    &sp.odd_inv,
-                    dim - ne,
-                    &ys2[2 * ne..],
-                    &mut zsr[ne..],
-                    &mut zsi[ne..],
-                );
-                zr.iter_mut().for_each(|v| *v = 0.0);
-                zi.iter_mut().for_each(|v| *v = 0.0);
-                for ((&(k, k2, sg), &a), &b) in sp.basis.iter().zip(&*zsr).zip(&*zsi) {
-                    zr[k] += a;
-                    zi[k] += b;
-                    zr[k2] += sg * a;
-                    zi[k2] += sg * b;
-                }
-            } else {
-                symv2(&self.factors[n], dim, y2, zr, zi);
-            }
+            symv2(&self.factors[n], dim, y2, zr, zi);
             // x = D z back into the rows
             let (xr, xi) = (&mut self.re[o..o + m], &mut self.im[o..o + m]);
             if dim > m {
@@ -826,24 +696,51 @@ impl Fft<'_> {
         }
         let p = radices[0];
         let s = n / p;
-        for q in 0..p {
-            self.rec(
-                s,
-                stride * p,
-                in_off + q * stride,
-                ire,
-                iim,
-                ore,
-                oim,
-                out_off + q * s,
-                &radices[1..],
-            );
+        // radix 2 and 5 of length-1 children read the input rows directly (no copy)
+        let direct = s == 1 && (p == 2 || p == 5);
+        if !direct {
+            for q in 0..p {
+                self.rec(
+                    s,
+                    stride * p,
+                    in_off + q * stride,
+                    ire,
+                    iim,
+                    ore,
+                    oim,
+                    out_off + q * s,
+                    &radices[1..],
+                );
+            }
+        }
+        let step_n = self.n_total / n; // W_n^j = tw[j·N/n]
+        if p == 2 || p == 5 {
+            // fused: twiddles applied while the p rows are read, butterfly in place
+            for k in 0..s {
+                let mut d = [0usize; 5];
+                let mut src = [0usize; 5];
+                let mut w = [(1.0, 0.0); 5];
+                for q in 0..p {
+                    d[q] = (out_off + k + q * s) * m;
+                    src[q] = (in_off + q * stride) * m;
+                    w[q] = self.w(q * k * step_n);
+                }
+                let tw = k > 0;
+                match (p, direct, tw) {
+                    (2, true, _) => self.fused2::<true, false>(ire, iim, ore, oim, d, src, w),
+                    (2, false, false) => self.fused2::<false, false>(ire, iim, ore, oim, d, src, w),
+                    (2, false, true) => self.fused2::<false, true>(ire, iim, ore, oim, d, src, w),
+                    (_, true, _) => self.fused5::<true, false>(ire, iim, ore, oim, d, src, w),
+                    (_, false, false) => self.fused5::<false, false>(ire, iim, ore, oim, d, src, w),
+                    (_, false, true) => self.fused5::<false, true>(ire, iim, ore, oim, d, src, w),
+                }
+            }
+            return;
         }
         if self.tre.len() < p * m {
             self.tre.resize(p * m, 0.0);
             self.tim.resize(p * m, 0.0);
         }
-        let step_n = self.n_total / n; // W_n^j = tw[j·N/n]
         for k in 0..s {
             // twiddled rows: t_q = W_n^{qk} Y_q[k]
             for q in 0..p {
@@ -864,12 +761,104 @@ impl Fft<'_> {
                     }
                 }
             }
-            // p-point DFT of the twiddled rows
-            match p {
-                2 => self.butterfly2(ore, oim, out_off + k, s),
-                5 => self.butterfly5(ore, oim, out_off + k, s),
-                _ => self.butterfly_generic(ore, oim, out_off + k, s, p),
-            }
+            self.butterfly_generic(ore, oim, out_off + k, s, p);
+        }
+    }
+
+    /// Twiddled input t_q of row q, column c: from the input rows `src` (DIRECT, the
+    /// children have length 1) or in place from the output rows `d`; multiplied by
+    /// w[q] for q > 0 when TW.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn load<const DIRECT: bool, const TW: bool>(
+        ire: &[f64],
+        iim: &[f64],
+        ore: &[f64],
+        oim: &[f64],
+        d: &[usize; 5],
+        src: &[usize; 5],
+        w: &[(f64, f64); 5],
+        q: usize,
+        c: usize,
+    ) -> (f64, f64) {
+        let (yr, yi) = if DIRECT {
+            (ire[src[q] + c], iim[src[q] + c])
+        } else {
+            (ore[d[q] + c], oim[d[q] + c])
+        };
+        if TW && q > 0 {
+            let (wr, wi) = w[q];
+            (wr * yr - wi * yi, wr * yi + wi * yr)
+        } else {
+            (yr, yi)
+        }
+    }
+
+    /// 2-point DFT of the (twiddled) rows into the rows `d` (see [`Fft::load`]).
+    #[allow(clippy::too_many_arguments)]
+    fn fused2<const DIRECT: bool, const TW: bool>(
+        &self,
+        ire: &[f64],
+        iim: &[f64],
+        ore: &mut [f64],
+        oim: &mut [f64],
+        d: [usize; 5],
+        src: [usize; 5],
+        w: [(f64, f64); 5],
+    ) {
+        for c in 0..self.m {
+            let (t0r, t0i) = Self::load::<DIRECT, TW>(ire, iim, ore, oim, &d, &src, &w, 0, c);
+            let (t1r, t1i) = Self::load::<DIRECT, TW>(ire, iim, ore, oim, &d, &src, &w, 1, c);
+            ore[d[0] + c] = t0r + t1r;
+            oim[d[0] + c] = t0i + t1i;
+            ore[d[1] + c] = t0r - t1r;
+            oim[d[1] + c] = t0i - t1i;
+        }
+    }
+
+    /// 5-point DFT with the conjugate-pair symmetry (4 real multiplies per output
+    /// pair) of the (twiddled) rows into the rows `d` (see [`Fft::load`]).
+    #[allow(clippy::too_many_arguments)]
+    fn fused5<const DIRECT: bool, const TW: bool>(
+        &self,
+        ire: &[f64],
+        iim: &[f64],
+        ore: &mut [f64],
+        oim: &mut [f64],
+        d: [usize; 5],
+        src: [usize; 5],
+        w: [(f64, f64); 5],
+    ) {
+        let tau = std::f64::consts::TAU;
+        let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
+        let sg = if self.inverse { -1.0 } else { 1.0 };
+        let (s1, s2) = (sg * (tau / 5.0).sin(), sg * (2.0 * tau / 5.0).sin());
+        for c in 0..self.m {
+            let t: [(f64, f64); 5] = std::array::from_fn(|q| {
+                Self::load::<DIRECT, TW>(ire, iim, ore, oim, &d, &src, &w, q, c)
+            });
+            let (t0r, t0i) = t[0];
+            let (a1r, a1i) = (t[1].0 + t[4].0, t[1].1 + t[4].1);
+            let (b1r, b1i) = (t[1].0 - t[4].0, t[1].1 - t[4].1);
+            let (a2r, a2i) = (t[2].0 + t[3].0, t[2].1 + t[3].1);
+            let (b2r, b2i) = (t[2].0 - t[3].0, t[2].1 - t[3].1);
+            ore[d[0] + c] = t0r + a1r + a2r;
+            oim[d[0] + c] = t0i + a1i + a2i;
+            // X1, X4 = t0 + c1 a1 + c2 a2 ∓ i (s1 b1 + s2 b2)
+            let (pr, pi) = (t0r + c1 * a1r + c2 * a2r, t0i + c1 * a1i + c2 * a2i);
+            let (qr, qi) = (s1 * b1r + s2 * b2r, s1 * b1i + s2 * b2i);
+            // −i q = (q_i, −q_r)
+            ore[d[1] + c] = pr + qi;
+            oim[d[1] + c] = pi - qr;
+            ore[d[4] + c] = pr - qi;
+            oim[d[4] + c] = pi + qr;
+            // X2, X3 = t0 + c2 a1 + c1 a2 ∓ i (s2 b1 − s1 b2)
+            let (pr, pi) = (t0r + c2 * a1r + c1 * a2r, t0i + c2 * a1i + c1 * a2i);
+            let (qr, qi) = (s2 * b1r - s1 * b2r, s2 * b1i - s1 * b2i);
+            ore[d[2] + c] = pr + qi;
+            oim[d[2] + c] = pi - qr;
+            ore[d[3] + c] = pr - qi;
+            oim[d[3] + c] = pi + qr;
         }
     }
 
@@ -890,54 +879,6 @@ impl Fft<'_> {
                     xi[c] += wr * ti[c] + wi * tr[c];
                 }
             }
-        }
-    }
-
-    fn butterfly2(&self, ore: &mut [f64], oim: &mut [f64], base: usize, s: usize) {
-        let m = self.m;
-        let (d0, d1) = (base * m, (base + s) * m);
-        let (t0r, t1r) = self.tre[..2 * m].split_at(m);
-        let (t0i, t1i) = self.tim[..2 * m].split_at(m);
-        for c in 0..m {
-            ore[d0 + c] = t0r[c] + t1r[c];
-            oim[d0 + c] = t0i[c] + t1i[c];
-            ore[d1 + c] = t0r[c] - t1r[c];
-            oim[d1 + c] = t0i[c] - t1i[c];
-        }
-    }
-
-    /// 5-point DFT with the conjugate-pair symmetry (4 real multiplies per output pair).
-    fn butterfly5(&self, ore: &mut [f64], oim: &mut [f64], base: usize, s: usize) {
-        let m = self.m;
-        let tau = std::f64::consts::TAU;
-        let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
-        let sg = if self.inverse { -1.0 } else { 1.0 };
-        let (s1, s2) = (sg * (tau / 5.0).sin(), sg * (2.0 * tau / 5.0).sin());
-        let d: [usize; 5] = std::array::from_fn(|t| (base + t * s) * m);
-        let (tr, ti) = (&self.tre[..5 * m], &self.tim[..5 * m]);
-        for c in 0..m {
-            let (t0r, t0i) = (tr[c], ti[c]);
-            let (a1r, a1i) = (tr[m + c] + tr[4 * m + c], ti[m + c] + ti[4 * m + c]);
-            let (b1r, b1i) = (tr[m + c] - tr[4 * m + c], ti[m + c] - ti[4 * m + c]);
-            let (a2r, a2i) = (tr[2 * m + c] + tr[3 * m + c], ti[2 * m + c] + ti[3 * m + c]);
-            let (b2r, b2i) = (tr[2 * m + c] - tr[3 * m + c], ti[2 * m + c] - ti[3 * m + c]);
-            ore[d[0] + c] = t0r + a1r + a2r;
-            oim[d[0] + c] = t0i + a1i + a2i;
-            // X1, X4 = t0 + c1 a1 + c2 a2 ∓ i (s1 b1 + s2 b2)
-            let (pr, pi) = (t0r + c1 * a1r + c2 * a2r, t0i + c1 * a1i + c2 * a2i);
-            let (qr, qi) = (s1 * b1r + s2 * b2r, s1 * b1i + s2 * b2i);
-            // −i q = (q_i, −q_r)
-            ore[d[1] + c] = pr + qi;
-            oim[d[1] + c] = pi - qr;
-            ore[d[4] + c] = pr - qi;
-            oim[d[4] + c] = pi + qr;
-            // X2, X3 = t0 + c2 a1 + c1 a2 ∓ i (s2 b1 − s1 b2)
-            let (pr, pi) = (t0r + c2 * a1r + c1 * a2r, t0i + c2 * a1i + c1 * a2i);
-            let (qr, qi) = (s2 * b1r - s1 * b2r, s2 * b1i - s1 * b2i);
-            ore[d[2] + c] = pr + qi;
-            oim[d[2] + c] = pi - qr;
-            ore[d[3] + c] = pr - qi;
-            oim[d[3] + c] = pi + qr;
         }
     }
 }
@@ -1016,10 +957,6 @@ mod tests {
             for prescribed in [false, true] {
                 let a = effective(&model, prescribed);
                 let mut circ = Circulant::new(&model, &a, prescribed, None).expect("circulant");
-                // the symmetric belt splits every order block by the lateral mirror
-                assert!(circ.splits.iter().all(Option::is_some), "N_c {nc}");
-                let with_damper = Circulant::new(&model, &a, prescribed, Some(2e5)).unwrap();
-                assert!(with_damper.splits.iter().all(Option::is_some));
                 let mut f = a.clone();
                 f.factorize().unwrap();
                 let b: Vec<f64> = (0..model.ndof)
@@ -1039,47 +976,8 @@ mod tests {
                     err < 1e-10 * xmax,
                     "N_c {nc} prescribed {prescribed}: err {err} vs {xmax}"
                 );
-                // the dense (unsplit) order blocks give the same solution to round-off
-                circ.splits.iter_mut().for_each(|s| *s = None);
-                let mut x3 = b.clone();
-                circ.solve_in_place(&mut x3);
-                let err = x3
-                    .iter()
-                    .zip(&x2)
-                    .map(|(p, q)| (p - q).abs())
-                    .fold(0.0, f64::max);
-                assert!(err < 1e-12 * xmax, "split vs dense: {err} vs {xmax}");
             }
         }
-    }
-
-    /// A laterally asymmetric matrix (one foundation spring changed on the first row)
-    /// is not split: the dense blocks are kept and the solve stays exact.
-    #[test]
-    fn asymmetric_belt_is_not_split() {
-        let model = Model::new(&Params::default());
-        let mut a = effective(&model, false);
-        let nw = model.nw;
-        for i in 0..model.nc {
-            let d = 3 * (i * nw) + 1;
-            let v = a.get(d, d);
-            a.add(d, d, 0.3 * v);
-        }
-        let mut circ = Circulant::new(&model, &a, false, None).expect("circulant");
-        assert!(circ.splits.iter().all(Option::is_none));
-        let mut f = a.clone();
-        f.factorize().unwrap();
-        let b: Vec<f64> = (0..model.ndof).map(|i| (i % 17) as f64 - 8.0).collect();
-        let (mut x1, mut x2) = (b.clone(), b.clone());
-        f.solve_in_place(&mut x1);
-        circ.solve_in_place(&mut x2);
-        let xmax = x1.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        let err = x1
-            .iter()
-            .zip(&x2)
-            .map(|(p, q)| (p - q).abs())
-            .fold(0.0, f64::max);
-        assert!(err < 1e-10 * xmax, "{err} vs {xmax}");
     }
 
     /// `cargo test --release -p tire_fem --lib circulant_timing -- --ignored --nocapture`
@@ -1119,29 +1017,11 @@ mod tests {
             circ.fft(false, true);
         }
         let tf = (cpu() - t) / reps as f64;
-        // the same without the lateral mirror split (dense 21 × 21 / 22 × 22 blocks),
-        // alternated with the split runs
-        let mut dense = circ.clone();
-        dense.splits.iter_mut().for_each(|s| *s = None);
-        let (mut ts, mut td) = (f64::INFINITY, f64::INFINITY);
-        for _ in 0..5 {
-            for (c, best) in [(&mut circ, &mut ts), (&mut dense, &mut td)] {
-                let t = cpu();
-                for _ in 0..reps {
-                    x.copy_from_slice(&b);
-                    c.solve_in_place(&mut x);
-                }
-                *best = best.min((cpu() - t) / reps as f64);
-            }
-        }
         println!(
-            "CPU time per solve: envelope {:.1} us, circulant {:.1} us (one FFT {:.1} us); \
-             best of 5: mirror-split blocks {:.1} us, dense blocks {:.1} us",
+            "CPU time per solve: envelope {:.1} us, circulant {:.1} us (one FFT {:.1} us)",
             te * 1e6,
             tc * 1e6,
-            tf * 1e6,
-            ts * 1e6,
-            td * 1e6
+            tf * 1e6
         );
     }
 
