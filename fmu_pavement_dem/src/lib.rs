@@ -18,7 +18,7 @@
 use fmi_export::{FmuModel, Log, ModelError, ModelInfo, Values, Variable};
 use pavement::cohesive::BondStrength;
 use pavement::model::{Cohesion, Grid, Pavement, PavementParams};
-use pavement::specimen::{Kind, Specimen, SpecimenSpec};
+use pavement::specimen::{Kind, Packing, Specimen, SpecimenSpec};
 use serde::{Deserialize, Serialize};
 
 /// Value references.
@@ -142,6 +142,12 @@ pub enum Vr {
     LayerFnHistogram = 131,
     LayerFtHistogram = 132,
     LayerInternalBonds = 133,
+    AggregatePacking = 134,
+    LayerInternalFnSum = 135,
+    LayerInternalFnMax = 136,
+    LayerInternalFtSum = 137,
+    LayerInternalFtMax = 138,
+    AggregateRatio = 139,
 }
 
 /// Slots of the per-layer outputs (layer 0 = top).
@@ -254,6 +260,22 @@ pub const VARIABLES: &[Variable] = &[
     ),
     Variable::int_parameter(Vr::Seed as u32, "seed", 1, "Seed of the specimen generator")
         .range(0.0, 2147483647.0),
+    Variable::int_parameter(
+        Vr::AggregatePacking as u32,
+        "aggregate_packing",
+        1,
+        "Coarse aggregates of the layered specimens (2, 3): 1 = settled skeleton (placed at random, then moved down until each rests on another aggregate or its layer's lowest plane, refilled to the gradation's volume), 0 = random sequential addition with mastic between (before 2026-12-20: aggregates rarely touch)",
+    )
+    .range(0.0, 1.0),
+    p(
+        Vr::AggregateRatio,
+        "aggregate_ratio",
+        10.0,
+        "1",
+        1.0,
+        1000.0,
+        "Layered specimens: modulus of the bonds inside a coarse aggregate and between touching aggregates over the layer's mastic modulus (capped at 55 GPa; seed 002 Table 3: 110). The explicit step shrinks like 1/sqrt(ratio)",
+    ),
     Variable::string_parameter(
         Vr::VtkDir as u32,
         "vtk_dir",
@@ -899,6 +921,34 @@ pub const VARIABLES: &[Variable] = &[
         "Bonds inside one coarse aggregate per layer (a rigid clump in PFC: not counted as contacts in layer_pair_*)",
     ),
     stat(
+        Vr::LayerInternalFnSum,
+        "layer_internal_fn_sum",
+        "N",
+        LAYERS,
+        "Sum of normal-force magnitudes of the bonds inside one coarse aggregate, per layer (with layer_pair_fn_sum: seed 002's 'in coarse aggregates' if an aggregate is a bonded ball cluster)",
+    ),
+    stat(
+        Vr::LayerInternalFnMax,
+        "layer_internal_fn_max",
+        "N",
+        LAYERS,
+        "Largest normal force of a bond inside one coarse aggregate, per layer",
+    ),
+    stat(
+        Vr::LayerInternalFtSum,
+        "layer_internal_ft_sum",
+        "N",
+        LAYERS,
+        "Sum of tangential-force magnitudes of the bonds inside one coarse aggregate, per layer",
+    ),
+    stat(
+        Vr::LayerInternalFtMax,
+        "layer_internal_ft_max",
+        "N",
+        LAYERS,
+        "Largest tangential force of a bond inside one coarse aggregate, per layer",
+    ),
+    stat(
         Vr::LayerFnHistogram,
         "layer_fn_histogram",
         "1",
@@ -935,6 +985,12 @@ pub struct Config {
     cache_dir: String,
     #[serde(default)]
     idle_skip: bool,
+    #[serde(default = "default_aggregate_ratio")]
+    aggregate_ratio: f64,
+}
+
+fn default_aggregate_ratio() -> f64 {
+    pavement::model::AGGREGATE_RATIO
 }
 
 type DemState = pavement::model::DemState;
@@ -984,6 +1040,7 @@ impl fmi_export::Kernel for PavementKernel {
                     min_bonds,
                 }),
             idle_skip: config.idle_skip,
+            aggregate_ratio: config.aggregate_ratio,
         };
         let (nx, ny, dx, dy, y) = config.grid;
         let grid = Grid {
@@ -1203,6 +1260,15 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
         r_max: values.f64(Vr::RMax),
         density: values.f64(Vr::Density),
         seed: values.int(Vr::Seed) as u64,
+        packing: match values.int(Vr::AggregatePacking) {
+            0 => Packing::Random,
+            1 => Packing::Settled,
+            other => {
+                return Err(ModelError::error(format!(
+                    "parameter 'aggregate_packing' = {other}: must be 0 (random) or 1 (settled)"
+                )));
+            }
+        },
     };
     spec.validate()
         .map_err(|e| ModelError::error(e.to_string()))?;
@@ -1249,6 +1315,7 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
         specimen_x0: values.f64(Vr::SpecimenX0),
         cache_dir: values.str(Vr::SpecimenCache).to_string(),
         idle_skip: values.bool(Vr::IdleSkip),
+        aggregate_ratio: values.f64(Vr::AggregateRatio),
         spec,
     })
 }
@@ -1471,6 +1538,14 @@ impl PavementFmu {
         }
         fill(values, Vr::LayerInternalBonds, &|l| {
             layers[l].internal.count as f64
+        });
+        fill(values, Vr::LayerInternalFnSum, &|l| layers[l].internal.sum);
+        fill(values, Vr::LayerInternalFnMax, &|l| layers[l].internal.max);
+        fill(values, Vr::LayerInternalFtSum, &|l| {
+            layers[l].internal_tangential.sum
+        });
+        fill(values, Vr::LayerInternalFtMax, &|l| {
+            layers[l].internal_tangential.max
         });
         let decades = pavement::stats::HISTOGRAM_DECADES;
         fill(values, Vr::LayerFnHistogram, &|i| {

@@ -393,3 +393,75 @@ fn per_layer_statistics_and_observation_particles_are_read_on_demand() {
         "{rms:?}"
     );
 }
+
+#[test]
+fn aggregate_packing_and_ratio_are_parameters_and_bad_values_are_refused_by_name() {
+    let f = lib();
+    let i = f.instantiate("packing", PavementFmu::INFO.instantiation_token);
+    assert_eq!(i.set_i32(&[Vr::AggregatePacking as u32], &[2]), ERROR);
+    assert!(i.logged(&["aggregate_packing"]), "{:?}", i.messages());
+    assert_eq!(i.set_f64(&[Vr::AggregateRatio as u32], &[0.5]), ERROR);
+    assert!(i.logged(&["aggregate_ratio"]), "{:?}", i.messages());
+    assert_eq!(i.set_f64(&[Vr::AggregateRatio as u32], &[f64::NAN]), ERROR);
+    assert!(i.logged(&["'aggregate_ratio'"]), "{:?}", i.messages());
+    // a small seed-002 specimen (10 x 10 x 11 balls of 2 mm) with each packing: the
+    // settled skeleton has more balls of one aggregate touching another's
+    let internal = |packing: i32| {
+        let i = f.instantiate("seed002", PavementFmu::INFO.instantiation_token);
+        assert_eq!(
+            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
+            OK
+        );
+        assert_eq!(
+            i.set_i32(
+                &[
+                    Vr::SpecimenKind as u32,
+                    Vr::AggregatePacking as u32,
+                    Vr::LoadMode as u32
+                ],
+                &[2, packing, 1]
+            ),
+            OK
+        );
+        let vrs: Vec<u32> = [
+            Vr::Length,
+            Vr::Width,
+            Vr::Thickness,
+            Vr::RMin,
+            Vr::RMax,
+            Vr::GridDx,
+            Vr::GridDy,
+            Vr::LoadPressure,
+            Vr::LoadLength,
+            Vr::LoadWidth,
+            Vr::LoadX0,
+        ]
+        .iter()
+        .map(|&v| v as u32)
+        .collect();
+        let vals = [
+            0.04, 0.04, 0.045, 0.002, 0.002, 0.004, 0.004, 1e5, 0.02, 0.02, 0.02,
+        ];
+        assert_eq!(i.set_f64(&vrs, &vals), OK);
+        assert_eq!(i.init(), OK, "{:?}", i.messages());
+        assert_eq!(i.step(0.0, 1e-5), OK);
+        let (rc, cc) = i.get_f64(&[Vr::PairContacts as u32], 24);
+        assert_eq!(rc, OK);
+        let (rc, fn_sum) = i.get_f64(&[Vr::LayerInternalFnSum as u32], 4);
+        assert_eq!(rc, OK);
+        let (rc, fn_max) = i.get_f64(&[Vr::LayerInternalFnMax as u32], 4);
+        assert_eq!(rc, OK);
+        assert!(fn_sum.iter().zip(&fn_max).all(|(s, m)| s >= m && *m >= 0.0));
+        assert!(
+            fn_sum[..3].iter().sum::<f64>() > 0.0,
+            "internal bonds loaded"
+        );
+        // coarse-coarse (different aggregates) contacts over the three layers
+        (0..3).map(|l| cc[l * 6 + 2]).sum::<f64>()
+    };
+    let (random, settled) = (internal(0), internal(1));
+    assert!(
+        settled > 2.0 * random,
+        "aggregate-aggregate contacts: settled {settled}, random {random}"
+    );
+}

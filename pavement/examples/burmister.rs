@@ -2,14 +2,14 @@
 //! each layer's calibrated modulus (virtual confined test on the same specimen first, strain
 //! gauged on the layers' interior planes).
 //!
-//! `cargo run --release -p pavement --example burmister -- [002|001|lattice|block<l>] [length] [thickness] [a] [p] [bond_nu] [seed] [confined|plate|plate0] [single|twin]`
+//! `cargo run --release -p pavement --example burmister -- [002|001|lattice|block<l>] [length] [thickness] [a] [p] [bond_nu] [seed] [confined|plate|plate0] [single|twin] [settled|random]`
 //! (`lattice`: a homogeneous simple-cubic lattice through the same pipeline; defaults 002, 0.1 m, 0.09 m, a = 0.012 m, p = 0.1 MPa, bond_nu = −0.5: k_t = k_n, an isotropic lattice; 0.35
 //! is the seeds' conversion, k_t = 0.37 k_n; mode `confined`: layers from the confined test
 //! on the specimen itself, `plate`: then a plate-load test on a block of each layer's
 //! material, `plate0`: the plate test alone with ν = 0). Full-size seed 002 case of
 //! README: `-- 002 0.16 0.18 0.02 1e5 -0.5 1 plate0`.
 
-use pavement::specimen::{Kind, Specimen, SpecimenSpec};
+use pavement::specimen::{Kind, Packing, Specimen, SpecimenSpec};
 use pavement::verify::{
     calibrate_by_plate, calibrate_layers, layered_patches_load, nominal_layers,
 };
@@ -43,6 +43,11 @@ fn main() {
         r_max: 0.002,
         density: 2400.0,
         seed: num(6, 1.0) as u64,
+        packing: if args.get(9).is_some_and(|m| m == "random") {
+            Packing::Random
+        } else {
+            Packing::Settled
+        },
     };
     // `block<l>`: a homogeneous block of seed 002's layer l instead of the layered specimen
     // (no interfaces: separates them from the realisation scatter)

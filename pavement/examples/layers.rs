@@ -2,10 +2,10 @@
 //! composition per layer, and the calibrated modulus of each layer by the virtual confined
 //! compression test.
 //!
-//! `cargo run --release -p pavement --example layers -- [002|001] [length] [thickness]`
+//! `cargo run --release -p pavement --example layers -- [002|001] [length] [thickness] [settled|random]`
 //! (defaults: 002, 0.08 m square, 0.045 m = seed 002's 18 cm scaled by 1/4).
 
-use pavement::specimen::{Kind, Phase, Specimen, SpecimenSpec, layer_of, phase_of};
+use pavement::specimen::{Kind, Packing, Phase, Specimen, SpecimenSpec, layer_of, phase_of};
 use pavement::verify::calibrate_layers;
 
 fn main() {
@@ -26,6 +26,11 @@ fn main() {
         r_max: 0.002,
         density: 2400.0,
         seed: 1,
+        packing: if args.get(3).is_some_and(|m| m == "random") {
+            Packing::Random
+        } else {
+            Packing::Settled
+        },
     };
     let dir = std::env::temp_dir().join("tirepave-specimens");
     let t0 = std::time::Instant::now();

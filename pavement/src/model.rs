@@ -92,7 +92,16 @@ pub struct PavementParams {
     /// unsettled specimen), steps normally from then on. Default false (the FMU's default
     /// is true).
     pub idle_skip: bool,
+    /// Layered kinds: modulus of the bonds inside one coarse aggregate and between two
+    /// touching aggregates, as a multiple of the layer's mastic modulus (capped at the
+    /// aggregate's 55 GPa). Default [`AGGREGATE_RATIO`] = 10; seed 002 Table 3 has 110 (balls
+    /// of coarse aggregates k_n = 4.4e8 N/m against the mastic's 4.0e6 N/m). The explicit
+    /// step shrinks like 1/√ratio.
+    pub aggregate_ratio: f64,
 }
+
+/// Default of [`PavementParams::aggregate_ratio`].
+pub const AGGREGATE_RATIO: f64 = 10.0;
 
 /// Largest speed [m/s] (and `ω·r`) of a state that [`PavementParams::idle_skip`] treats
 /// as at rest: a lattice bonded in place has round-off forces of order 1e-11 N, which move
@@ -154,6 +163,7 @@ impl Default for PavementParams {
             cohesion: None,
             sleep: None,
             idle_skip: false,
+            aggregate_ratio: AGGREGATE_RATIO,
         }
     }
 }
@@ -213,6 +223,14 @@ impl Pavement {
                 expected: "0 <= gap < r_min (m)",
             });
         }
+        let ratio = params.aggregate_ratio;
+        if !(ratio.is_finite() && (1.0..=1000.0).contains(&ratio)) {
+            return Err(DemError::InvalidParameter {
+                name: "aggregate_ratio",
+                value: ratio,
+                expected: "1 <= aggregate/mastic modulus ratio <= 1000",
+            });
+        }
         // Loose chips: with mastic bonds, particles held by fewer than `min_bonds` bonds
         // (a few on the trimmed top) are a mechanism without rolling resistance and are
         // left out of the model (counted in `pruned`).
@@ -264,7 +282,11 @@ impl Pavement {
             params.cohesion.and_then(|c| c.strength),
         );
         // Layered specimens: the seeds' bond materials per layer (mastic, aggregate).
-        let layered = crate::specimen::layer_materials(&specimen.spec.kind, params.nu);
+        let layered = crate::specimen::layer_materials(
+            &specimen.spec.kind,
+            params.nu,
+            params.aggregate_ratio,
+        );
         if let Some((mastic, _)) = layered.first() {
             law.normal = mastic.normal;
             law.shear = mastic.shear;

@@ -63,6 +63,27 @@ pub enum Kind {
     Seed001,
 }
 
+/// How the coarse aggregates of a layered kind are arranged (ignored by the other kinds).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Packing {
+    /// Random sequential addition without overlap, mastic between (the generator before
+    /// 2026-12-20): the aggregates rarely touch (2 % of the contacts between two
+    /// aggregates in the full seed-002 specimen).
+    Random,
+    /// An aggregate skeleton: aggregates placed at random without sharing a lattice site,
+    /// then settled (moved down plane by plane, deepest first, until each rests on another
+    /// aggregate or on its layer's lowest plane), the space freed at the top refilled by
+    /// further rounds of placement and settling until each class's volume is placed (or
+    /// the placement jams). A geometric compaction of the aggregates before the mastic
+    /// fills the rest; seeded and reproducible like the rest.
+    #[default]
+    Settled,
+}
+
+/// Version of the generators and of the cache file: files of another version are rebuilt.
+/// 2 (2026-12-20): `Packing` (settled aggregate skeleton by default) in the spec.
+pub const CACHE_FORMAT: u32 = 2;
+
 /// One layer of a layered specimen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LayerDef {
@@ -83,11 +104,14 @@ pub struct LayerDef {
 /// seed 002 Table 3 and text — mastic E = 500 MPa, parallel-bond strengths 1.2 MPa, coarse
 /// aggregate 55 GPa; seed 001 Table 3/4 — 520 / 730 / 400 MPa with 5/6, 5/6, 6/5 MPa
 /// strengths, base 600 MPa contact bonds 1 / 5 MPa. All linear elastic, as in the seeds.
-/// The aggregate clusters' internal bonds are capped at 10× the layer's mastic modulus
-/// (55 GPa would cut the explicit time step ~10× more) and do not break.
+/// The aggregate clusters' internal bonds (and those between touching aggregates) have
+/// `ratio` × the layer's mastic modulus, at most the aggregate's 55 GPa (the model's
+/// default ratio is 10: 55 GPa would cut the explicit time step ~10× more), and do not
+/// break.
 pub fn layer_materials(
     kind: &Kind,
     nu: f64,
+    ratio: f64,
 ) -> Vec<(crate::cohesive::BondMaterial, crate::cohesive::BondMaterial)> {
     use crate::cohesive::{BondMaterial, BondStrength};
     let st = |sigma_c: f64, tau_c: f64| {
@@ -100,7 +124,7 @@ pub fn layer_materials(
     let layer = |e: f64, s: Option<BondStrength>| {
         (
             BondMaterial::elastic(e, nu, s),
-            BondMaterial::elastic((10.0 * e).min(55e9), nu, None),
+            BondMaterial::elastic((ratio * e).min(55e9), nu, None),
         )
     };
     match kind {
@@ -167,6 +191,9 @@ pub struct SpecimenSpec {
     pub density: f64,
     /// Seed of the radius and jitter generator.
     pub seed: u64,
+    /// Arrangement of the coarse aggregates of the layered kinds. Default: settled.
+    #[serde(default)]
+    pub packing: Packing,
 }
 
 impl Default for SpecimenSpec {
@@ -180,6 +207,7 @@ impl Default for SpecimenSpec {
             r_max: 0.005,
             density: 2400.0,
             seed: 1,
+            packing: Packing::Settled,
         }
     }
 }
@@ -522,69 +550,83 @@ impl Specimen {
             ^ block.map_or(0, |(l, _)| (l as u64 + 1) * 0x9e37_79b9_7f4a_7c15));
         let mut next_cluster = 0u32;
         let mut top = 0.0;
-        for (li, l) in layers.iter().enumerate() {
-            let h = l.share * spec.thickness;
-            let (z0, z1) = (top, top + h);
-            top = z1;
-            let Some(passing) = l.passing else { continue };
-            // Coarse aggregate volume share of the mix: mass share retained on 4.75 mm
-            // × aggregate share of the mix (1 − asphalt content) × bulk / apparent
-            // density (2.4 / 2.8, seed 002).
-            let coarse_mass = 1.0 - passing[6] / 100.0;
-            let target = coarse_mass * (1.0 - l.asphalt / 100.0) * 2.4 / 2.8;
-            let volume = spec.length * spec.width * h;
-            // Largest classes first; each class's aggregates as spheres of diameter
-            // uniform in the class, placed at random without overlap (random sequential
-            // addition, 200 tries each), kept inside the layer.
-            let mut placed: Vec<(Vector3<f64>, f64)> = Vec::new();
-            for c in 0..6 {
-                let share = (passing[c] - passing[c + 1]) / 100.0 / coarse_mass.max(1e-12);
-                if share <= 0.0 {
-                    continue;
-                }
-                let (dmax, dmin) = (SIEVES[c] * 1e-3, SIEVES[c + 1] * 1e-3);
-                let mut want = share * target * volume;
-                let mut tries = 0;
-                while want > 0.0 && tries < 20_000 {
-                    tries += 1;
-                    let d = dmin + (dmax - dmin) * rng.next();
-                    let rad = 0.5 * d;
-                    if d > h || d > d_cap || d > spec.length || d > spec.width {
+        if spec.packing == Packing::Settled {
+            let lattice = Lattice { nx, ny, nz, a };
+            settled_aggregates(
+                spec,
+                layers,
+                &layer,
+                &lattice,
+                d_cap,
+                &mut rng,
+                &mut cluster,
+            );
+        } else {
+            // Random sequential addition (the generator before 2026-12-20), unchanged.
+            for (li, l) in layers.iter().enumerate() {
+                let h = l.share * spec.thickness;
+                let (z0, z1) = (top, top + h);
+                top = z1;
+                let Some(passing) = l.passing else { continue };
+                // Coarse aggregate volume share of the mix: mass share retained on 4.75 mm
+                // × aggregate share of the mix (1 − asphalt content) × bulk / apparent
+                // density (2.4 / 2.8, seed 002).
+                let coarse_mass = 1.0 - passing[6] / 100.0;
+                let target = coarse_mass * (1.0 - l.asphalt / 100.0) * 2.4 / 2.8;
+                let volume = spec.length * spec.width * h;
+                // Largest classes first; each class's aggregates as spheres of diameter
+                // uniform in the class, placed at random without overlap (random sequential
+                // addition, 200 tries each), kept inside the layer.
+                let mut placed: Vec<(Vector3<f64>, f64)> = Vec::new();
+                for c in 0..6 {
+                    let share = (passing[c] - passing[c + 1]) / 100.0 / coarse_mass.max(1e-12);
+                    if share <= 0.0 {
                         continue;
                     }
-                    let c0 = Vector3::new(
-                        rad + (spec.length - d) * rng.next(),
-                        rad + (spec.width - d) * rng.next(),
-                        -(z0 + rad + (h - d) * rng.next()),
-                    );
-                    if placed.iter().any(|(p, q)| (p - c0).norm() < q + rad) {
-                        continue;
+                    let (dmax, dmin) = (SIEVES[c] * 1e-3, SIEVES[c + 1] * 1e-3);
+                    let mut want = share * target * volume;
+                    let mut tries = 0;
+                    while want > 0.0 && tries < 20_000 {
+                        tries += 1;
+                        let d = dmin + (dmax - dmin) * rng.next();
+                        let rad = 0.5 * d;
+                        if d > h || d > d_cap || d > spec.length || d > spec.width {
+                            continue;
+                        }
+                        let c0 = Vector3::new(
+                            rad + (spec.length - d) * rng.next(),
+                            rad + (spec.width - d) * rng.next(),
+                            -(z0 + rad + (h - d) * rng.next()),
+                        );
+                        if placed.iter().any(|(p, q)| (p - c0).norm() < q + rad) {
+                            continue;
+                        }
+                        placed.push((c0, rad));
+                        want -= std::f64::consts::PI / 6.0 * d * d * d;
                     }
-                    placed.push((c0, rad));
-                    want -= std::f64::consts::PI / 6.0 * d * d * d;
                 }
-            }
-            // Lattice balls inside an aggregate sphere form its cluster.
-            for (c0, rad) in &placed {
-                let id = next_cluster;
-                let mut any = false;
-                let lo = |x: f64| ((x / a) - 0.5).floor().max(0.0) as usize;
-                let (i0, i1) = (lo(c0.x - rad), lo(c0.x + rad) + 1);
-                let (j0, j1) = (lo(c0.y - rad), lo(c0.y + rad) + 1);
-                let (k0, k1) = (lo(-c0.z - rad), lo(-c0.z + rad) + 1);
-                for k in k0..=k1.min(nz.saturating_sub(1)) {
-                    for j in j0..=j1.min(ny.saturating_sub(1)) {
-                        for i in i0..=i1.min(nx.saturating_sub(1)) {
-                            let m = idx(i, j, k);
-                            if layer[m] as usize == li && (site(i, j, k) - c0).norm() <= *rad {
-                                cluster[m] = id;
-                                any = true;
+                // Lattice balls inside an aggregate sphere form its cluster.
+                for (c0, rad) in &placed {
+                    let id = next_cluster;
+                    let mut any = false;
+                    let lo = |x: f64| ((x / a) - 0.5).floor().max(0.0) as usize;
+                    let (i0, i1) = (lo(c0.x - rad), lo(c0.x + rad) + 1);
+                    let (j0, j1) = (lo(c0.y - rad), lo(c0.y + rad) + 1);
+                    let (k0, k1) = (lo(-c0.z - rad), lo(-c0.z + rad) + 1);
+                    for k in k0..=k1.min(nz.saturating_sub(1)) {
+                        for j in j0..=j1.min(ny.saturating_sub(1)) {
+                            for i in i0..=i1.min(nx.saturating_sub(1)) {
+                                let m = idx(i, j, k);
+                                if layer[m] as usize == li && (site(i, j, k) - c0).norm() <= *rad {
+                                    cluster[m] = id;
+                                    any = true;
+                                }
                             }
                         }
                     }
-                }
-                if any {
-                    next_cluster += 1;
+                    if any {
+                        next_cluster += 1;
+                    }
                 }
             }
         }
@@ -676,7 +718,10 @@ impl Specimen {
 
     /// The cache file for a spec in `dir`.
     pub fn cache_path(spec: &SpecimenSpec, dir: &Path) -> PathBuf {
-        let key = serde_json::to_string(spec).unwrap_or_default();
+        let key = format!(
+            "{CACHE_FORMAT}:{}",
+            serde_json::to_string(spec).unwrap_or_default()
+        );
         dir.join(format!("specimen-{:016x}.json", fnv1a(key.as_bytes())))
     }
 
@@ -691,6 +736,7 @@ impl Specimen {
         let path = Self::cache_path(spec, dir);
         if let Ok(text) = std::fs::read_to_string(&path)
             && let Ok(file) = serde_json::from_str::<CacheFile>(&text)
+            && file.format == CACHE_FORMAT
             && file.specimen.spec == *spec
             && file.checksum == file.specimen.checksum()
         {
@@ -698,6 +744,7 @@ impl Specimen {
         }
         let specimen = Self::generate(spec)?;
         let file = CacheFile {
+            format: CACHE_FORMAT,
             checksum: specimen.checksum(),
             specimen,
         };
@@ -766,8 +813,212 @@ impl Specimen {
     }
 }
 
+/// A layered specimen's simple-cubic lattice: site (i, j, k) at ((i + ½) a, (j + ½) a,
+/// −(k + ½) a), index (k·ny + j)·nx + i.
+struct Lattice {
+    nx: usize,
+    ny: usize,
+    nz: usize,
+    a: f64,
+}
+
+impl Lattice {
+    /// The sites of layer `li` whose centres lie in the sphere (c, rad), in index order.
+    fn sites_in_sphere(&self, layer: &[u32], li: usize, c: Vector3<f64>, rad: f64) -> Vec<usize> {
+        let a = self.a;
+        let lo = |x: f64| ((x / a) - 0.5).floor().max(0.0) as usize;
+        let (i0, i1) = (
+            lo(c.x - rad),
+            (lo(c.x + rad) + 1).min(self.nx.saturating_sub(1)),
+        );
+        let (j0, j1) = (
+            lo(c.y - rad),
+            (lo(c.y + rad) + 1).min(self.ny.saturating_sub(1)),
+        );
+        let (k0, k1) = (
+            lo(-c.z - rad),
+            (lo(-c.z + rad) + 1).min(self.nz.saturating_sub(1)),
+        );
+        let mut out = Vec::new();
+        for k in k0..=k1 {
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let m = (k * self.ny + j) * self.nx + i;
+                    let p = Vector3::new(
+                        (i as f64 + 0.5) * a,
+                        (j as f64 + 0.5) * a,
+                        -(k as f64 + 0.5) * a,
+                    );
+                    if layer[m] as usize == li && (p - c).norm() <= rad {
+                        out.push(m);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Coarse-aggregate volume share of a layer's mix: mass share retained on 4.75 mm ×
+/// aggregate share of the mix (1 − asphalt content) × bulk / apparent density (2.4 / 2.8,
+/// seed 002). 0 for a layer without gradation (the base).
+pub fn coarse_volume_share(l: &LayerDef) -> f64 {
+    l.passing.map_or(0.0, |p| {
+        (1.0 - p[6] / 100.0) * (1.0 - l.asphalt / 100.0) * 2.4 / 2.8
+    })
+}
+
+/// Most rounds of placement and settling per layer ([`Packing::Settled`]).
+const SETTLE_ROUNDS: usize = 8;
+
+/// [`Packing::Settled`]: per layer, each class (largest first) placed at random until its
+/// volume share of the layer's lattice volume is reached, an aggregate being the lattice
+/// sites of the layer inside a sphere of diameter uniform in the class, refused if it
+/// shares a site with an aggregate already placed or would overshoot the class's remaining
+/// volume by more than it leaves short (20 000 tries per class and round; an overshoot is
+/// taken off the next class); then
+/// every aggregate of the layer settles ([`settle`]); rounds repeat in the space the settling
+/// freed until every class is placed, nothing more fits, or [`SETTLE_ROUNDS`]. Writes the
+/// aggregate ids (consecutive from 0) into `cluster`.
+fn settled_aggregates(
+    spec: &SpecimenSpec,
+    layers: &[LayerDef],
+    layer: &[u32],
+    lat: &Lattice,
+    d_cap: f64,
+    rng: &mut Rng,
+    cluster: &mut [u32],
+) {
+    let plane = lat.nx * lat.ny;
+    let cell = lat.a.powi(3);
+    let mut next = 0u32;
+    let mut top = 0.0;
+    for (li, l) in layers.iter().enumerate() {
+        let h = l.share * spec.thickness;
+        let z0 = top;
+        top += h;
+        let Some(passing) = l.passing else { continue };
+        let planes = (0..lat.nz).filter(|&k| layer[k * plane] as usize == li);
+        let (count, k_floor) = planes.fold((0usize, 0usize), |(c, _), k| (c + 1, k));
+        if count == 0 {
+            continue;
+        }
+        let coarse_mass = (1.0 - passing[6] / 100.0).max(1e-12);
+        let volume = (count * plane) as f64 * cell;
+        let mut want = [0.0f64; 6];
+        for (c, w) in want.iter_mut().enumerate() {
+            *w = (passing[c] - passing[c + 1]) / 100.0 / coarse_mass
+                * coarse_volume_share(l)
+                * volume;
+        }
+        let fits = h.min(d_cap).min(spec.length).min(spec.width);
+        let first = next;
+        let mut members: Vec<Vec<usize>> = Vec::new();
+        for _ in 0..SETTLE_ROUNDS {
+            let mut placed_any = false;
+            for c in 0..6 {
+                let (dmax, dmin) = (SIEVES[c] * 1e-3, SIEVES[c + 1] * 1e-3);
+                if want[c] <= 0.0 || dmin > fits {
+                    continue;
+                }
+                let mut tries = 0;
+                while want[c] > 0.0 && tries < 20_000 {
+                    tries += 1;
+                    let d = dmin + (dmax - dmin) * rng.next();
+                    if d > fits {
+                        continue;
+                    }
+                    let rad = 0.5 * d;
+                    let c0 = Vector3::new(
+                        rad + (spec.length - d) * rng.next(),
+                        rad + (spec.width - d) * rng.next(),
+                        -(z0 + rad + (h - d) * rng.next()),
+                    );
+                    let sites = lat.sites_in_sphere(layer, li, c0, rad);
+                    let vol = sites.len() as f64 * cell;
+                    // the class's last aggregate may not overshoot its volume by more
+                    // than it would leave short
+                    if sites.is_empty()
+                        || vol > 2.0 * want[c]
+                        || sites.iter().any(|&m| cluster[m] != u32::MAX)
+                    {
+                        continue;
+                    }
+                    for &m in &sites {
+                        cluster[m] = next;
+                    }
+                    next += 1;
+                    want[c] -= vol;
+                    members.push(sites);
+                    placed_any = true;
+                }
+                // a class's overshoot (its last aggregate) is taken off the next class, so
+                // the layer's total is within half of one of the smallest aggregates
+                if want[c] < 0.0 && c + 1 < want.len() {
+                    want[c + 1] += want[c];
+                    want[c] = 0.0;
+                }
+            }
+            settle(&mut members, first, cluster, plane, k_floor);
+            if !placed_any || want.iter().all(|&w| w <= 0.0) {
+                break;
+            }
+        }
+    }
+}
+
+/// Settles a layer's aggregates (`members[q]`: the sites of aggregate `first + q`) onto
+/// each other: deepest first, an aggregate moves down one lattice plane at a time while
+/// none of its sites has the layer's lowest plane `k_floor` or another aggregate's site
+/// directly below; passes repeat until nothing moves. A move never makes two aggregates
+/// share a site (the site below each of its sites is its own or free). At the end every
+/// aggregate rests on another (a site of one directly above a site of the other: in
+/// contact, bonded stone on stone by the model) or on the layer's lowest plane.
+fn settle(
+    members: &mut [Vec<usize>],
+    first: u32,
+    cluster: &mut [u32],
+    plane: usize,
+    k_floor: usize,
+) {
+    let rests = |sites: &[usize], id: u32, cluster: &[u32]| {
+        sites.iter().any(|&m| {
+            m / plane >= k_floor || {
+                let b = cluster[m + plane];
+                b != u32::MAX && b != id
+            }
+        })
+    };
+    loop {
+        let mut moved = false;
+        let mut order: Vec<usize> = (0..members.len()).collect();
+        order.sort_by_key(|&q| {
+            std::cmp::Reverse(members[q].iter().max().copied().unwrap_or(0) / plane)
+        });
+        for q in order {
+            let id = first + q as u32;
+            while !rests(&members[q], id, cluster) {
+                for &m in &members[q] {
+                    cluster[m] = u32::MAX;
+                }
+                for m in members[q].iter_mut() {
+                    *m += plane;
+                    cluster[*m] = id;
+                }
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 struct CacheFile {
+    /// [`CACHE_FORMAT`] of the writer (files without it are older: 0).
+    #[serde(default)]
+    format: u32,
     checksum: u64,
     specimen: Specimen,
 }
@@ -927,6 +1178,123 @@ mod tests {
             "base: 18/36 of 9 cm = 4.5 cm = 11 planes, no voids"
         );
         assert!(s1.tag.iter().all(|&t| layer_of(t) < 4));
+    }
+
+    /// Contacts between two different aggregates (face-adjacent lattice balls of two
+    /// clusters) and whether every aggregate rests on another or on its layer's lowest
+    /// plane.
+    fn skeleton(s: &Specimen) -> (usize, bool) {
+        let a = 2.0 * s.spec.r_max;
+        let key = |c: &Vector3<f64>| {
+            (
+                (c.x / a).floor() as i64,
+                (c.y / a).floor() as i64,
+                (-c.z / a).floor() as i64,
+            )
+        };
+        let at: std::collections::HashMap<_, usize> =
+            s.pos.iter().enumerate().map(|(m, c)| (key(c), m)).collect();
+        // lowest plane of each layer
+        let mut floor = std::collections::HashMap::new();
+        for (c, t) in s.pos.iter().zip(&s.tag) {
+            let k = key(c).2;
+            let f = floor.entry(layer_of(*t)).or_insert(k);
+            *f = (*f).max(k);
+        }
+        let mut touching = 0;
+        let mut rests = std::collections::HashMap::new();
+        for (m, c) in s.pos.iter().enumerate() {
+            let id = s.cluster[m];
+            if id == u32::MAX {
+                continue;
+            }
+            let (i, j, k) = key(c);
+            let r = rests.entry(id).or_insert(false);
+            *r |= k == floor[&layer_of(s.tag[m])];
+            for (d, down) in [((1, 0, 0), false), ((0, 1, 0), false), ((0, 0, 1), true)] {
+                if let Some(&n) = at.get(&(i + d.0, j + d.1, k + d.2)) {
+                    let other = s.cluster[n];
+                    if other != u32::MAX && other != id {
+                        touching += 1;
+                        *r |= down;
+                    }
+                }
+            }
+        }
+        (touching, rests.values().all(|&r| r))
+    }
+
+    #[test]
+    fn settled_aggregates_form_a_skeleton_with_the_gradations_volume() {
+        let spec = SpecimenSpec {
+            kind: Kind::Seed002,
+            length: 0.08,
+            width: 0.08,
+            thickness: 0.09,
+            r_min: 0.002,
+            r_max: 0.002,
+            ..SpecimenSpec::default()
+        };
+        assert_eq!(spec.packing, Packing::Settled, "the default");
+        let s = Specimen::generate(&spec).unwrap();
+        assert_eq!(s, Specimen::generate(&spec).unwrap(), "reproducible");
+        let old = Specimen::generate(&SpecimenSpec {
+            packing: Packing::Random,
+            ..spec.clone()
+        })
+        .unwrap();
+        let (touching, all_rest) = skeleton(&s);
+        let (touching_old, all_rest_old) = skeleton(&old);
+        assert!(
+            all_rest,
+            "every settled aggregate rests on one or on its layer's floor"
+        );
+        assert!(!all_rest_old, "random placement leaves aggregates floating");
+        assert!(
+            touching > 3 * touching_old,
+            "aggregate contacts settled {touching}, random {touching_old}"
+        );
+        // coarse share of each layer's lattice sites against the volume target
+        let (n, planes) = (20usize, [5usize, 7, 10]);
+        for (l, ld) in Kind::Seed002.layers().iter().enumerate() {
+            let coarse = s
+                .tag
+                .iter()
+                .filter(|&&t| t == tag(l as u32, Phase::Coarse))
+                .count();
+            let share = coarse as f64 / (n * n * planes[l]) as f64;
+            let target = coarse_volume_share(ld);
+            assert!(
+                (share - target).abs() < 0.02,
+                "layer {l}: coarse {share:.3} of the sites, target {target:.3}"
+            );
+            let kept = s.tag.iter().filter(|&&t| layer_of(t) == l as u32).count();
+            let voids = 100.0 * (1.0 - kept as f64 / (n * n * planes[l]) as f64);
+            assert!(
+                (voids - ld.air_voids).abs() < 0.3,
+                "layer {l}: voids {voids} %"
+            );
+        }
+        // a cache file of an older format is rebuilt
+        let dir = std::env::temp_dir().join(format!("pavement-format-test-{}", std::process::id()));
+        let (_, first) = Specimen::load_or_generate(&spec, &dir).unwrap();
+        let path = Specimen::cache_path(&spec, &dir);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let needle = format!("\"format\":{CACHE_FORMAT}");
+        assert!(text.contains(&needle));
+        std::fs::write(&path, text.replacen(&needle, "\"format\":1", 1)).unwrap();
+        let (c, second) = Specimen::load_or_generate(&spec, &dir).unwrap();
+        let (_, third) = Specimen::load_or_generate(&spec, &dir).unwrap();
+        assert_eq!(
+            (first, second, third),
+            (
+                CacheOutcome::Generated,
+                CacheOutcome::Generated,
+                CacheOutcome::Loaded
+            )
+        );
+        assert_eq!(c, s);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -127,6 +127,8 @@ pub struct LayerContactStats {
     /// cluster here, a rigid clump in PFC, where they are no contacts): kept out of
     /// everything above.
     pub internal: ForceStats,
+    /// Tangential-force statistics of the same bonds inside one aggregate.
+    pub internal_tangential: ForceStats,
 }
 
 /// Per-layer contact statistics for layers 0..n_layers (0 = top). A contact belongs to
@@ -151,11 +153,12 @@ pub fn layer_contact_stats(
         let fn_signed = c.force.dot(&c.normal);
         let fn_ = fn_signed.abs();
         let cluster = cluster_of(c.i);
+        let ft = (c.force - c.normal * fn_signed).norm();
         if cluster != u32::MAX && cluster == cluster_of(j) {
             s.internal.add(fn_);
+            s.internal_tangential.add(ft);
             continue;
         }
-        let ft = (c.force - c.normal * fn_signed).norm();
         let pair = phase_pair_index(phase_of(ti) as usize, phase_of(tj) as usize);
         s.normal[pair].add(fn_);
         s.tangential[pair].add(ft);

@@ -266,7 +266,7 @@ pub fn calibrate_layers(
     let fz = vec![-p * grid.dx * grid.dy; nx * ny];
     let zero = vec![0.0; nx * ny];
     pave.set_field(0.5 * s.length, &zero, &zero, &fz);
-    let e_max = crate::specimen::layer_materials(&s.kind, 0.35)
+    let e_max = crate::specimen::layer_materials(&s.kind, 0.35, crate::model::AGGREGATE_RATIO)
         .iter()
         .map(|(m, _)| m.normal.km)
         .fold(1e8, f64::max);

@@ -5,7 +5,7 @@
 //! accuracy (README "Layered-elastic check") is asserted.
 //! Full-size case: `cargo run --release -p pavement --example burmister -- 002 0.16 0.18 0.02 1e5 -0.5 1 plate0`.
 
-use pavement::specimen::{Kind, Specimen, SpecimenSpec};
+use pavement::specimen::{Kind, Packing, Specimen, SpecimenSpec};
 use pavement::verify::{
     LATTICE_TEST_MODULUS, calibrate_by_plate, calibrate_layers, layered_circular_load,
     layered_patches_load, nominal_layers,
@@ -21,6 +21,9 @@ fn spec(kind: Kind, l: f64, t: f64) -> SpecimenSpec {
         r_max: 0.002,
         density: 2400.0,
         seed: 1,
+        // the realisations measured in README "Layered-elastic check" (2026-12-14) are of
+        // the random-sequential-addition generator
+        packing: Packing::Random,
     }
 }
 
