@@ -183,15 +183,32 @@ impl ContactField {
             (1.0 - c.sx) * c.sy,
             c.sx * c.sy,
         ];
+        // (x_a − x̄, y_a − ȳ) of the 4 corners
+        let hx = 0.5 * g.dx;
+        let hy = 0.5 * g.dy;
+        let off = [(-hx, -hy), (hx, -hy), (-hx, hy), (hx, hy)];
+        if dz == 0.0 {
+            // no lever (rigid road): the couple vanishes
+            for (row, q0) in [(i00, 0), (i00 + g.nx, 2)] {
+                let (fx, fy, fz) = (
+                    &mut self.fx[row..row + 2],
+                    &mut self.fy[row..row + 2],
+                    &mut self.fz[row..row + 2],
+                );
+                for t in 0..2 {
+                    let q = q0 + t;
+                    fx[t] += w[q] * f[0];
+                    fy[t] += w[q] * f[1];
+                    fz[t] += w[q] * f[2];
+                }
+            }
+            return Some((c.ix, c.iy));
+        }
         // couple for the lever dz: M = dz e_z × F = (−dz F_y, dz F_x, 0)
         let mx = -dz * f[1];
         let my = dz * f[0];
         let alpha = mx / (g.dy * g.dy);
         let beta = -my / (g.dx * g.dx);
-        // (x_a − x̄, y_a − ȳ) of the 4 corners
-        let hx = 0.5 * g.dx;
-        let hy = 0.5 * g.dy;
-        let off = [(-hx, -hy), (hx, -hy), (-hx, hy), (hx, hy)];
         // the 4 nodes as two pairs (ix, ix + 1) on the rows iy and iy + 1
         for (row, q0) in [(i00, 0), (i00 + g.nx, 2)] {
             let (fx, fy, fz) = (
