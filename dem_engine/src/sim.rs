@@ -67,6 +67,15 @@ pub struct Params {
     /// the calling thread; default false. Same results either way.
     #[serde(default)]
     pub pool_loop: bool,
+    /// closed-contact pass in two loops per group of 16 contact pairs (geometry, then law
+    /// and scatter) instead of one; default false. The fused loop body (≈ 490
+    /// instructions per two contacts) is longer than the core's reorder window, so one
+    /// pair's chain of square roots and divisions overlaps little with the next one's; the
+    /// split runs ≈ 10 % more instructions in ≈ 8 % fewer cycles per pair on an otherwise
+    /// idle core (llvm-mca, Zen 3 model) but was 8–13 % slower in CPU time on the shared
+    /// machine (BENCHMARKS.md, session 4). Same results either way.
+    #[serde(default)]
+    pub split_kernel: bool,
 }
 
 fn default_near_fraction() -> f64 {
@@ -121,6 +130,7 @@ impl Default for Params {
             sleep: None,
             near_fraction: default_near_fraction(),
             pool_loop: false,
+            split_kernel: false,
         }
     }
 }
@@ -1167,6 +1177,7 @@ impl<M: ContactModel> Simulation<M> {
                 ext_torque: self.ext_any.1,
                 asleep: (self.n_asleep > 0).then_some(&st.particles.asleep[..]),
                 near,
+                split: self.params.split_kernel,
             };
             let chunks = &nl.chunks;
             if nl.touch.len() != nl.hist.len() {
@@ -1682,6 +1693,8 @@ struct Ctx<'a, M: ContactModel> {
     asleep: Option<&'a [u8]>,
     /// near-list mode (only with neither periodic axes nor sleepers)
     near: NearMode,
+    /// [`Params::split_kernel`]
+    split: bool,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1952,7 +1965,7 @@ fn process_chunk<M: ContactModel>(
         while a < near.len() {
             let b = (a + BLOCK).min(near.len());
             let m = overlap_near(ctx.xr, rows, part, &near[a..b], touch, hist, list);
-            closed_pass::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            closed_any::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
             contacts += m;
             a = b;
         }
@@ -1963,7 +1976,7 @@ fn process_chunk<M: ContactModel>(
             let b = (a + BLOCK).min(npairs);
             let (m, q) = overlap_build(ctx.xr, rows, part, a, b, touch, hist, list, nbuf, margin);
             near.extend_from_slice(&nbuf[..q.min(LIST)]);
-            closed_pass::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            closed_any::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
             contacts += m;
             a = b;
         }
@@ -1986,9 +1999,9 @@ fn process_chunk<M: ContactModel>(
             (true, true) => overlap_pass::<M, true, true>(ctx, rows, part, a, b, touch, hist, list),
         };
         if ctx.domain.is_some() {
-            closed_pass::<M, true>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            closed_any::<M, true>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
         } else {
-            closed_pass::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            closed_any::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
         }
         contacts += m;
         a = b;
@@ -2244,8 +2257,29 @@ type Spill = (u32, V3, V3);
 /// (other spheres go to the spill list, collected in `sbuf` without a call in the loop).
 /// An odd last contact is paired with itself and the copy discarded.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn closed_any<M: ContactModel, const PER: bool>(
+    ctx: &Ctx<'_, M>,
+    c: &Chunk,
+    base: usize,
+    list: &[u32],
+    hist: &mut [M::History],
+    fo: &mut [V3],
+    to: &mut [V3],
+    spill: &mut Vec<Spill>,
+    sbuf: &mut [Spill; LIST],
+    lc: &LawConsts,
+) {
+    if ctx.split {
+        closed_pass::<M, PER, true>(ctx, c, base, list, hist, fo, to, spill, sbuf, lc)
+    } else {
+        closed_pass::<M, PER, false>(ctx, c, base, list, hist, fo, to, spill, sbuf, lc)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 #[inline(never)]
-fn closed_pass<M: ContactModel, const PER: bool>(
+fn closed_pass<M: ContactModel, const PER: bool, const SPLIT: bool>(
     ctx: &Ctx<'_, M>,
     c: &Chunk,
     base: usize,
@@ -2276,9 +2310,35 @@ fn closed_pass<M: ContactModel, const PER: bool>(
         s: 0,
         lc: &lc,
     };
+    // loop fission in groups: the geometry of GROUP contact pairs (independent chains of
+    // loads, square roots and divisions), then their laws and scatter; a fused loop body is
+    // longer than the reorder window, so one pair's dependency chain could not overlap the
+    // next one's
+    let mut geo = [Geom2::default(); GROUP];
     let pairs = list.chunks_exact(2);
     let rem = pairs.remainder();
-    for kp in pairs {
+    let full = if SPLIT {
+        pairs.len() / GROUP * GROUP
+    } else {
+        0
+    };
+    let mut it = pairs;
+    for _ in 0..full / GROUP {
+        let mut ok = 0u32;
+        for (gslot, kp) in geo.iter_mut().zip(it.by_ref().take(GROUP)) {
+            if let Some(g) = k.geom::<PER>(kp[0] as usize, kp[1] as usize) {
+                *gslot = g;
+                ok += 1;
+            }
+        }
+        if ok as usize != GROUP {
+            continue; // cannot happen
+        }
+        for g in &geo {
+            k.law::<true>(g);
+        }
+    }
+    for kp in it {
         k.pair::<PER, true>(kp[0] as usize, kp[1] as usize);
     }
     if let [k0] = rem {
@@ -2287,6 +2347,21 @@ fn closed_pass<M: ContactModel, const PER: bool>(
     let s = k.s.min(LIST);
     spill.extend_from_slice(&k.sbuf[..s]);
 }
+
+/// Geometry of two contacts (see [`Kern::geom`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct Geom2 {
+    g: PairGeom2,
+    li: F2,
+    lj: F2,
+    /// spheres (i0, j0, i1, j1)
+    ij: [u32; 4],
+    /// pair indices within the chunk
+    k: [u32; 2],
+}
+
+/// Contact pairs whose geometry [`closed_pass`] computes before their laws.
+const GROUP: usize = 16;
 
 /// State of [`closed_pass`] over one block.
 struct Kern<'a, 'c, M: ContactModel> {
@@ -2308,6 +2383,14 @@ impl<M: ContactModel> Kern<'_, '_, M> {
     /// lane 0 is kept.
     #[inline(always)]
     fn pair<const PER: bool, const TWO: bool>(&mut self, k0: usize, k1: usize) {
+        if let Some(g) = self.geom::<PER>(k0, k1) {
+            self.law::<TWO>(&g);
+        }
+    }
+
+    /// Geometry of contacts `k0` and `k1` (pair indices within the chunk).
+    #[inline(always)]
+    fn geom<const PER: bool>(&self, k0: usize, k1: usize) -> Option<Geom2> {
         let ctx = self.ctx;
         let p = ctx.p;
         let xr = ctx.xr;
@@ -2315,12 +2398,12 @@ impl<M: ContactModel> Kern<'_, '_, M> {
         let (vel, om, mass) = (&p.vel[..n], &p.omega[..n], &p.mass[..n]);
         let np = self.hist.len();
         if k0 >= np || k1 >= np {
-            return; // cannot happen
+            return None; // cannot happen
         }
         let (i0, i1) = (self.rows[k0] as usize, self.rows[k1] as usize);
         let (j0, j1) = (self.part[k0] as usize, self.part[k1] as usize);
         if i0 >= n || j0 >= n || i1 >= n || j1 >= n {
-            return; // cannot happen; lets the compiler drop the bounds checks
+            return None; // cannot happen; lets the compiler drop the bounds checks
         }
         let (a0, b0, a1, b1) = (&xr[i0].0, &xr[j0].0, &xr[i1].0, &xr[j1].0);
         let mut d0 = V3::new(b0[0] - a0[0], b0[1] - a0[1], b0[2] - a0[2]);
@@ -2351,18 +2434,46 @@ impl<M: ContactModel> Kern<'_, '_, M> {
         let vrel = vj - vi - (wi.scale(li) + wj.scale(lj)).cross(&nrm);
         let vn = vrel.dot(&nrm);
         let vt = vrel - nrm.scale(vn);
-        let g = PairGeom2 {
-            normal: nrm,
-            overlap: ov,
-            r_eff: ri * rj * ms * qd,
-            m_eff: mi * mj * rs * qd,
-            length: rs,
-            vn,
-            vt,
-        };
+        Some(Geom2 {
+            g: PairGeom2 {
+                normal: nrm,
+                overlap: ov,
+                r_eff: ri * rj * ms * qd,
+                m_eff: mi * mj * rs * qd,
+                length: rs,
+                vn,
+                vt,
+            },
+            li,
+            lj,
+            ij: [i0 as u32, j0 as u32, i1 as u32, j1 as u32],
+            k: [k0 as u32, k1 as u32],
+        })
+    }
+
+    /// Law and scatter of two contacts of known geometry; with `TWO = false` only lane 0 is
+    /// kept.
+    #[inline(always)]
+    fn law<const TWO: bool>(&mut self, ge: &Geom2) {
+        let ctx = self.ctx;
+        let om = &ctx.p.omega;
+        let g = &ge.g;
+        let (li, lj) = (ge.li, ge.lj);
+        let (k0, k1) = (ge.k[0] as usize, ge.k[1] as usize);
+        let (i0, j0, i1, j1) = (
+            ge.ij[0] as usize,
+            ge.ij[1] as usize,
+            ge.ij[2] as usize,
+            ge.ij[3] as usize,
+        );
+        let np = self.hist.len();
+        if k0 >= np || k1 >= np {
+            return; // cannot happen
+        }
+        let nrm = g.normal;
         let dt = ctx.dt;
         let mut hh = [self.hist[k0], self.hist[k1]];
-        let pf = self.model.force2(&g, &mut hh, dt, self.lc);
+        let pf = self.model.force2(g, &mut hh, dt, self.lc);
         let fc = pf.ft - nrm.scale(pf.fn_);
         let tq = nrm.cross(&pf.ft);
         let mut ti = tq.scale(li);
@@ -2371,7 +2482,10 @@ impl<M: ContactModel> Kern<'_, '_, M> {
             let ij = [(i0, j0), (i1, j1)];
             let mut mr = [V3::zeros(); 2];
             for (l, (hl, &(i, j))) in hh.iter_mut().zip(&ij).enumerate() {
-                let wr = om[i] - om[j];
+                let (Some(wi), Some(wj)) = (om.get(i), om.get(j)) else {
+                    continue; // cannot happen
+                };
+                let wr = wi - wj;
                 mr[l] = ctx
                     .model
                     .rolling_moment(&g.lane(l), pf.fn_.lane(l), &wr, hl, dt);

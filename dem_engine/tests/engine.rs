@@ -117,22 +117,24 @@ fn full_state(sim: &Simulation<HertzMindlin>) -> (Vec<Vector3<f64>>, Vec<[f64; 9
 }
 
 #[test]
-fn near_list_and_pool_loop_change_nothing() {
-    // the near-pair list (default on) and the step loop on a pool worker must give bitwise
-    // the same run as testing every listed pair with the loop on the calling thread; the
-    // packing settles (rebuilds, contacts opening and closing) over several run calls
+fn near_list_pool_loop_and_split_kernel_change_nothing() {
+    // the near-pair list (default on), the step loop on a pool worker and the split
+    // closed-contact kernel must give bitwise the same run as testing every listed pair
+    // with the fused kernel and the loop on the calling thread; the packing settles
+    // (rebuilds, contacts opening and closing) over several run calls
     for threads in [1, 2] {
-        let mk = |near: f64, pool_loop: bool| {
+        let mk = |near: f64, pool_loop: bool, split_kernel: bool| {
             packing_with(Params {
                 threads,
                 near_fraction: near,
                 pool_loop,
+                split_kernel,
                 ..Params::default()
             })
         };
-        let mut off = mk(0.0, false);
-        let mut on = mk(Params::default().near_fraction, false);
-        let mut pl = mk(Params::default().near_fraction, threads > 1);
+        let mut off = mk(0.0, false, false);
+        let mut on = mk(Params::default().near_fraction, false, false);
+        let mut pl = mk(Params::default().near_fraction, threads > 1, true);
         for s in [&mut off, &mut on, &mut pl] {
             for _ in 0..6 {
                 s.run(500).unwrap();
@@ -160,7 +162,10 @@ fn near_list_and_pool_loop_change_nothing() {
         );
         let r = full_state(&off);
         assert!(r == full_state(&on), "near list: not bitwise identical");
-        assert!(r == full_state(&pl), "pool loop: not bitwise identical");
+        assert!(
+            r == full_state(&pl),
+            "pool loop / split kernel: not bitwise identical"
+        );
     }
 }
 

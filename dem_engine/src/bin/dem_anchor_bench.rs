@@ -3,6 +3,7 @@
 //!
 //! ```text
 //! cargo run --release -p dem_engine --bin dem_anchor_bench -- [--threads N[,M...]] [--steps N]
+//!     [--near FRACTION]
 //!     [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE]
 //!     [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec [--liggghts-settle N]]
 //! ```
@@ -16,7 +17,9 @@
 //! that the fastest and median chunks of both codes are compared under the same (shared,
 //! fluctuating) machine load, besides the totals. `--threads 1,2` times our engine with each
 //! thread count in every round (same state, alternating) and prints the speed-up of every
-//! count over the first one.
+//! count over the first one. A count may carry variant letters: `p` runs the step loop on
+//! a pool worker (`Params::pool_loop`), `s` splits the closed-contact kernel
+//! (`Params::split_kernel`), e.g. `--threads 1,1s,2,2p`.
 
 use dem_engine::contact::HertzMindlin;
 use dem_engine::scene::{ANCHOR_BOX, ANCHOR_DENSITY, anchor_lattice, read_liggghts_dump};
@@ -41,7 +44,8 @@ fn peak_rss_kb() -> Option<f64> {
 
 #[derive(Clone)]
 struct Args {
-    threads: Vec<usize>,
+    /// (threads, pool loop, split kernel) of every configuration
+    threads: Vec<(usize, bool, bool)>,
     steps: u64,
     chunks: u64,
     rounds: u64,
@@ -55,15 +59,14 @@ struct Args {
     mu: f64,
     skin: f64,
     near: Option<f64>,
-    pool_loop: bool,
 }
 
-const USAGE: &str = "usage: dem_anchor_bench [--threads N[,M...]] [--steps N] [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec] [--liggghts-settle N] [--mu MU] [--skin M] [--near FRACTION] [--pool-loop]";
+const USAGE: &str = "usage: dem_anchor_bench [--threads N[,M...]] [--steps N] [--chunks K] [--rounds R] [--dump PATH | --lattice NSETTLE] [--liggghts] [--liggghts-np P] [--liggghts-steps N] [--liggghts-spec] [--liggghts-settle N] [--mu MU] [--skin M] [--near FRACTION]";
 
 fn parse() -> Result<Args, String> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut a = Args {
-        threads: vec![1],
+        threads: vec![(1, false, false)],
         steps: 2000,
         chunks: 10,
         rounds: 1,
@@ -80,7 +83,6 @@ fn parse() -> Result<Args, String> {
         mu: 0.8,
         skin: 0.0004,
         near: None,
-        pool_loop: false,
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -100,14 +102,21 @@ fn parse() -> Result<Args, String> {
                 a.threads = val(i)?
                     .split(',')
                     .map(|t| {
-                        t.trim()
+                        let t = t.trim();
+                        // variant letters after the count: p = pool loop, s = split kernel
+                        let digits = t.trim_end_matches(|c: char| c.is_ascii_alphabetic());
+                        let flags = &t[digits.len()..];
+                        if let Some(c) = flags.chars().find(|c| !"ps".contains(*c)) {
+                            return Err(format!("--threads {t}: unknown variant letter {c}"));
+                        }
+                        digits
                             .parse::<usize>()
                             .map_err(|e| format!("--threads {t}: {e}"))
-                            .and_then(|t| {
-                                if t == 0 {
+                            .and_then(|n| {
+                                if n == 0 {
                                     Err("--threads: a thread count must be >= 1".to_string())
                                 } else {
-                                    Ok(t)
+                                    Ok((n, flags.contains('p'), flags.contains('s')))
                                 }
                             })
                     })
@@ -120,10 +129,6 @@ fn parse() -> Result<Args, String> {
             "--lattice" => a.lattice = Some(num(i)?),
             "--liggghts" => {
                 a.liggghts = true;
-                flag = true;
-            }
-            "--pool-loop" => {
-                a.pool_loop = true;
                 flag = true;
             }
             "--liggghts-spec" => {
@@ -364,9 +369,21 @@ fn fail(e: impl std::fmt::Display) -> ! {
     std::process::exit(1)
 }
 
+/// Label of a configuration: the thread count, "p" for the pool loop, "s" for the split
+/// contact kernel.
+fn label(c: &(usize, bool, bool)) -> String {
+    format!(
+        "{}{}{}",
+        c.0,
+        if c.1 { "p" } else { "" },
+        if c.2 { "s" } else { "" }
+    )
+}
+
 /// One of our engine's configurations (a thread count) and what it measured.
 struct Ours {
     threads: usize,
+    label: String,
     sim: Simulation<HertzMindlin>,
     start: dem_engine::State<dem_engine::Vector3<f64>>,
     chunks: Vec<f64>,
@@ -382,7 +399,7 @@ fn main() {
         std::process::exit(2)
     });
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    let tl: Vec<String> = a.threads.iter().map(|t| t.to_string()).collect();
+    let tl: Vec<String> = a.threads.iter().map(label).collect();
     println!(
         "dem_anchor_bench: threads {}, steps {} x {} rounds, load average {}",
         tl.join(","),
@@ -403,7 +420,7 @@ fn main() {
     let n = particles.len();
     let mut ours: Vec<Ours> = Vec::new();
     let mut particles = Some(particles);
-    for (k, &threads) in a.threads.iter().enumerate() {
+    for (k, &(threads, pool_loop, split)) in a.threads.iter().enumerate() {
         // the last engine takes the particle set, the others a copy
         let ps = if k + 1 == a.threads.len() {
             particles.take()
@@ -420,7 +437,8 @@ fn main() {
             skin: Some(a.skin),
             threads,
             near_fraction: a.near.unwrap_or(Params::default().near_fraction),
-            pool_loop: a.pool_loop,
+            pool_loop,
+            split_kernel: split,
             ..Params::default()
         };
         let model = HertzMindlin::material(5e7, 0.3, 0.5, a.mu);
@@ -440,6 +458,7 @@ fn main() {
         sim.counters = Default::default();
         ours.push(Ours {
             threads,
+            label: label(&(threads, pool_loop, split)),
             sim,
             start,
             chunks: Vec::new(),
@@ -505,12 +524,13 @@ fn main() {
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average at the end {}", load.trim());
     // (threads, mean, fastest, median, CPU) of every configuration
-    let mut rows: Vec<(usize, f64, f64, f64, f64)> = Vec::new();
+    let mut rows: Vec<(String, f64, f64, f64, f64)> = Vec::new();
     for o in ours.iter_mut() {
         let e = o.sim.energy();
         println!(
-            "--- {} thread(s): particles {n}, dt {:e} s, kinetic energy {:.4e} J, contacts {}",
+            "--- {} thread(s) [{}]: particles {n}, dt {:e} s, kinetic energy {:.4e} J, contacts {}",
             o.threads,
+            o.label,
             o.sim.dt(),
             e.translational + e.rotational,
             o.sim.counters.contacts
@@ -520,20 +540,21 @@ fn main() {
         let (omin, omed, omean) = stats(&o.chunks);
         let ocpu = o.cpu / (o.chunks.len() as f64 * per as f64 * n as f64);
         println!(
-            "dem_engine : {omean:.3e} s per particle-step (mean of {} chunks of {per} steps; fastest {omin:.3e}, median {omed:.3e}); CPU time {ocpu:.3e}; {} thread(s); peak RSS {:.0} B/particle ({:.0} above the process start; this engine's own growth {:.0}; before the rollback snapshot the benchmark keeps)",
+            "dem_engine : {omean:.3e} s per particle-step (mean of {} chunks of {per} steps; fastest {omin:.3e}, median {omed:.3e}); CPU time {ocpu:.3e}; {} thread(s) [{}]; peak RSS {:.0} B/particle ({:.0} above the process start; this engine's own growth {:.0}; before the rollback snapshot the benchmark keeps)",
             o.chunks.len(),
             o.threads,
+            o.label,
             o.rss * 1024.0 / n as f64,
             (o.rss - rss0) * 1024.0 / n as f64,
             o.rss_own * 1024.0 / n as f64
         );
-        rows.push((o.threads, omean, omin, omed, ocpu));
+        rows.push((o.label.clone(), omean, omin, omed, ocpu));
     }
     if rows.len() > 1 {
-        let b = rows[0];
+        let b = &rows[0];
         for r in &rows[1..] {
             println!(
-                "speed-up {} thread(s) / {} thread(s): wall-clock mean {:.2}, fastest {:.2}, median {:.2}; CPU time per particle-step {:.3e} vs {:.3e} (all threads)",
+                "speed-up [{}] / [{}]: wall-clock mean {:.2}, fastest {:.2}, median {:.2}; CPU time per particle-step {:.3e} vs {:.3e} (all threads)",
                 r.0,
                 b.0,
                 b.1 / r.1,
@@ -560,12 +581,12 @@ fn main() {
                 "LIGGGHTS   : CPU time {lc:.3e} s per particle-step (whole-run CPU minus a setup-only calibration run)"
             );
         }
-        for &(t, omean, omin, omed, ocpu) in &rows {
+        for (t, omean, omin, omed, ocpu) in rows.iter().cloned() {
             let cpu = lc
                 .map(|lc| format!("; CPU time {:.2}", lc / ocpu))
                 .unwrap_or_default();
             println!(
-                "ratio LIGGGHTS ({} process(es)) / dem_engine ({t} thread(s)): wall-clock mean {:.2}, fastest {:.2}, median {:.2}{cpu}",
+                "ratio LIGGGHTS ({} process(es)) / dem_engine [{t}]: wall-clock mean {:.2}, fastest {:.2}, median {:.2}{cpu}",
                 a.lig_np,
                 lmean / omean,
                 lmin / omin,
