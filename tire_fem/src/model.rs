@@ -146,6 +146,23 @@ pub struct TreadPoint {
     pub tangent: [f64; 3],
 }
 
+/// The fields of a [`TreadPoint`] the contact search reads for every point of the
+/// window, packed together (88 instead of 268 bytes: the search streams through
+/// ≈ 700 of them per pass, and the interpolation weights are not needed there).
+#[derive(Debug, Clone, Copy)]
+pub struct TreadHot {
+    /// [`TreadPoint::tip_ref`].
+    pub tip_ref: [f64; 3],
+    /// [`TreadPoint::normal`].
+    pub normal: [f64; 3],
+    /// [`TreadPoint::tangent`].
+    pub tangent: [f64; 3],
+    /// [`TreadPoint::area`].
+    pub area: f64,
+    /// [`TreadPoint::depth`].
+    pub depth: f64,
+}
+
 /// Mesh, operators and tread geometry.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -181,6 +198,8 @@ pub struct Model {
     pub c: Envelope,
     /// Tread points, index k = (station·tread_sub + sub)·n_cols + col.
     pub tread: Vec<TreadPoint>,
+    /// The contact-search fields of `tread`, same order.
+    pub tread_hot: Vec<TreadHot>,
     /// Tread columns across the width.
     pub n_cols: usize,
     /// Tread points per element along the circumference.
@@ -273,6 +292,7 @@ impl Model {
             m: Envelope::new(vec![0; 1]),
             c: Envelope::new(vec![0; 1]),
             tread: Vec::new(),
+            tread_hot: Vec::new(),
             col_rows: Vec::new(),
             sub_weights: Vec::new(),
             n_cols: 0,
@@ -665,6 +685,16 @@ impl Model {
                 }
             }
         }
+        self.tread_hot = tread
+            .iter()
+            .map(|t| TreadHot {
+                tip_ref: t.tip_ref,
+                normal: t.normal,
+                tangent: t.tangent,
+                area: t.area,
+                depth: t.depth,
+            })
+            .collect();
         self.tread = tread;
         let ds = self.rb * self.dphi;
         self.col_rows = cols

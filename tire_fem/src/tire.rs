@@ -2003,7 +2003,7 @@ impl Tire {
             msum[0] += r[1] * fp[2] - r[2] * fp[1];
             msum[1] += r[2] * fp[0] - r[0] * fp[2];
             msum[2] += r[0] * fp[1] - r[1] * fp[0];
-            let tp = &self.model.tread[p.k as usize];
+            let tp = &self.model.tread_hot[p.k as usize];
             let nk = p.f[2];
             if nk > 0.0 {
                 xmin = xmin.min(p.tip.x);
@@ -2498,7 +2498,7 @@ fn eval_contact(
             let mut et = [0.0; 3];
             for col in 0..ncols {
                 let k = (st * nsub + sub) * ncols + col;
-                let tp = &model.tread[k];
+                let tp = &model.tread_hot[k];
                 if let Some(gc) = gaps.as_deref_mut()
                     && let Some(mg) = gc.margin
                     && !tips[k].active
@@ -2591,9 +2591,13 @@ fn eval_contact(
                     x: tx,
                     y: ty,
                 };
-                let fh = (fk[0] * fk[0] + fk[1] * fk[1]).sqrt();
+                // stick unless |F_h| > μN (compared squared: no square root for the
+                // sticking points; fmax ≥ 0 here)
+                let fh2 = fk[0] * fk[0] + fk[1] * fk[1];
                 let fmax = p.mu * fk[2];
-                if fh > fmax {
+                let slides = fh2 > fmax * fmax;
+                if slides {
+                    let fh = fh2.sqrt();
                     // return mapping: slide the tip horizontally until |F_h| = μ N
                     let eh = [fk[0] / fh, fk[1] / fh];
                     let khh = [
@@ -2670,7 +2674,7 @@ fn eval_contact(
                     z: zt,
                     e_new,
                     e_diss: (e_trial - e_new).max(0.0),
-                    sliding: fh > fmax,
+                    sliding: slides,
                     q_theta: t0[2] * fr[0] - t0[0] * fr[2],
                 });
                 // virtual work of the rotation term: −h (F·t) δψ
@@ -2692,6 +2696,7 @@ fn eval_contact(
                 if let Some(kt) = tangent.as_deref_mut() {
                     // stick tangent A(c_s I + (c_n − c_s) n nᵀ) in the rim frame
                     let nr = tp.normal;
+                    let tp = &model.tread[k];
                     let mut kk = [[0.0; 3]; 3];
                     for r in 0..3 {
                         for q in 0..3 {
