@@ -745,12 +745,14 @@ impl Tire {
     /// sub-step), and the road reaches up to q + max(u_z). Hence
     /// α_req = acos((hub_z − q − max u_z)/(R0 + w_max + 1 mm)).
     fn required_window(&self, u: &[f64], hub_z: f64, q: f64) -> f64 {
-        let rb = self.model.rb;
+        // max(w) = max(R_b w)/R_b exactly (division by R_b > 0 is monotone): one
+        // division instead of one per node
         let mut wmax = 0.0f64;
-        for (a, x) in self.model.xref.iter().enumerate() {
-            let w = (x[0] * u[3 * a] + x[2] * u[3 * a + 2]) / rb;
+        for (x, un) in self.model.xref.iter().zip(u.chunks_exact(3)) {
+            let w = x[0] * un[0] + x[2] * un[2];
             wmax = if w > wmax { w } else { wmax };
         }
+        let wmax = wmax / self.model.rb;
         let road_top = q + if self.has_field { self.uz_max } else { 0.0 };
         let reach = self.params.radius + wmax + 1e-3;
         let c = (hub_z - road_top) / reach;
@@ -1513,7 +1515,8 @@ impl Tire {
         } else {
             a0 * st.u[rim] + a2 * st.v[rim] + a3 * st.a[rim]
         };
-        let mut yr = model.m_thth * t1r;
+        // the rim-row sum per component (three independent chains instead of one)
+        let mut yrc = [0.0; 3];
         let mut ut2 = [0.0; 3];
         // with the predictor x = u + h v + h²/2 a and Uᵀx (frame term of the damper)
         let hh = 0.5 * h * h;
@@ -1530,7 +1533,7 @@ impl Tire {
             let t1: [f64; 3] = std::array::from_fn(|c| a0 * u[c] + a2 * v[c] + a3 * a[c]);
             let t2: [f64; 3] = std::array::from_fn(|c| a1 * u[c] + a4 * v[c] + a5 * a[c]);
             for c in 0..3 {
-                yr += mr[c] * t1[c];
+                yrc[c] += mr[c] * t1[c];
                 ut2[c] += m * t2[c];
                 x[c] = u[c] + h * v[c] + hh * a[c];
                 ux[c] += m * x[c];
@@ -1539,7 +1542,7 @@ impl Tire {
             r0[1] = (m * t1[1] + mr[1] * t1r) + b[3] * t2[1];
             r0[2] = (m * t1[2] + mr[2] * t1r) + (b[1] * t2[0] + b[2] * t2[2]);
         }
-        self.rhs0[rim] = yr;
+        self.rhs0[rim] = model.m_thth * t1r + ((yrc[0] + yrc[2]) + yrc[1]);
         let im = 1.0 / model.belt_mass;
         let ut2 = [ut2[0] * im, ut2[1] * im, ut2[2] * im];
         let alpha_term = if prescribed { alpha_p } else { 0.0 };
@@ -1700,20 +1703,40 @@ impl Tire {
             let mut dbelt = 0.0f64;
             let mut xbig = 0.0f64;
             let mut dsum = 0.0f64;
+            // four independent lanes (the maxima do not depend on the order, and dsum
+            // only detects a non-finite value), so the loop is not bound by one
+            // floating-point dependency chain
+            let (mut sl, mut dl, mut xl) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+            let (xn4, xo4) = (
+                self.rhs[..rim].chunks_exact(4),
+                self.x[..rim].chunks_exact(4),
+            );
+            let (xn_tail, xo_tail) = (xn4.remainder(), xo4.remainder());
+            for (xn, xo) in xn4.zip(xo4) {
+                for l in 0..4 {
+                    let d = (xn[l] - xo[l]).abs();
+                    sl[l] += d;
+                    dl[l] = if d > dl[l] { d } else { dl[l] };
+                    let xa = xn[l].abs();
+                    xl[l] = if xa > xl[l] { xa } else { xl[l] };
+                }
+            }
+            for (&xn, &xo) in xn_tail.iter().zip(xo_tail) {
+                let d = (xn - xo).abs();
+                sl[0] += d;
+                dl[0] = if d > dl[0] { d } else { dl[0] };
+                let xa = xn.abs();
+                xl[0] = if xa > xl[0] { xa } else { xl[0] };
+            }
+            for l in 0..4 {
+                dsum += sl[l];
+                dbelt = if dl[l] > dbelt { dl[l] } else { dbelt };
+                xbig = if xl[l] > xbig { xl[l] } else { xbig };
+            }
             ux = [0.0; 3];
-            for ((xn3, xo3), &m) in self.rhs[..rim]
-                .chunks_exact(3)
-                .zip(self.x[..rim].chunks_exact(3))
-                .zip(&self.model.mass)
-            {
+            for (xn, &m) in self.rhs[..rim].chunks_exact(3).zip(&self.model.mass) {
                 for c in 0..3 {
-                    let (xn, xo) = (xn3[c], xo3[c]);
-                    let d = (xn - xo).abs();
-                    dsum += d;
-                    dbelt = if d > dbelt { d } else { dbelt };
-                    let xa = xn.abs();
-                    xbig = if xa > xbig { xa } else { xbig };
-                    ux[c] += m * xn;
+                    ux[c] += m * xn[c];
                 }
             }
             if !dsum.is_finite() {
