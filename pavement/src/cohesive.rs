@@ -28,8 +28,9 @@
 //! per-contact constants `K = E·L`, `C = η·L` (continuum → contact, see dem_engine README).
 
 use dem_engine::Vector3;
+use dem_engine::contact::lanes::{F2, M2, PairForce2, PairGeom2, V2};
 use dem_engine::contact::{
-    BurgersElement, BurgersState, ContactModel, History, PairForce, PairGeom,
+    BurgersElement, BurgersState, ContactModel, History, LawConsts, PairForce, PairGeom,
 };
 use serde::{Deserialize, Serialize};
 
@@ -181,6 +182,65 @@ impl CohesiveBurgers {
     }
 }
 
+/// Lane-wise `!a`.
+#[inline(always)]
+fn not(a: M2) -> M2 {
+    M2([!a.0[0], !a.0[1]])
+}
+
+/// Mask from two bools.
+#[inline(always)]
+fn mask2(a: bool, b: bool) -> M2 {
+    M2([(a as u64).wrapping_neg(), (b as u64).wrapping_neg()])
+}
+
+/// Four constants of a Burgers element per lane.
+#[derive(Clone, Copy)]
+struct Element2 {
+    km: F2,
+    cm: F2,
+    kk: F2,
+    ck: F2,
+}
+
+impl Element2 {
+    #[inline(always)]
+    fn of(e0: &BurgersElement, e1: &BurgersElement) -> Self {
+        Self {
+            km: F2::new(e0.km, e1.km),
+            cm: F2::new(e0.cm, e1.cm),
+            kk: F2::new(e0.kk, e1.kk),
+            ck: F2::new(e0.ck, e1.ck),
+        }
+    }
+    /// [`BurgersElement::scaled`] per lane.
+    #[inline(always)]
+    fn scaled(&self, s: F2) -> Self {
+        Self {
+            km: self.km * s,
+            cm: self.cm * s,
+            kk: self.kk * s,
+            ck: self.ck * s,
+        }
+    }
+}
+
+/// [`coeffs`] per lane (the same operations in the same order).
+#[inline(always)]
+fn coeffs2(e: &Element2, dt: F2) -> (F2, F2, F2, F2) {
+    let one = F2::splat(1.0);
+    let two = F2::splat(2.0);
+    let a = one + e.kk * dt / (two * e.ck);
+    let b = one - e.kk * dt / (two * e.ck);
+    let x = dt / (two * e.ck * a);
+    (
+        a,
+        b,
+        one / e.km + dt / (two * e.cm) + x,
+        one / e.km - dt / (two * e.cm) - x,
+    )
+}
+
 /// Trapezoidal Burgers coefficients (as dem_engine): `(A, B, C, D)`.
 #[inline]
 fn coeffs(e: &BurgersElement, dt: f64) -> (f64, f64, f64, f64) {
@@ -251,6 +311,98 @@ impl ContactModel for CohesiveBurgers {
         PairForce { fn_: f_new, ft: fs }
     }
 
+    /// Two contacts in lane arithmetic: bitwise the same forces and states as
+    /// [`CohesiveBurgers::force`] on each lane after projecting its history (the default
+    /// `force2`), with the twenty divisions of a contact done two at a time. Branches of the
+    /// scalar law are lane masks (both sides computed, one selected); the bond-breaking
+    /// test is evaluated per lane.
+    #[inline(always)]
+    fn force2(
+        &self,
+        g: &PairGeom2,
+        h: &mut [CohesiveState; 2],
+        dt: f64,
+        _lc: &LawConsts,
+    ) -> PairForce2 {
+        for (l, hl) in h.iter_mut().enumerate() {
+            hl.project(&g.normal.lane(l));
+        }
+        let dt2 = F2::splat(dt);
+        let reach = F2::splat(self.reach);
+        // true geometry
+        let wall = g.r_eff.gt(g.length * 0.375);
+        let ov = g.overlap - F2::select(wall, reach, reach * 2.0);
+        let l = g.length - reach * 2.0;
+        let bonded = mask2(h[0].bonded, h[1].bonded);
+        let z = F2::splat(0.0);
+        // not bonded and not touching (`ov <= 0`, false for NaN as in the scalar law): no
+        // force, state reset
+        let idle = not(bonded).and(z.ge(ov));
+        let (m0, m1) = (self.material(&h[0]), self.material(&h[1]));
+        // normal
+        let en = Element2::of(m0.0, m1.0).scaled(l);
+        let (a, b, c, d) = coeffs2(&en, dt2);
+        let du = -g.vn * dt2;
+        let f_old = F2::new(h[0].b.fn_, h[1].b.fn_);
+        let uk_n = F2::new(h[0].b.uk_n, h[1].b.uk_n);
+        let mut f_new = (du - (b / a - F2::splat(1.0)) * uk_n + d * f_old) / c;
+        // unbonded: no tension (`f_new < 0`)
+        f_new = F2::select(not(bonded).and(z.gt(f_new)), z, f_new);
+        let uk_n = (b * uk_n + dt2 / (F2::splat(2.0) * en.ck) * (f_new + f_old)) / a;
+        // shear
+        let es = Element2::of(m0.1, m1.1).scaled(l);
+        let (a, b, c, d) = coeffs2(&es, dt2);
+        let fs_old = V2::from_pair(&h[0].b.fs, &h[1].b.fs);
+        let uk_s = V2::from_pair(&h[0].b.uk_s, &h[1].b.uk_s);
+        let q = b / a - F2::splat(1.0);
+        let num = g.vt.scale(dt2) - uk_s.scale(q) + fs_old.scale(d);
+        let mut fs = V2 {
+            x: num.x / c,
+            y: num.y / c,
+            z: num.z / c,
+        };
+        let cap = f_new * self.friction;
+        let m = fs.norm_squared().sqrt();
+        let slip = not(bonded).and(m.gt(cap)).and(m.gt(z));
+        if slip.any() {
+            fs = V2::select(slip, &fs.scale(cap / m), &fs);
+        }
+        let e = dt2 / (F2::splat(2.0) * es.ck);
+        let sum = (fs + fs_old).scale(e);
+        let uk_s = V2 {
+            x: (uk_s.x * b + sum.x) / a,
+            y: (uk_s.y * b + sum.y) / a,
+            z: (uk_s.z * b + sum.z) / a,
+        };
+        let mut out = PairForce2 { fn_: f_new, ft: fs };
+        for (ln, (hl, mat)) in h.iter_mut().zip([m0, m1]).enumerate() {
+            if idle.lane(ln) {
+                if hl.b != BurgersState::default() {
+                    hl.b = BurgersState::default();
+                }
+                zero_lane(&mut out, ln);
+                continue;
+            }
+            hl.b.fn_ = f_new.lane(ln);
+            hl.b.uk_n = uk_n.lane(ln);
+            hl.b.fs = fs.lane(ln);
+            hl.b.uk_s = uk_s.lane(ln);
+            if hl.bonded
+                && let Some(s) = mat.2
+            {
+                let r = s.radius_mult * self.min_radius(&g.lane(ln));
+                let area = std::f64::consts::PI * r * r;
+                let sigma = -f_new.lane(ln) / area;
+                let tau = m.lane(ln) / area;
+                if sigma >= s.sigma_c || tau >= s.tau_c {
+                    *hl = CohesiveState::default();
+                    zero_lane(&mut out, ln);
+                }
+            }
+        }
+        out
+    }
+
     /// Energy stored in the Maxwell and Kelvin springs (J).
     fn elastic_energy(&self, g: &PairGeom, h: &CohesiveState) -> f64 {
         let (_, l, _) = self.true_geometry(g);
@@ -276,6 +428,15 @@ impl ContactModel for CohesiveBurgers {
     }
 }
 
+/// Zero force in lane `l`.
+#[inline(always)]
+fn zero_lane(f: &mut PairForce2, l: usize) {
+    f.fn_.0[l] = 0.0;
+    f.ft.x.0[l] = 0.0;
+    f.ft.y.0[l] = 0.0;
+    f.ft.z.0[l] = 0.0;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -290,6 +451,150 @@ mod tests {
             length: 2.0 * ri,
             vn,
             vt: Vector3::zeros(),
+        }
+    }
+
+    /// xorshift64* in [0, 1)
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn sym(&mut self, a: f64) -> f64 {
+            a * (2.0 * self.next() - 1.0)
+        }
+        fn v3(&mut self, a: f64) -> Vector3<f64> {
+            Vector3::new(self.sym(a), self.sym(a), self.sym(a))
+        }
+    }
+
+    fn bits(f: f64) -> u64 {
+        f.to_bits()
+    }
+
+    fn same_state(a: &CohesiveState, b: &CohesiveState) -> bool {
+        let v = |x: &Vector3<f64>| [bits(x.x), bits(x.y), bits(x.z)];
+        a.bonded == b.bonded
+            && a.mat == b.mat
+            && bits(a.b.fn_) == bits(b.b.fn_)
+            && bits(a.b.uk_n) == bits(b.b.uk_n)
+            && v(&a.b.fs) == v(&b.b.fs)
+            && v(&a.b.uk_s) == v(&b.b.uk_s)
+    }
+
+    #[test]
+    fn two_lane_law_equals_the_scalar_law_bitwise_on_random_states() {
+        // random geometries and states (bonded or not, two materials, touching or not, in
+        // tension beyond the strength, sliding): `force2` must give bitwise the forces and
+        // states of the scalar path (project, then `force`, lane by lane)
+        let mut m = CohesiveBurgers::new(
+            BurgersElement::SEED_000,
+            0.35,
+            2e-4,
+            0.5,
+            Some(BondStrength::SEED_002),
+        );
+        m.extra.push(BondMaterial::elastic(3e8, 0.3, None));
+        m.extra.push(BondMaterial::elastic(
+            1e9,
+            0.25,
+            Some(BondStrength::SEED_001_UPPER),
+        ));
+        let lc = m.law_consts_dt(1e-6);
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let (mut idle, mut broke, mut slid, mut clamped, mut n) = (0, 0, 0, 0, 0);
+        for _ in 0..200_000 {
+            let dt = 1e-7 + 2e-6 * rng.next();
+            let mut geo = [PairGeom {
+                normal: Vector3::z(),
+                overlap: 0.0,
+                r_eff: 0.0,
+                m_eff: 1e-5,
+                length: 0.0,
+                vn: 0.0,
+                vt: Vector3::zeros(),
+            }; 2];
+            let mut hs = [CohesiveState::default(); 2];
+            for (g, h) in geo.iter_mut().zip(hs.iter_mut()) {
+                let (ri, rj) = (
+                    1e-3 + 3e-3 * rng.next() + m.reach,
+                    1e-3 + 3e-3 * rng.next() + m.reach,
+                );
+                let nrm = rng.v3(1.0) + Vector3::new(0.0, 0.0, 0.1);
+                g.normal = nrm.normalize();
+                g.overlap = 4.0 * m.reach * rng.next();
+                g.r_eff = ri * rj / (ri + rj);
+                g.length = ri + rj;
+                g.vn = rng.sym(0.05);
+                g.vt = rng.v3(0.05);
+                if rng.next() < 0.05 {
+                    g.overlap = 0.0; // exactly the reach: true gap zero
+                }
+                h.bonded = rng.next() < 0.5;
+                h.mat = (3.0 * rng.next()) as u8;
+                if rng.next() < 0.9 {
+                    h.b = BurgersState {
+                        fn_: rng.sym(40.0),
+                        uk_n: rng.sym(1e-7),
+                        fs: rng.v3(25.0),
+                        uk_s: rng.v3(1e-7),
+                    };
+                }
+            }
+            let g2 = PairGeom2 {
+                normal: V2::from_pair(&geo[0].normal, &geo[1].normal),
+                overlap: F2::new(geo[0].overlap, geo[1].overlap),
+                r_eff: F2::new(geo[0].r_eff, geo[1].r_eff),
+                m_eff: F2::new(geo[0].m_eff, geo[1].m_eff),
+                length: F2::new(geo[0].length, geo[1].length),
+                vn: F2::new(geo[0].vn, geo[1].vn),
+                vt: V2::from_pair(&geo[0].vt, &geo[1].vt),
+            };
+            let mut lanes = hs;
+            let f2 = m.force2(&g2, &mut lanes, dt, &lc);
+            for l in 0..2 {
+                let mut h = hs[l];
+                h.project(&g2.lane(l).normal);
+                let before = h;
+                let f = m.force(&g2.lane(l), &mut h, dt);
+                let got = (f2.fn_.lane(l), f2.ft.lane(l));
+                assert!(
+                    bits(got.0) == bits(f.fn_)
+                        && [bits(got.1.x), bits(got.1.y), bits(got.1.z)]
+                            == [bits(f.ft.x), bits(f.ft.y), bits(f.ft.z)],
+                    "force: lanes {got:?} vs scalar {f:?} (state {before:?})"
+                );
+                assert!(
+                    same_state(&lanes[l], &h),
+                    "state: lanes {:?} vs scalar {h:?} (before {before:?})",
+                    lanes[l]
+                );
+                n += 1;
+                let (ov, _, _) = m.true_geometry(&g2.lane(l));
+                if !before.bonded && ov <= 0.0 {
+                    idle += 1;
+                } else if before.bonded && !h.bonded {
+                    broke += 1;
+                } else if !before.bonded && f.fn_ == 0.0 {
+                    clamped += 1;
+                } else if !before.bonded && f.ft.norm() >= 0.5 * f.fn_ * (1.0 - 1e-12) {
+                    slid += 1;
+                }
+            }
+        }
+        println!(
+            "{n} contacts: {idle} idle, {broke} bonds broken, {clamped} tension clamped, {slid} sliding"
+        );
+        for (what, k) in [
+            ("idle", idle),
+            ("broken", broke),
+            ("clamped", clamped),
+            ("sliding", slid),
+        ] {
+            assert!(k > n / 100, "too few {what} contacts in the sample: {k}");
         }
     }
 
