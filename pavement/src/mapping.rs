@@ -56,6 +56,9 @@ pub struct SurfaceMap {
     nodes: Vec<Vector3<f64>>,
     /// Bins of surface particles in the horizontal plane (reused scratch).
     bins: Vec<Vec<u32>>,
+    /// Scratch of the max-ent Newton iteration (offsets, weights, trial weights),
+    /// reused so that a build, run every macro step, allocates nothing per node.
+    scratch: MaxEntScratch,
     /// Nodes without linear-precise weights apply the full couple (r_n − c_i) × w_i F
     /// (moment exact) if true; only the vertical lever's couple if false (the default:
     /// full couples on turning edge particles fed energy into moving-patch runs), then
@@ -72,6 +75,35 @@ pub struct SurfaceBins {
     pub size: f64,
     /// Number of bins along x and y.
     pub count: [usize; 2],
+}
+
+/// Per-node buffers of [`SurfaceMap::linear_precision`].
+#[derive(Debug, Clone, Default)]
+struct MaxEntScratch {
+    /// Scaled horizontal offsets d_i of the node's particles.
+    d: Vec<[f64; 2]>,
+    /// Current weights.
+    w: Vec<f64>,
+    /// Weights at the line-search candidate.
+    w_try: Vec<f64>,
+}
+
+/// Normalised max-ent weights `w_i = k_i exp(λ·d_i) / Z` into `w`; returns log Z. The
+/// exponent is shifted by its maximum so that no exp overflows.
+fn max_ent_weights(lam: &[f64; 2], d: &[[f64; 2]], k: &[f64], w: &mut [f64]) -> f64 {
+    let emax = d
+        .iter()
+        .map(|di| lam[0] * di[0] + lam[1] * di[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut z = 0.0;
+    for ((wi, di), ki) in w.iter_mut().zip(d).zip(k) {
+        *wi = ki * ((lam[0] * di[0] + lam[1] * di[1]) - emax).exp();
+        z += *wi;
+    }
+    for wi in w.iter_mut() {
+        *wi /= z;
+    }
+    z.ln() + emax
 }
 
 impl SurfaceMap {
@@ -174,47 +206,35 @@ impl SurfaceMap {
         if scale <= 0.0 {
             return false;
         }
-        let d: Vec<[f64; 2]> = self.particle[first..]
-            .iter()
-            .map(|&p| {
-                let c = centres[p as usize];
-                [(c.x - r.x) / scale, (c.y - r.y) / scale]
-            })
-            .collect();
+        let MaxEntScratch { d, w, w_try } = &mut self.scratch;
+        d.clear();
+        d.extend(self.particle[first..].iter().map(|&p| {
+            let c = centres[p as usize];
+            [(c.x - r.x) / scale, (c.y - r.y) / scale]
+        }));
+        w.clear();
+        w.resize(m, 0.0);
+        w_try.clear();
+        w_try.resize(m, 0.0);
         let k = &self.weight[first..];
         let mut lam = [0.0f64; 2];
-        let mut w = vec![0.0; m];
-        let weights = |lam: &[f64; 2], w: &mut [f64]| -> f64 {
-            // returns log Z; w normalised (shifted exponent for safety)
-            let e: Vec<f64> = d.iter().map(|di| lam[0] * di[0] + lam[1] * di[1]).collect();
-            let emax = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let mut z = 0.0;
-            for i in 0..m {
-                w[i] = k[i] * (e[i] - emax).exp();
-                z += w[i];
-            }
-            for wi in w.iter_mut() {
-                *wi /= z;
-            }
-            z.ln() + emax
-        };
-        let mut logz = weights(&lam, &mut w);
+        let mut logz = max_ent_weights(&lam, d, k, w);
         let mut converged = false;
         for _ in 0..60 {
             let (mut g, mut hm) = ([0.0f64; 2], [[0.0f64; 2]; 2]);
-            for i in 0..m {
-                g[0] += w[i] * d[i][0];
-                g[1] += w[i] * d[i][1];
+            for (wi, di) in w.iter().zip(d.iter()) {
+                g[0] += wi * di[0];
+                g[1] += wi * di[1];
             }
             if g[0].abs().max(g[1].abs()) < 1e-14 {
                 converged = true;
                 break;
             }
-            for i in 0..m {
-                let (x, y) = (d[i][0] - g[0], d[i][1] - g[1]);
-                hm[0][0] += w[i] * x * x;
-                hm[0][1] += w[i] * x * y;
-                hm[1][1] += w[i] * y * y;
+            for (wi, di) in w.iter().zip(d.iter()) {
+                let (x, y) = (di[0] - g[0], di[1] - g[1]);
+                hm[0][0] += wi * x * x;
+                hm[0][1] += wi * x * y;
+                hm[1][1] += wi * y * y;
             }
             let det = hm[0][0] * hm[1][1] - hm[0][1] * hm[0][1];
             if det.is_nan() || det <= 1e-14 * (hm[0][0] + hm[1][1]).powi(2) {
@@ -226,14 +246,13 @@ impl SurfaceMap {
             ];
             // backtracking line search on the convex log Z
             let mut t = 1.0;
-            let mut w_try = vec![0.0; m];
             loop {
                 let cand = [lam[0] + t * step[0], lam[1] + t * step[1]];
-                let lz = weights(&cand, &mut w_try);
+                let lz = max_ent_weights(&cand, d, k, w_try);
                 if lz <= logz + 1e-4 * t * (g[0] * step[0] + g[1] * step[1]) || t < 1e-6 {
                     lam = cand;
                     logz = lz;
-                    std::mem::swap(&mut w, &mut w_try);
+                    std::mem::swap(w, w_try);
                     break;
                 }
                 t *= 0.5;
@@ -246,7 +265,7 @@ impl SurfaceMap {
         if !converged {
             return false;
         }
-        self.weight[first..].copy_from_slice(&w);
+        self.weight[first..].copy_from_slice(w);
         true
     }
 
