@@ -1,6 +1,8 @@
 //! Per-stage criterion benchmarks on the settled anchor bed (`../shared/bench/
 //! dem_anchor_settled.dump`, 40 401 spheres, Hertz–Mindlin as in `dem_anchor.liggghts`, six
-//! walls, 200 warm-up steps so the tangential springs are loaded).
+//! walls, 200 warm-up steps so the tangential springs are loaded). A single `step()` is a
+//! whole `run(1)` call (two unfused half kicks, the near-pair list rebuilt); the `run_100`
+//! benchmarks show the steady state of a run.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dem_engine::contact::HertzMindlin;
@@ -46,6 +48,17 @@ fn stages(c: &mut Criterion) {
     let mut sim2 = bed(2);
     g.bench_function("full_step_2_threads", |b| {
         b.iter(|| sim2.step().expect("step"))
+    });
+    g.finish();
+    // steady state of a run (fused half kicks, near-pair list kept between steps): 100 steps
+    // per iteration
+    let mut g = c.benchmark_group("dem_anchor_40401_spheres_run");
+    g.sample_size(10);
+    g.bench_function("run_100_steps_1_thread", |b| {
+        b.iter(|| sim.run(100).expect("run"))
+    });
+    g.bench_function("run_100_steps_2_threads", |b| {
+        b.iter(|| sim2.run(100).expect("run"))
     });
     g.finish();
 }

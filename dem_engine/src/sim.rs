@@ -1003,7 +1003,17 @@ impl<M: ContactModel> Simulation<M> {
         let (bad, d2) = match &self.pool {
             Some(pool) => {
                 let parts = self.params.threads;
-                pool.install(|| kick_par(&kp, sl, parts))
+                // split where the force chunks split: with the loop on a pool worker
+                // ([`Params::pool_loop`]) each worker then kicks the spheres whose forces it
+                // has just written (still in its cache)
+                let nl = &self.state.neighbors;
+                let cuts: Vec<usize> =
+                    if nl.chunks.len() == parts && nl.chunks.last().is_some_and(|c| c.row1 == n) {
+                        nl.chunks.iter().map(|c| c.row0).collect()
+                    } else {
+                        (0..parts).map(|k| n * k / parts).collect()
+                    };
+                pool.install(|| kick_par(&kp, sl, &cuts, 0))
             }
             None => kick_slices(&kp, sl),
         };
@@ -2606,15 +2616,20 @@ impl<'a> KickSlices<'a> {
     }
 }
 
-/// Kick in `parts` contiguous pieces on the current rayon pool (OR / max: order-free).
-fn kick_par(kp: &KickParams, sl: KickSlices<'_>, parts: usize) -> (bool, f64) {
+/// Kick in contiguous pieces starting at `cuts` (relative to `base`, the first sphere of
+/// `sl`) on the current rayon pool (OR / max: order-free).
+fn kick_par(kp: &KickParams, sl: KickSlices<'_>, cuts: &[usize], base: usize) -> (bool, f64) {
     let n = sl.v.len();
-    if parts <= 1 || n < 4096 {
+    if cuts.len() <= 1 || n < 4096 {
         return kick_slices(kp, sl);
     }
-    let pa = parts / 2;
-    let (a, b) = sl.split(n * pa / parts);
-    let (ra, rb) = rayon::join(|| kick_par(kp, a, pa), || kick_par(kp, b, parts - pa));
+    let h = cuts.len() / 2;
+    let at = cuts[h].saturating_sub(base).min(n);
+    let (a, b) = sl.split(at);
+    let (ra, rb) = rayon::join(
+        || kick_par(kp, a, &cuts[..h], base),
+        || kick_par(kp, b, &cuts[h..], base + at),
+    );
     (ra.0 | rb.0, ra.1.max(rb.1))
 }
 
