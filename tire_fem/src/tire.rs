@@ -412,7 +412,9 @@ pub struct Tire {
     backup: State,
     /// Active tips of the backup (the backup itself carries no tip vector: only the
     /// tips in contact are non-default, so this saves copying all of them every step).
-    backup_tips: Vec<(u32, Tip)>,
+    backup_tips: Vec<Tip>,
+    /// Indices of `backup_tips` (the active list at the backup).
+    backup_active: Vec<u32>,
     out: Outputs,
     factors: Vec<Factor>,
     rhs0: Vec<f64>,
@@ -509,6 +511,7 @@ impl Tire {
         Ok(Self {
             backup: state.clone(),
             backup_tips: Vec::new(),
+            backup_active: Vec::new(),
             state,
             out,
             factors: Vec::new(),
@@ -1311,10 +1314,13 @@ impl Tire {
         let st = &mut self.state;
         (st.tips, st.u, st.v, st.a) = (tips, u, v, a);
         self.backup_has_uva = false;
+        // indices and tips in two lists: copying (index, tip) pairs went through the
+        // stack with a store-forwarding stall per tip
+        self.backup_active.clone_from(&self.active);
         self.backup_tips.clear();
         let tips = &self.state.tips;
         self.backup_tips
-            .extend(self.active.iter().map(|&k| (k, tips[k as usize])));
+            .extend(self.active.iter().map(|&k| tips[k as usize]));
     }
 
     /// Restores the state saved by [`Tire::save_backup`].
@@ -1347,11 +1353,10 @@ impl Tire {
         for &k in &self.active {
             tips[k as usize] = Tip::default();
         }
-        self.active.clear();
-        for &(k, t) in &self.backup_tips {
+        for (&k, &t) in self.backup_active.iter().zip(&self.backup_tips) {
             tips[k as usize] = t;
-            self.active.push(k);
         }
+        self.active.clone_from(&self.backup_active);
         self.state.tips = tips;
     }
 
