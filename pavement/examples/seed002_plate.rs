@@ -65,6 +65,23 @@ fn report(t: f64, layers: &[LayerContactStats]) {
             s.tangential[1].max,
             s.tangential[2].max,
         );
+        // seed 002 Fig. 5: share of the normal forces per decade and above 10 N (the
+        // histograms leave the bonds inside one aggregate out, as the FMU's)
+        let total: usize = s.normal_histogram.iter().sum();
+        let share = |k: usize| 100.0 * s.normal_histogram[k] as f64 / total.max(1) as f64;
+        let above = |h: &[usize; pavement::stats::HISTOGRAM_DECADES]| {
+            100.0 * h[5..].iter().sum::<usize>() as f64 / h.iter().sum::<usize>().max(1) as f64
+        };
+        println!(
+            "         | fn per decade from 1e-4 N [%]: {} | (0.01, 1] N {:.1} %, fn > 10 N {:.2} %, ft > 10 N {:.2} %",
+            (0..pavement::stats::HISTOGRAM_DECADES)
+                .map(|k| format!("{:.1}", share(k)))
+                .collect::<Vec<_>>()
+                .join(" "),
+            share(2) + share(3),
+            above(&s.normal_histogram),
+            above(&s.tangential_histogram),
+        );
         println!(
             "         | mean fn MM / MC / CC / internal: {:.3} / {:.3} / {:.2} / {:.2} N; mean ft MM / MC / CC {:.3} / {:.3} / {:.2} N",
             mm.mean(),
