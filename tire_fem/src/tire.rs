@@ -2073,12 +2073,15 @@ impl Tire {
         let mut fr = [0.0; 3];
         let mut vm = [0.0; 3];
         let mut dl = 0.0;
-        for (a, x) in self.model.xref.iter().enumerate() {
-            let u = &st.u[3 * a..3 * a + 3];
-            let ud = &st.v[3 * a..3 * a + 3];
-            let ua = &st.a[3 * a..3 * a + 3];
-            let kb = &self.model.kblock[a];
-            let cb = &self.model.cblock[a];
+        let md = &self.model;
+        let nodes = md
+            .xref
+            .iter()
+            .zip(st.u.chunks_exact(3).zip(st.v.chunks_exact(3)))
+            .zip(st.a.chunks_exact(3))
+            .zip(md.kblock.iter().zip(&md.cblock))
+            .zip(&md.mass);
+        for ((((x, (u, ud)), ua), (kb, cb)), &m) in nodes {
             let f = [
                 kb[0][0] * u[0] + kb[0][1] * u[1] + kb[0][2] * u[2] + cb[0] * ud[0] + cb[1] * ud[2],
                 kb[1][0] * u[0] + kb[1][1] * u[1] + kb[1][2] * u[2] + cb[3] * ud[1],
@@ -2087,7 +2090,6 @@ impl Tire {
             for c in 0..3 {
                 fr[c] += f[c];
             }
-            let m = self.model.mass[a];
             vm[0] += m * (ud[0] + omega * u[2]);
             vm[1] += m * ud[1];
             vm[2] += m * (ud[2] - omega * u[0]);
