@@ -286,6 +286,8 @@ struct ForceBuf {
     near: Vec<u32>,
     /// near pairs of the current block while the list is built
     nbuf: Vec<u32>,
+    /// geometry of a group of contact pairs ([`Params::split_kernel`])
+    geo: Vec<Geom2>,
 }
 
 /// How the overlap pass uses the near-pair list ([`Params::near_fraction`]).
@@ -1946,6 +1948,7 @@ fn process_chunk<M: ContactModel>(
     buf.list.resize(LIST, 0);
     buf.sbuf.resize(LIST, (0, V3::zeros(), V3::zeros()));
     buf.nbuf.resize(LIST, 0);
+    buf.geo.resize(GROUP, Geom2::default());
     let ForceBuf {
         wall,
         list,
@@ -1953,6 +1956,7 @@ fn process_chunk<M: ContactModel>(
         sbuf,
         near,
         nbuf,
+        geo,
         ..
     } = buf;
     let mut contacts = 0usize;
@@ -1961,10 +1965,11 @@ fn process_chunk<M: ContactModel>(
     let touch = &mut touch[..npairs];
     let rows = &ctx.row_of[base..base + npairs];
     let part = &ctx.partner[base..base + npairs];
-    let (Ok(list), Ok(sbuf), Ok(nbuf)) = (
+    let (Ok(list), Ok(sbuf), Ok(nbuf), Ok(geo)) = (
         <&mut [u32; LIST]>::try_from(&mut list[..]),
         <&mut [Spill; LIST]>::try_from(&mut sbuf[..]),
         <&mut [u32; LIST]>::try_from(&mut nbuf[..]),
+        <&mut [Geom2; GROUP]>::try_from(&mut geo[..]),
     ) else {
         return; // cannot happen: all were sized to LIST above
     };
@@ -1975,7 +1980,19 @@ fn process_chunk<M: ContactModel>(
         while a < near.len() {
             let b = (a + BLOCK).min(near.len());
             let m = overlap_near(ctx.xr, rows, part, &near[a..b], touch, hist, list);
-            closed_any::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            closed_any::<M, false>(
+                ctx,
+                c,
+                base,
+                &list[..m],
+                hist,
+                fo,
+                to,
+                spill,
+                sbuf,
+                geo,
+                &lc,
+            );
             contacts += m;
             a = b;
         }
@@ -1986,7 +2003,19 @@ fn process_chunk<M: ContactModel>(
             let b = (a + BLOCK).min(npairs);
             let (m, q) = overlap_build(ctx.xr, rows, part, a, b, touch, hist, list, nbuf, margin);
             near.extend_from_slice(&nbuf[..q.min(LIST)]);
-            closed_any::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            closed_any::<M, false>(
+                ctx,
+                c,
+                base,
+                &list[..m],
+                hist,
+                fo,
+                to,
+                spill,
+                sbuf,
+                geo,
+                &lc,
+            );
             contacts += m;
             a = b;
         }
@@ -2009,9 +2038,33 @@ fn process_chunk<M: ContactModel>(
             (true, true) => overlap_pass::<M, true, true>(ctx, rows, part, a, b, touch, hist, list),
         };
         if ctx.domain.is_some() {
-            closed_any::<M, true>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            closed_any::<M, true>(
+                ctx,
+                c,
+                base,
+                &list[..m],
+                hist,
+                fo,
+                to,
+                spill,
+                sbuf,
+                geo,
+                &lc,
+            );
         } else {
-            closed_any::<M, false>(ctx, c, base, &list[..m], hist, fo, to, spill, sbuf, &lc);
+            closed_any::<M, false>(
+                ctx,
+                c,
+                base,
+                &list[..m],
+                hist,
+                fo,
+                to,
+                spill,
+                sbuf,
+                geo,
+                &lc,
+            );
         }
         contacts += m;
         a = b;
@@ -2278,12 +2331,13 @@ fn closed_any<M: ContactModel, const PER: bool>(
     to: &mut [V3],
     spill: &mut Vec<Spill>,
     sbuf: &mut [Spill; LIST],
+    geo: &mut [Geom2; GROUP],
     lc: &LawConsts,
 ) {
     if ctx.split {
-        closed_pass::<M, PER, true>(ctx, c, base, list, hist, fo, to, spill, sbuf, lc)
+        closed_pass::<M, PER, true>(ctx, c, base, list, hist, fo, to, spill, sbuf, geo, lc)
     } else {
-        closed_pass::<M, PER, false>(ctx, c, base, list, hist, fo, to, spill, sbuf, lc)
+        closed_pass::<M, PER, false>(ctx, c, base, list, hist, fo, to, spill, sbuf, geo, lc)
     }
 }
 
@@ -2299,6 +2353,7 @@ fn closed_pass<M: ContactModel, const PER: bool, const SPLIT: bool>(
     to: &mut [V3],
     spill: &mut Vec<Spill>,
     sbuf: &mut [Spill; LIST],
+    geo: &mut [Geom2; GROUP],
     lc: &LawConsts,
 ) {
     let nr = c.row1 - c.row0;
@@ -2324,7 +2379,6 @@ fn closed_pass<M: ContactModel, const PER: bool, const SPLIT: bool>(
     // loads, square roots and divisions), then their laws and scatter; a fused loop body is
     // longer than the reorder window, so one pair's dependency chain could not overlap the
     // next one's
-    let mut geo = [Geom2::default(); GROUP];
     let pairs = list.chunks_exact(2);
     let rem = pairs.remainder();
     let full = if SPLIT {
@@ -2344,7 +2398,7 @@ fn closed_pass<M: ContactModel, const PER: bool, const SPLIT: bool>(
         if ok as usize != GROUP {
             continue; // cannot happen
         }
-        for g in &geo {
+        for g in geo.iter() {
             k.law::<true>(g);
         }
     }
