@@ -46,34 +46,34 @@ def cases(quick):
     c = []
     steps = [4e-4, 2e-4, 1e-4, 5e-5] if not quick else [4e-4, 2e-4, 1e-4]
     for h in steps:
-        c.append((f"jacobi h={h:g}", "Jacobi, order 0", [], ["--step", h, "--extrapolation", 0]))
+        c.append((f"jacobi h={h:g}", "Jacobi, order 0", [], ["--step", h, "--algorithm", "jacobi", "--extrapolation", 0]))
     for h in steps[:3]:
-        c.append((f"jacobi+extrap1 h={h:g}", "Jacobi, order 1", [], ["--step", h, "--extrapolation", 1]))
+        c.append((f"jacobi+extrap1 h={h:g}", "Jacobi, order 1", [], ["--step", h, "--algorithm", "jacobi", "--extrapolation", 1]))
         c.append((f"gauss-seidel+extrap1 h={h:g}", "Gauss-Seidel, order 1", [],
                   ["--step", h, "--algorithm", "gauss-seidel", "--extrapolation", 1]))
     if not quick:
         for h in steps[:2]:
-            c.append((f"jacobi+extrap2 h={h:g}", "Jacobi, order 2", [], ["--step", h, "--extrapolation", 2]))
+            c.append((f"jacobi+extrap2 h={h:g}", "Jacobi, order 2", [], ["--step", h, "--algorithm", "jacobi", "--extrapolation", 2]))
         c.append(("iqn-ils h=4e-4", "iterative (IQN-ILS)", [],
-                  ["--step", 4e-4, "--iteration", "iqn-ils", "--extrapolation", 1]))
+                  ["--step", 4e-4, "--algorithm", "jacobi", "--iteration", "iqn-ils", "--extrapolation", 1]))
     # adaptive: the step follows the extrapolation error of the hub signals (and of the
     # contact-force field); the pavement's surface field is left out (its nodes off the
     # patch carry only noise of ~1e-8 m)
     for tol, signals in ([(1e-2, "tire.hub_fz car.hub_z"), (1e-3, "tire.hub_fz car.hub_z"),
                           (1e-2, "tire.hub_fz car.hub_z tire.Fz")] if not quick else [(1e-2, "tire.hub_fz car.hub_z")]):
         c.append((f"adaptive tol={tol:g} on {signals.replace('tire.', '').replace('car.', '')}", "adaptive", [],
-                  ["--step", 1e-4, "--adaptive", "--extrapolation", 1, "--setting", f"errTolRel={tol:g}",
+                  ["--step", 1e-4, "--algorithm", "jacobi", "--adaptive", "--extrapolation", 1, "--setting", f"errTolRel={tol:g}",
                    "--setting", "errTolAbs=1e-6", "--setting", "minStep=1e-5", "--setting", "maxStep=1e-3",
                    "--setting", f"errorSignals={signals}"]))
     # model resolution at the default coupling settings (Jacobi, order 1, 1e-4 s)
     c.append(("tire mesh 80x5", "model resolution", [("tire.n_circ", 80), ("tire.n_lat", 5)],
-              ["--step", 1e-4, "--extrapolation", 1]))
+              ["--step", 1e-4, "--algorithm", "jacobi", "--extrapolation", 1]))
     c.append(("DEM r 4.5-7.5 mm", "model resolution", [("pavement.r_min", 0.0045), ("pavement.r_max", 0.0075)],
-              ["--step", 1e-4, "--extrapolation", 1]))
+              ["--step", 1e-4, "--algorithm", "jacobi", "--extrapolation", 1]))
     # sleeping: particles at rest and unloaded are not integrated (the pass wakes the whole
     # 0.3 m layer within a millisecond, pavement/README.md "Sleeping particles")
     c.append(("sleeping on", "model resolution", [("pavement.sleep", "true")],
-              ["--step", 1e-4, "--extrapolation", 1]))
+              ["--step", 1e-4, "--algorithm", "jacobi", "--extrapolation", 1]))
     return c
 
 
@@ -207,11 +207,15 @@ def main():
                and err_of(x) <= 0.01]
         best_j = min(jac, key=lambda x: x["cpu"]) if jac else None
         best_o = min(oth, key=lambda x: x["cpu"]) if oth else None
+        # coarser models are ranked apart: they change the answer (the surface field)
+        res = [x for x in ok if x["family"] == "model resolution" and err_of(x) <= 0.01]
+        best_m = min(res, key=lambda x: x["cpu"]) if res else None
         result["modes"][mode] = {"reference": {"wall": ref.summary["wall_time_s"]["total"],
                                                "self_error_vs_2h": ref_self}, "runs": rows,
                                  "pareto": sorted(front),
                                  "fastest_jacobi_1pct": best_j and best_j["name"],
-                                 "fastest_other_1pct": best_o and best_o["name"]}
+                                 "fastest_other_1pct": best_o and best_o["name"],
+                                 "fastest_model_resolution_1pct": best_m and best_m["name"]}
         md += [f"## {'full braking (k = -1)' if braking else 'free rolling'}", "",
                f"Reference: Gauss-Seidel, extrapolation 1, h = {a.ref_step:g} s, "
                f"{ref.summary['wall_time_s']['total']:.1f} s wall. Its own error (h = {2 * a.ref_step:g} s against it): "
@@ -234,6 +238,11 @@ def main():
         else:
             md += ["", "At 1 % error: " + ("no fixed-step Jacobi run reached it" if not best_j else
                                            "no other setting reached it") + "."]
+        if best_j and best_m:
+            md += ["", f"Model resolution at 1 % (same ranking): `{best_m['name']}` {best_m['cpu']:.1f} CPU-s, "
+                   f"{best_j['cpu'] / best_m['cpu']:.2f}x faster than `{best_j['name']}`, but its surface field at peak "
+                   f"load differs from the reference by {best_m['e_field']:.2g} (a different model, not a coupling "
+                   f"setting)."]
         md.append("")
         ax = axes[0][mi]
         for fam in dict.fromkeys(x["family"] for x in ok):

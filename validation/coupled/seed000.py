@@ -226,7 +226,8 @@ def report(out, runs, m, rows, figs, speeds, vtk_case):
              f"({platform.processor() or platform.machine()}).", "",
              "Scene `scenes/seed000_pass`: quarter car (5 kN static wheel load) + FEM tire (185/65R15, 2.2 bar, "
              "mu = 0.8) + DEM wearing layer 0.3 x 0.3 x 0.04 m (Burgers contacts, seed 000 Table 1), two-way "
-             "coupled by the master (Jacobi, macro step 1e-4 s). Our x is the rolling direction (the paper's y).", "",
+             "coupled by the master (Gauss-Seidel, extrapolation order 1, macro step 1e-4 s: the setting the run-time-vs-error "
+             "benchmark chose). Our x is the rolling direction (the paper's y).", "",
              "## The paper's statements beside ours", "", "| statement (seed 000) | ours | agrees |", "|---|---|---|"]
     for s, ours, ok in rows:
         cell = ours.replace("|", "\\|")  # |Fx| inside a Markdown table cell

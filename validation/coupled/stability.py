@@ -44,11 +44,11 @@ STATIC_LOAD = 5000.0
 DIVERGENCE_LIMIT = 1e5  # [N] the master stops a run when a coupling signal passes it (20x the load)
 TREAD_DEFAULT = 2.5e8  # tire_fem default tread_normal_stiffness [N/m^3]
 ALGORITHMS = {
-    "jacobi-0": ["--extrapolation", 0],
-    "jacobi-1": ["--extrapolation", 1],
+    "jacobi-0": ["--algorithm", "jacobi", "--extrapolation", 0],
+    "jacobi-1": ["--algorithm", "jacobi", "--extrapolation", 1],
     "gauss-seidel-1": ["--algorithm", "gauss-seidel", "--extrapolation", 1],
     # tolerances for signals of metres, m/s and newtons at once; minStep bounds the cost
-    "adaptive": ["--adaptive", "--extrapolation", 1, "--setting", "errTolRel=1e-3", "--setting", "errTolAbs=1e-4",
+    "adaptive": ["--algorithm", "jacobi", "--adaptive", "--extrapolation", 1, "--setting", "errTolRel=1e-3", "--setting", "errTolAbs=1e-4",
                  "--setting", "minStep=1e-5"],
 }
 

@@ -47,7 +47,10 @@ def passes(tmp_path_factory):
     for braking in (False, True):
         runs[braking] = sl.run_master(
             master_binary(), ROOT / "scenes" / "seed000_pass", out / ("brake" if braking else "free"),
-            sl.seed000_sets(30.0, braking), ["--stop-time", 0.012], timeout=600)
+            sl.seed000_sets(30.0, braking),
+            # Jacobi, order 0 (the scene's default is Gauss-Seidel, order 1): the
+            # conservation check below relies on the field of t_k reaching the pavement
+            ["--stop-time", 0.012, "--algorithm", "jacobi", "--extrapolation", 0], timeout=600)
     return runs
 
 
