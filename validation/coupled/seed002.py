@@ -1,7 +1,8 @@
 """Seed 002 reproduced: the standard axle load on three asphalt layers (issue 7, scene 3).
 
 scenes/seed002_plate: 0.7 MPa on the quarter of a 19 cm square plate over seed 002's
-AC-13 / AC-20 / AC-25 layers (2 mm balls, coarse aggregates as bonded clusters, air voids),
+AC-13 / AC-20 / AC-25 layers (2 mm balls, coarse aggregates as bonded clusters settled into a
+skeleton, 110x the mastic's stiffness as seed 002's Table 3, air voids),
 run to equilibrium through the Rust master (pavement FMU alone). From the final state the
 contact forces are split as seed 002 splits them: per layer and phase pair (in mastic,
 between coarse aggregate and mastic, in coarse aggregates), normal and tangential, with
@@ -60,6 +61,9 @@ def metrics(run):
     hn = last(f, "layer_fn_histogram", (4, DECADES))[:3]
     ht = last(f, "layer_ft_histogram", (4, DECADES))[:3]
     internal = last(f, "layer_internal_bonds", (4,))[:3]
+    # the other reading of "in coarse aggregates": seed 002's aggregates as bonded ball
+    # clusters, whose inner bonds would count as contacts in coarse aggregates
+    internal_fn = last(f, "layer_internal_fn_sum", (4,))[:3] if "pavement.layer_internal_fn_sum" in f else None
     total = n.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_n = np.where(n > 0, fn_sum / n, 0.0)
@@ -84,6 +88,8 @@ def metrics(run):
         "contacts": n.tolist(), "internal_bonds": internal.tolist(),
         "count_share": (n / total[:, None]).tolist(),
         "normal_share": (fn_sum / fn_sum.sum(axis=1)[:, None]).tolist(),
+        "normal_share_with_internal": None if internal_fn is None else
+        ((fn_sum[:, 2] + internal_fn) / (fn_sum.sum(axis=1) + internal_fn)).tolist(),
         "tangential_share": (ft_sum / ft_sum.sum(axis=1)[:, None]).tolist(),
         "mean_normal": mean_n.tolist(), "mean_tangential": mean_t.tolist(),
         "max_normal": fn_max.tolist(), "max_tangential": ft_max.tolist(),
@@ -121,8 +127,10 @@ def statements(m):
         + " %, coarse " + rng(100 * cs[:, 2], "{:.1f}") + " % (upper..lower)",
         np.all(abs(cs[:, 0] - 0.5) < 0.1) and np.all(abs(cs[:, 1] - 0.4) < 0.1)
         and np.all((cs[:, 2] > 0.05) & (cs[:, 2] < 0.2)))
+    wi = m.get("normal_share_with_internal")
     add("coarse aggregates carry 43 / 64 / 75 % of the normal force sum (upper / middle / lower, Fig. 6)",
-        " / ".join(f"{100 * x:.0f}" for x in ns) + " %",
+        " / ".join(f"{100 * x:.0f}" for x in ns) + " %" + ("" if wi is None else
+        " (" + " / ".join(f"{100 * x:.0f}" for x in wi) + " % with the bonds inside aggregates counted)"),
         np.all(abs(ns - FIG6_COARSE_NORMAL_SHARE) < 0.15))
     add("coarse aggregates carry 64 / 78 / 84 % of the tangential force sum (Fig. 6)",
         " / ".join(f"{100 * x:.0f}" for x in ts) + " %",
@@ -246,8 +254,9 @@ def report(out, m, rows, figs):
         lines.append(f"| {name} | {c[0]:.0f} | {c[1]:.0f} | {c[2]:.0f} | {m['internal_bonds'][l]:.0f} | "
                      f"{mn[0]:.3g} / {mn[1]:.3g} / {mn[2]:.3g} |")
     lines += ["", "Differences of the model from seed 002's, which bear on these numbers: the aggregates are "
-              "clusters of lattice balls bonded stiffly (10x the mastic) instead of rigid clumps of overlapping "
-              "balls, on a simple-cubic lattice (each ball has at most 6 bonded neighbours, so a coarse aggregate "
+              "clusters of lattice balls bonded stiffly (aggregate_ratio x the mastic: 110 in the scene, Table 3) and "
+              "settled into a skeleton (each moved down until it rests on another or on its layer's floor) instead "
+              "of rigid clumps of overlapping balls compacted in PFC, on a simple-cubic lattice (each ball has at most 6 bonded neighbours, so a coarse aggregate "
               "touches its neighbours through a few lattice faces); the loaded balls are free to move sideways "
               "(seed 002 fixes their x and y velocities); the quarter model is 0.20 x 0.16 m instead of "
               "seed 002's load-spread size (the 0.16 m wall mirrors the twin wheel at 0.32 m)."]
