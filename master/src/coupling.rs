@@ -255,6 +255,8 @@ pub struct Stats {
     pub iterations: u64,
     /// Steps whose iteration hit the cap.
     pub unconverged_steps: u64,
+    /// Iterated steps abandoned because the iteration diverged (retried at h/2).
+    pub diverged_iterations: u64,
     /// Smallest accepted step.
     pub h_min_used: f64,
     /// Largest accepted step.
@@ -914,6 +916,7 @@ impl Master {
         let mut d_r: Vec<Vec<f64>> = Vec::new();
         let mut d_y: Vec<Vec<f64>> = Vec::new();
         let mut omega = self.set.relaxation;
+        let mut r0_norm = 0.0;
         let max_it = self.set.max_iterations.max(1);
         let n_units = self.sys.units.len();
         for k in 0..max_it {
@@ -968,6 +971,20 @@ impl Master {
             if conv {
                 return Ok((StepOutcome::Done, k + 1));
             }
+            // A diverging iteration (its residual grown far beyond the first, or not
+            // finite) is abandoned before its next iterate reaches a unit: the step is
+            // rolled back and retried smaller, as after a Discard. Without this an IQN-ILS
+            // update under full braking handed the car a hub force of -4.8e9 N.
+            let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let y_norm = y.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if k == 0 {
+                r0_norm = norm;
+            }
+            let limit = (ITERATION_DIVERGENCE_FACTOR * r0_norm).max(y_norm);
+            if k > 0 && (norm.is_nan() || norm >= limit) {
+                self.stats.diverged_iterations += 1;
+                return Ok((StepOutcome::Discard, k + 1));
+            }
             if k + 1 == max_it {
                 break;
             }
@@ -1015,6 +1032,20 @@ impl Master {
                         }
                     }
                 }
+            }
+            // an update far larger than the first residual is the same divergence, caught
+            // before the units see it
+            let update = g
+                .iter()
+                .zip(&y)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
+            let y_norm = y.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let limit = (ITERATION_DIVERGENCE_FACTOR * r0_norm).max(y_norm);
+            if update.is_nan() || update > limit {
+                self.stats.diverged_iterations += 1;
+                return Ok((StepOutcome::Discard, k + 1));
             }
             r_prev.clone_from(&r);
             y_prev.clone_from(&y);
@@ -1265,6 +1296,7 @@ impl Master {
                 // split the remainder instead of leaving a sliver for the last step
                 h_try = 0.5 * (target - t);
             }
+            let diverged_before = self.stats.diverged_iterations;
             let (outcome, pred) = self.attempt(t, h_try, need_save)?;
             match outcome {
                 StepOutcome::Terminate => {
@@ -1286,10 +1318,15 @@ impl Master {
                     hold = 8;
                     h = h_try * 0.5;
                     if h < self.set.h_min {
+                        let why = if self.stats.diverged_iterations > diverged_before {
+                            "the coupling iteration diverged; step halved"
+                        } else {
+                            "step discarded"
+                        };
                         return Err(Error::Simulation {
                             time: t,
                             message: format!(
-                                "step discarded down to h = {h:e} < h_min = {:e}",
+                                "{why} down to h = {h:e} < h_min = {:e}",
                                 self.set.h_min
                             ),
                         });
@@ -1358,6 +1395,12 @@ impl Master {
         Ok(())
     }
 }
+
+/// An iterated step is abandoned (rolled back and retried at half the step) once its
+/// residual, or the update of its next iterate, exceeds both this multiple of the first
+/// residual and the size of the coupling values themselves: a contracting iteration
+/// never comes near it.
+const ITERATION_DIVERGENCE_FACTOR: f64 = 1e3;
 
 /// min_alpha || sum_c alpha_c cols[c] + r || by modified Gram-Schmidt, dropping columns
 /// that are (numerically) dependent on newer ones.

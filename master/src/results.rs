@@ -254,6 +254,7 @@ pub fn write_summary(
         "discarded_steps": stats.discarded,
         "iterations": stats.iterations,
         "unconverged_steps": stats.unconverged_steps,
+        "diverged_iterations": stats.diverged_iterations,
         "t_end": stats.t_end,
         "h_min_used": stats.h_min_used,
         "h_max_used": stats.h_max_used,

@@ -178,6 +178,59 @@ fn iteration_converges_and_methods_agree() {
 }
 
 #[test]
+fn a_diverging_iteration_is_rolled_back_and_retried_smaller() {
+    // Unrelaxed fixed-point iteration of the stiff split oscillator: at h = 0.25 s the
+    // iteration map amplifies (k12 h² / 2m ≈ 4.9 > 1), so 50 sweeps would grow the iterate
+    // by ~1e34 and hand it on as an unconverged step. The step must instead be abandoned
+    // and halved: the run completes with every recorded value of the order of the initial
+    // displacement (1 m), however coarse the accuracy at such steps.
+    let mut set = settings(0.25, 0, Algorithm::Jacobi);
+    set.iteration = IterMethod::FixedPoint;
+    set.relaxation = 1.0;
+    set.max_iterations = 50;
+    set.iter_abs = 1e-10;
+    set.iter_rel = 1e-10;
+    let mut m = Master::new(system(), set).unwrap();
+    let mut obs = VecObserver::default();
+    let stats = m.run(&mut obs).unwrap();
+    assert!(
+        stats.diverged_iterations > 0 && stats.discarded >= stats.diverged_iterations,
+        "diverged {}, discarded {}",
+        stats.diverged_iterations,
+        stats.discarded
+    );
+    assert!((stats.t_end - 1.0).abs() < 1e-12);
+    let largest = obs
+        .v
+        .iter()
+        .flat_map(|v| [v[0][0], v[2][0]])
+        .fold(0.0f64, |a, x| {
+            if x.is_finite() {
+                a.max(x.abs())
+            } else {
+                f64::INFINITY
+            }
+        });
+    assert!(largest < 1e3, "largest displacement {largest} m");
+}
+
+#[test]
+fn an_iteration_that_diverges_at_every_step_fails_with_a_message() {
+    // Over-relaxed (omega = 2.5: |1 - omega| > 1 whatever the step) the iteration can never
+    // contract; the run must stop at h_min with the master's own message.
+    let mut set = settings(0.01, 0, Algorithm::Jacobi);
+    set.iteration = IterMethod::FixedPoint;
+    set.relaxation = 2.5;
+    set.iter_abs = 1e-12;
+    set.iter_rel = 1e-12;
+    set.h_min = 1e-4;
+    let mut m = Master::new(system(), set).unwrap();
+    let mut obs = VecObserver::default();
+    let err = m.run(&mut obs).unwrap_err().to_string();
+    assert!(err.contains("coupling iteration diverged"), "{err}");
+}
+
+#[test]
 fn adaptive_step_control_tracks_tolerance_and_handles_discard() {
     let mut last: Option<(f64, u64)> = None;
     for tol in [1e-4, 1e-6] {
