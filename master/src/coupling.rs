@@ -1041,8 +1041,6 @@ impl Master {
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum::<f64>()
                 .sqrt();
-            let y_norm = y.iter().map(|x| x * x).sum::<f64>().sqrt();
-            let limit = (ITERATION_DIVERGENCE_FACTOR * r0_norm).max(y_norm);
             if update.is_nan() || update > limit {
                 self.stats.diverged_iterations += 1;
                 return Ok((StepOutcome::Discard, k + 1));
