@@ -358,6 +358,7 @@ impl<M: ContactModel> Simulation<M> {
                 });
             }
         }
+        check_damping(params.local_damping, params.viscous_damping)?;
         if params.threads == 0 {
             return Err(DemError::InvalidParameter {
                 name: "threads",
@@ -442,17 +443,76 @@ impl<M: ContactModel> Simulation<M> {
         self.update_dt()
     }
 
+    /// Change the damping of a running simulation: PFC local damping α (-, `0 ≤ α ≤ 1`)
+    /// and mass-proportional viscous damping c (1/s, `≥ 0`) for free spheres and clumps
+    /// (see [`Params::local_damping`], [`Params::viscous_damping`]). Takes effect at the
+    /// next `run`/`advance`/`step` (e.g. settle with damping, then load undamped with
+    /// `set_damping(0.0, 0.0)`); the state is unchanged. Refused (and nothing changed)
+    /// for values outside those ranges.
+    pub fn set_damping(&mut self, local: f64, viscous: f64) -> Result<(), DemError> {
+        check_damping(local, viscous)?;
+        self.params.local_damping = local;
+        self.params.viscous_damping = viscous;
+        Ok(())
+    }
+
+    /// Mass of the solid sphere of radius `R_i` that stands in for sphere `i` (permanent id
+    /// `gid`) in [`ContactModel::critical_dt`]: its own mass for a free sphere; for a clump
+    /// member the smallest *point mass* the clump opposes to a contact force on that
+    /// member. A force `u` at a point `p` (relative to the clump's centre of mass, principal
+    /// frame) meets the mobility `uᵀ K(p) u`, `K(p) = 1/M + [p]ₓᵀ J⁻¹ [p]ₓ`. Normal forces
+    /// act through the member's centre `r`: `m_n = 1/λ_max(K(r))` (exact). Tangential
+    /// forces act at the member's surface `p = r + R n`: the largest mobility in the tangent
+    /// plane over 400 directions `n` (Fibonacci sphere; sampling ≤ 1 % low), which a solid
+    /// sphere of mass m meets as `3.5/m` (the factor of the laws' tangential limit), gives
+    /// `m_t = 3.5 / λ_t`. The stand-in is `min(m_n, m_t)`: a one-sphere clump gives its
+    /// mass exactly, two touching equal spheres `7/6 m_sphere` (against the clump mass
+    /// `2 m_sphere`, which would overestimate the stable dt by 31 % for a linear law).
+    pub fn critical_mass(&self, gid: u32) -> f64 {
+        let p = &self.state.particles;
+        let i = p.idx(gid);
+        let b = p.body[i];
+        let Some(c) = self.state.clumps.get(b as usize).filter(|_| b != NO_BODY) else {
+            return p.mass[i];
+        };
+        let Some(m) = c.members.iter().position(|&g| g == gid) else {
+            return p.mass[i];
+        };
+        clump_point_mass(c, m, p.radius[i])
+    }
+
     /// Recompute the critical time step and the step in use.
     pub fn update_dt(&mut self) -> Result<(), DemError> {
         let p = &self.state.particles;
         let mut crit = f64::INFINITY;
         let mut who = 0u32;
+        // stand-in masses of clump members ([`Simulation::critical_mass`])
+        let mut cm = vec![
+            0.0;
+            if self.state.clumps.is_empty() {
+                0
+            } else {
+                p.len()
+            }
+        ];
+        for c in &self.state.clumps {
+            for &g in &c.members {
+                cm[p.idx(g)] = self.critical_mass(g);
+            }
+        }
+        let dt_mass = |i: usize| {
+            if p.body[i] != NO_BODY {
+                cm[i]
+            } else {
+                p.mass[i]
+            }
+        };
         for i in 0..p.len() {
             let free = p.inv_mass[i] > 0.0 || p.body[i] != NO_BODY;
             if !free {
                 continue;
             }
-            let c = self.model.critical_dt(p.radius[i], p.mass[i]);
+            let c = self.model.critical_dt(p.radius[i], dt_mass(i));
             if c < crit {
                 crit = c;
                 who = p.gid[i];
@@ -465,7 +525,7 @@ impl<M: ContactModel> Simulation<M> {
             let k = (bp.kn * a).max(3.5 * bp.ks * a);
             for &q in &[i, j] {
                 if p.inv_mass[q] > 0.0 || p.body[q] != NO_BODY {
-                    let c = (p.mass[q] / k).sqrt();
+                    let c = (dt_mass(q) / k).sqrt();
                     if c < crit {
                         crit = c;
                         who = p.gid[q];
@@ -1029,6 +1089,7 @@ impl<M: ContactModel> Simulation<M> {
             return;
         }
         let cv = self.params.viscous_damping;
+        let al = self.params.local_damping;
         let p = &mut self.state.particles;
         for c in self.state.clumps.iter_mut() {
             if !c.fixed {
@@ -1037,6 +1098,26 @@ impl<M: ContactModel> Simulation<M> {
                 if cv > 0.0 {
                     f -= c.vel * (cv * c.mass);
                     t -= c.ang_mom * cv;
+                }
+                if al > 0.0 {
+                    // PFC local damping per degree of freedom: translation per world axis
+                    // (on the unbalanced force, as for spheres) ...
+                    for k in 0..3 {
+                        f[k] -= al * c.force[k].abs() * sign0(c.vel[k]);
+                    }
+                    // ... rotation per principal axis: the body-frame components of the
+                    // unbalanced torque against those of the angular velocity (Euler's
+                    // equations are per principal axis; the result does not depend on
+                    // the world orientation of the clump)
+                    let tb = c.q.inverse_transform_vector(&c.torque);
+                    let wb =
+                        c.q.inverse_transform_vector(&c.ang_mom)
+                            .component_div(&c.inertia);
+                    let mut db = V3::zeros();
+                    for k in 0..3 {
+                        db[k] = al * tb[k].abs() * sign0(wb[k]);
+                    }
+                    t -= c.q.transform_vector(&db);
                 }
                 c.vel += f * (h / c.mass);
                 c.ang_mom += t * h;
@@ -2585,6 +2666,61 @@ impl<M: ContactModel> Kern<'_, '_, M> {
             self.s += 1;
         }
     }
+}
+
+/// [`Simulation::critical_mass`] of member `m` (radius `r`) of clump `c`.
+fn clump_point_mass(c: &Clump, m: usize, rad: f64) -> f64 {
+    use nalgebra::{Matrix3, SymmetricEigen};
+    let ji = Matrix3::from_diagonal(&V3::new(
+        1.0 / c.inertia.x,
+        1.0 / c.inertia.y,
+        1.0 / c.inertia.z,
+    ));
+    let mob = |q: &V3| {
+        let qx = q.cross_matrix();
+        Matrix3::identity() / c.mass + qx.transpose() * ji * qx
+    };
+    let lmax = |k: Matrix3<f64>| SymmetricEigen::new(k).eigenvalues.max();
+    let r = c.offsets[m];
+    let m_n = 1.0 / lmax(mob(&r));
+    const N: usize = 400;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let mut lt = 0.0f64;
+    for s in 0..N {
+        let z = 1.0 - (2 * s + 1) as f64 / N as f64;
+        let rho = (1.0 - z * z).max(0.0).sqrt();
+        let phi = golden * s as f64;
+        let n = V3::new(rho * phi.cos(), rho * phi.sin(), z);
+        // tangent-plane block of the mobility at the surface point
+        let pr = Matrix3::identity() - n * n.transpose();
+        lt = lt.max(lmax(pr * mob(&(r + n * rad)) * pr));
+    }
+    m_n.min(3.5 / lt)
+}
+
+/// Damping parameters: local `0 ≤ α ≤ 1`, viscous `c ≥ 0` (1/s), both finite.
+fn check_damping(local: f64, viscous: f64) -> Result<(), DemError> {
+    if !(0.0..=1.0).contains(&local) {
+        return Err(DemError::InvalidParameter {
+            name: "local_damping",
+            value: local,
+            expected: "a PFC local damping coefficient 0 <= alpha <= 1",
+        });
+    }
+    if !(viscous.is_finite() && viscous >= 0.0) {
+        return Err(DemError::InvalidParameter {
+            name: "viscous_damping",
+            value: viscous,
+            expected: "a finite viscous damping coefficient >= 0 (1/s)",
+        });
+    }
+    Ok(())
+}
+
+/// `sign(x)`, 0 for x = 0 (PFC local damping).
+#[inline(always)]
+fn sign0(x: f64) -> f64 {
+    x.signum() * (x != 0.0) as i32 as f64
 }
 
 /// `x > lim` or NaN (without a branch).

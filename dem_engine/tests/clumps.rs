@@ -4,8 +4,8 @@
 mod common;
 use common::*;
 use dem_engine::clump::mass_properties;
-use dem_engine::contact::HertzMindlin;
-use dem_engine::{Particles, Simulation, Vector3};
+use dem_engine::contact::{ContactModel, HertzMindlin, LinearSpringDashpot};
+use dem_engine::{Params, Particles, Simulation, Vector3, Wall};
 
 /// Exact (1-D quadrature of disks) mass, centre and inertia of two spheres of radius 1 at
 /// z = 0 and z = d, density 1.
@@ -155,4 +155,226 @@ fn clump_falls_under_gravity_conserving_energy() {
     let e1 = sim.energy().total();
     println!("energy {e0:.6e} → {e1:.6e}");
     assert!((e1 - e0).abs() < 1e-9 * sim.energy().translational.max(1e-12) + 1e-12);
+}
+
+/// Three unequal, partly overlapping spheres (an irregular aggregate-like clump) above a
+/// floor, spinning.
+fn dropped_clump(local: f64, viscous: f64) -> Simulation<HertzMindlin> {
+    let prm = Params {
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        dt: Some(2e-6),
+        local_damping: local,
+        viscous_damping: viscous,
+        ..Params::default()
+    };
+    // restitution 1: the contact law dissipates nothing but friction
+    let mut sim = Simulation::new(
+        HertzMindlin::material(5e7, 0.3, 1.0, 0.5),
+        prm,
+        Particles::default(),
+    )
+    .unwrap();
+    sim.add_wall(Wall::new(Vector3::zeros(), Vector3::z()));
+    let z = 3e-3;
+    let centers = [
+        Vector3::new(0.0, 0.0, z),
+        Vector3::new(1.3e-3, 0.2e-3, z + 0.3e-3),
+        Vector3::new(0.3e-3, 0.9e-3, z - 0.2e-3),
+    ];
+    let ci = sim
+        .add_clump(&centers, &[1e-3, 0.8e-3, 0.6e-3], 2700.0, 60)
+        .unwrap();
+    let c = &mut sim.state.clumps[ci];
+    c.vel = Vector3::new(0.05, 0.0, -0.2);
+    c.set_omega(&Vector3::new(30.0, -50.0, 20.0));
+    sim
+}
+
+/// Energy above the final rest state is what the test watches; the total is recorded every
+/// `every` steps.
+fn energies(sim: &mut Simulation<HertzMindlin>, n: usize, every: u64) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|_| {
+            sim.run(every).unwrap();
+            let e = sim.energy();
+            (e.total(), e.translational + e.rotational)
+        })
+        .collect()
+}
+
+#[test]
+fn local_damping_brings_a_dropped_clump_to_rest_with_monotone_energy() {
+    for (local, viscous) in [(0.7, 0.0), (0.0, 200.0), (0.0, 0.0)] {
+        let mut sim = dropped_clump(local, viscous);
+        let e0 = sim.energy();
+        let ev = energies(&mut sim, 300, 500); // 0.3 s
+        let (e_end, k_end) = *ev.last().unwrap();
+        let drop = e0.total() - e_end; // energy lost (J)
+        let mut worst_rise = 0.0f64;
+        let mut prev = e0.total();
+        for &(e, _) in &ev {
+            worst_rise = worst_rise.max(e - prev);
+            prev = e;
+        }
+        let k0 = e0.translational + e0.rotational;
+        let weight = sim.state.clumps[0].mass * 9.81;
+        let floor = sim.state.walls[0].force.z;
+        println!(
+            "local {local}, viscous {viscous}: kinetic {k0:.3e} → {k_end:.3e} J, energy lost \
+             {drop:.3e} J, largest rise between samples {:.1e} of it, floor/weight {:.6}",
+            worst_rise / drop,
+            -floor / weight
+        );
+        if local > 0.0 || viscous > 0.0 {
+            assert!(k_end < 1e-9 * k0, "damped clump must come to rest");
+            assert!(worst_rise <= 1e-6 * drop, "energy must decay monotonically");
+            assert!(
+                (-floor / weight - 1.0).abs() < 1e-4,
+                "at rest the floor carries the weight"
+            );
+        } else {
+            // control: without damping (restitution 1) it keeps bouncing and rocking
+            assert!(k_end > 1e-3 * k0, "undamped clump must not be at rest");
+        }
+    }
+}
+
+#[test]
+fn local_damping_of_a_free_clump_per_degree_of_freedom() {
+    // PFC local damping on a free clump: translation under gravity and rotation under a
+    // constant torque about a principal axis both accelerate at (1 − α) of the undamped
+    // rate once moving (the first half kick starts from rest: sign(0) = 0, undamped)
+    let alpha = 0.3;
+    let (dt, n) = (1e-5, 1000u64);
+    let prm = Params {
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        dt: Some(dt),
+        local_damping: alpha,
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(
+        HertzMindlin::material(1e7, 0.3, 0.5, 0.5),
+        prm,
+        Particles::default(),
+    )
+    .unwrap();
+    // symmetric about x: y is a principal axis
+    let centers = [Vector3::new(0.0, 0.0, 0.0), Vector3::new(1.5e-3, 0.0, 0.0)];
+    let ci = sim.add_clump(&centers, &[1e-3, 1e-3], 2500.0, 60).unwrap();
+    let t0 = 1e-9;
+    let g0 = sim.state.clumps[ci].members[0];
+    let i0 = sim.state.particles.idx(g0);
+    sim.state.particles.ext_torque[i0] = Vector3::new(0.0, t0, 0.0);
+    sim.run(n).unwrap();
+    let c = &sim.state.clumps[ci];
+    let eff = 0.5 * dt + (1.0 - alpha) * (n as f64 - 0.5) * dt;
+    let vz = -9.81 * eff;
+    let ly = t0 * eff;
+    println!(
+        "v_z {:.15e} (expected {vz:.15e}), L_y {:.15e} (expected {ly:.15e})",
+        c.vel.z, c.ang_mom.y
+    );
+    assert!(rel(c.vel.z, vz) < 1e-12, "translation: {} vs {vz}", c.vel.z);
+    assert!(
+        rel(c.ang_mom.y, ly) < 1e-9,
+        "rotation: {} vs {ly}",
+        c.ang_mom.y
+    );
+    assert!(c.ang_mom.x.abs() < 1e-12 * ly && c.ang_mom.z.abs() < 1e-12 * ly);
+}
+
+#[test]
+fn damping_changed_at_run_time_settle_then_load_undamped() {
+    let mut a = dropped_clump(0.7, 0.0);
+    a.run(20_000).unwrap();
+    let settled = a.save_state();
+    a.set_damping(0.0, 0.0).unwrap();
+    assert_eq!(a.params().local_damping, 0.0);
+    a.run(5_000).unwrap();
+    // the same as a simulation created undamped from the settled state
+    let mut b = dropped_clump(0.0, 0.0);
+    b.restore_state(&settled);
+    b.run(5_000).unwrap();
+    let (ca, cb) = (&a.state.clumps[0], &b.state.clumps[0]);
+    assert_eq!(ca.pos, cb.pos);
+    assert_eq!(ca.vel, cb.vel);
+    assert_eq!(ca.ang_mom, cb.ang_mom);
+    // and not the same as staying damped
+    let mut d = dropped_clump(0.7, 0.0);
+    d.restore_state(&settled);
+    d.run(5_000).unwrap();
+    assert_ne!(d.state.clumps[0].vel, ca.vel);
+    // bad values are refused and change nothing
+    assert!(a.set_damping(-0.1, 0.0).is_err());
+    assert!(a.set_damping(1.5, 0.0).is_err());
+    assert!(a.set_damping(0.5, f64::NAN).is_err());
+    assert!(a.set_damping(0.5, -1.0).is_err());
+    assert_eq!(a.params().local_damping, 0.0);
+    let bad = Params {
+        local_damping: f64::NAN,
+        ..Params::default()
+    };
+    assert!(
+        Simulation::new(
+            HertzMindlin::material(1e7, 0.3, 0.5, 0.5),
+            bad,
+            Particles::default()
+        )
+        .is_err()
+    );
+}
+
+#[test]
+fn clump_member_stable_dt_uses_the_clump_point_mass() {
+    let r = 1e-3;
+    let rho = 2700.0;
+    let ms = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let model = LinearSpringDashpot::linear(1e4, 4e3, 0.5, 0.5);
+    // a free sphere and a one-sphere clump: the same stand-in mass and critical dt
+    let mut p = Particles::default();
+    p.add_sphere(Vector3::zeros(), r, rho);
+    let free = Simulation::new(model.clone(), params(1e-7), p).unwrap();
+    let mut one = Simulation::new(model.clone(), params(1e-7), Particles::default()).unwrap();
+    one.add_clump(&[Vector3::zeros()], &[r], rho, 60).unwrap();
+    assert!(rel(one.critical_mass(0), ms) < 1e-12);
+    assert!(rel(one.critical_dt(), free.critical_dt()) < 1e-12);
+    // two touching equal spheres: clump mass 2 m, but a normal force on one member meets
+    // 1/M + r²/J⊥ = (1/2 + 1/2.8)/m, i.e. a point mass of 7/6 m (tangential: larger)
+    let mut two = Simulation::new(model.clone(), params(1e-7), Particles::default()).unwrap();
+    let c = [Vector3::zeros(), Vector3::new(2.0 * r, 0.0, 0.0)];
+    two.add_clump(&c, &[r, r], rho, 60).unwrap();
+    assert!(rel(two.state.clumps[0].mass, 2.0 * ms) < 1e-12);
+    let mp = 1.0 / (0.5 + 1.0 / 2.8) * ms;
+    for g in 0..2 {
+        assert!(
+            rel(two.critical_mass(g), mp) < 1e-12,
+            "{} vs {mp}",
+            two.critical_mass(g)
+        );
+    }
+    let expect = model.critical_dt(r, mp);
+    println!(
+        "two-sphere clump: stand-in mass {:.4} m_sphere, critical dt {:.4e} s (clump mass \
+         would give {:.4e} s)",
+        two.critical_mass(0) / ms,
+        two.critical_dt(),
+        model.critical_dt(r, 2.0 * ms)
+    );
+    assert!(rel(two.critical_dt(), expect) < 1e-12);
+    // a given dt between the two limits is refused
+    let between = 0.5 * (expect + model.critical_dt(r, 2.0 * ms));
+    assert!(two.set_dt(Some(between)).is_err());
+    // a rod of three: the end members are the lightest points
+    let mut rod = Simulation::new(model.clone(), params(1e-7), Particles::default()).unwrap();
+    let c3 = [
+        Vector3::new(-2.0 * r, 0.0, 0.0),
+        Vector3::zeros(),
+        Vector3::new(2.0 * r, 0.0, 0.0),
+    ];
+    rod.add_clump(&c3, &[r, r, r], rho, 60).unwrap();
+    let jp = 3.0 * 0.4 + 2.0 * 4.0; // J⊥ / (m R²)
+    let end = 1.0 / (1.0 / 3.0 + 4.0 / jp) * ms;
+    assert!(rel(rod.critical_mass(0), end) < 1e-12);
+    assert!(rel(rod.critical_mass(1), 3.0 * ms) < 1e-12);
+    assert!(rel(rod.critical_dt(), model.critical_dt(r, end)) < 1e-12);
 }
