@@ -37,8 +37,10 @@ import scenelib as sl  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEED = 30.0
+DEM_STAGES = ("pavement.time_neighbor_search", "pavement.time_contact_detection", "pavement.time_forces",
+              "pavement.time_integration")
 RECORD = ("tire.hub_fx tire.hub_fz tire.x_w pavement.bottom_fx pavement.bottom_fy pavement.bottom_fz "
-          "pavement.surface_uz")
+          "pavement.surface_uz " + " ".join(DEM_STAGES))
 
 
 def cases(quick):
@@ -118,6 +120,15 @@ def errors(run, ref):
     return e_b, e_h, e_f, e_bs
 
 
+def dem_stepping(run):
+    """Wall time [s] the pavement spent in its DEM sub-steps (the engine's stage timers at
+    the end of the run). The DEM sub-steps at its own stable dt whatever the coupling, so
+    this part of a run's cost is the same for every coupling setting of one model."""
+    if not all(run.has(n) for n in DEM_STAGES):
+        return float("nan")
+    return float(sum(run.col(n)[-1] for n in DEM_STAGES))
+
+
 def smooth(y, t, width=1e-3):
     """Centred moving average over `width` seconds of a concatenation of equal-length
     histories sampled at t (each history smoothed on its own)."""
@@ -191,7 +202,7 @@ def main():
             e = errors(r, ref)
             s = r.summary
             rows.append({"name": name, "family": family, "ok": True, "wall": s["wall_time_s"]["total"],
-                         "cpu": r.cpu,
+                         "cpu": r.cpu, "dem_stepping": dem_stepping(r),
                          "e_bottom": e[0], "e_hub": e[1], "e_field": e[2], "e_bottom_1ms": e[3],
                          "steps": s["steps"],
                          "rejected": s["rejected_steps"], "iterations": s["iterations"],
@@ -221,20 +232,28 @@ def main():
                f"{ref.summary['wall_time_s']['total']:.1f} s wall. Its own error (h = {2 * a.ref_step:g} s against it): "
                f"bottom {ref_self[0]:.2e} (1 ms mean {ref_self[3]:.2e}), hub {ref_self[1]:.2e}, "
                f"field {ref_self[2]:.2e}.", "",
-               "| run | CPU [s] | wall [s] | e_bottom | e_bottom, 1 ms mean | e_hub | e_field | steps (rejected) | iterations | Pareto |",
-               "|---|---|---|---|---|---|---|---|---|---|"]
+               "| run | CPU [s] | wall [s] | DEM sub-steps [s] | e_bottom | e_bottom, 1 ms mean | e_hub | e_field | steps (rejected) | iterations | Pareto |",
+               "|---|---|---|---|---|---|---|---|---|---|---|"]
         for x in rows:
             if x["ok"]:
-                md.append(f"| {x['name']} | {x['cpu']:.1f} | {x['wall']:.1f} | {x['e_bottom']:.2e} | {x['e_bottom_1ms']:.2e} | "
+                md.append(f"| {x['name']} | {x['cpu']:.1f} | {x['wall']:.1f} | {x['dem_stepping']:.1f} | {x['e_bottom']:.2e} | {x['e_bottom_1ms']:.2e} | "
                           f"{x['e_hub']:.2e} | "
                           f"{x['e_field']:.2e} | {x['steps']} ({x['rejected']}) | {x['iterations']} | "
                           f"{'*' if x['name'] in front else ''} |")
             else:
-                md.append(f"| {x['name']} | failed: {x['message']} | | | | | | | | |")
+                md.append(f"| {x['name']} | failed: {x['message']} | | | | | | | | | |")
         if best_j and best_o:
             md += ["", f"At 1 % error (max of e_bottom 1 ms mean, e_hub): fastest fixed-step Jacobi `{best_j['name']}` "
                    f"{best_j['cpu']:.1f} CPU-s; fastest other `{best_o['name']}` {best_o['cpu']:.1f} CPU-s: "
                    f"speed-up {best_j['cpu'] / best_o['cpu']:.2f}x (goal 5x)."]
+            share = best_j["dem_stepping"] / best_j["wall"]
+            if share == share:
+                # no coupling setting can make the DEM's own sub-steps cheaper: a setting's
+                # cost is at least that part, so this bounds every coupling setting's speed-up
+                md += ["", f"Of `{best_j['name']}`'s wall time, {100 * share:.0f} % is the DEM's own sub-stepping "
+                       f"(stage timers), which every coupling setting of this model pays alike: no coupling setting "
+                       f"can be more than {1 / share:.2f}x faster than it (goal 5x)."]
+                result["modes"][mode]["coupling_speedup_bound"] = 1 / share
         else:
             md += ["", "At 1 % error: " + ("no fixed-step Jacobi run reached it" if not best_j else
                                            "no other setting reached it") + "."]

@@ -140,8 +140,51 @@ def seed000_sets(speed, braking, extra=()):
 
 
 def seed000_stop_time(speed):
-    """The wheel starts at x = 0, the specimen spans 0.15..0.45 m; stop at x = 0.6 m."""
+    """The wheel starts at x = 0, the specimen spans 0.15..0.45 m; stop at x = 0.6 m
+    (the run-time-vs-error benchmark and the stability test: the pass itself)."""
     return 0.6 / speed
+
+
+# x_w at which the ~0.14 m contact patch has left the layer (far edge at 0.45 m)
+SEED000_PATCH_OFF = 0.52
+# Recovery time simulated after that, the same at every speed (the main job): the end
+# displacement then compares the permanent parts, not a Kelvin recovery of 10.5 ms time
+# constant cut off after 15 ms at 10 m/s but 5 ms at 30 m/s (as a stop at x_w = 0.6 m would).
+SEED000_RECOVERY = 0.03
+
+
+def seed000_recovery_stop_time(speed, recovery=SEED000_RECOVERY):
+    """Stop time of a pass followed by `recovery` seconds with the patch off the layer."""
+    return SEED000_PATCH_OFF / speed + recovery
+
+
+# Window [s] of the end mean: the undamped layer rings at ~2-4 kHz with an amplitude of
+# ~0.01 mm around its recovery, so one end sample can be off by a third of the value.
+END_MEAN_WINDOW = 0.005
+
+
+def end_mean(t, u, window=END_MEAN_WINDOW):
+    """Mean of u over the last `window` seconds of the record (the ringing averaged out)."""
+    m = t >= t[-1] - window
+    return float(np.mean(u[m]))
+
+
+def recovery_fit(t, u, t0):
+    """Fits u(t) = a + b exp(-(t - t0) / tau) to the samples at t >= t0 (grid search over
+    tau in 0.2 ms .. 0.2 s, linear least squares for a and b). Returns (a, tau, rms of the
+    residual), a being u extrapolated to t -> infinity, or None for too short a record."""
+    m = t >= t0
+    tt, uu = t[m] - t0, u[m]
+    if len(tt) < 20 or tt[-1] <= 0:
+        return None
+    best = None
+    for tau in np.geomspace(2e-4, 0.2, 300):
+        a_mat = np.column_stack([np.ones_like(tt), np.exp(-tt / tau)])
+        coef, *_ = np.linalg.lstsq(a_mat, uu, rcond=None)
+        rms = float(np.sqrt(np.mean((a_mat @ coef - uu) ** 2)))
+        if best is None or rms < best[2]:
+            best = (float(coef[0]), float(tau), rms)
+    return best
 
 
 def rel_l2(a, b):

@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parents[2]
 LMGC90_S_PER_PARTICLE_STEP = 3.2e-3  # seed 000, section 3 (its reported cost)
 LMGC90_STEP = 5e-5  # seed 000's (implicit) time step [s]
 SPECIMEN_X0, SPECIMEN_LENGTH = 0.15, 0.3  # road position of the layer (the scene)
+VTK_INTERVAL = 0.002  # [s] ParaView frames of the VTK case (~24 frames at 30 m/s)
 
 
 def case_name(speed, braking):
@@ -46,14 +47,16 @@ def run_cases(master, scene, out, speeds, modes, vtk_case, progress):
     for k, (v, braking) in enumerate(cases, 1):
         name = case_name(v, braking)
         extra = []
-        args = ["--stop-time", sl.seed000_stop_time(v)]
+        # the pass, then the same recovery time at every speed (scenelib.SEED000_RECOVERY)
+        stop = sl.seed000_recovery_stop_time(v)
+        args = ["--stop-time", stop]
         if name == vtk_case:
             extra = [("pavement.vtk_dir", str((out / "vtk" / "pavement").resolve())),
-                     ("pavement.vtk_interval", 0.001),
+                     ("pavement.vtk_interval", VTK_INTERVAL),
                      ("tire.vtk_dir", str((out / "vtk" / "tire").resolve())),
-                     ("tire.vtk_interval", 0.001)]
+                     ("tire.vtk_interval", VTK_INTERVAL)]
         print(f"[{k}/{len(cases)}] {name}: {v:g} m/s, {'full braking' if braking else 'free rolling'}, "
-              f"t = 0 .. {sl.seed000_stop_time(v):.4g} s", flush=True)
+              f"t = 0 .. {stop:.4g} s", flush=True)
         r = sl.run_master(master, scene, out / name, sl.seed000_sets(v, braking, extra), args,
                           quiet=not progress)
         status = "ok" if r.ok else "FAILED"
@@ -72,6 +75,11 @@ def metrics(run, speed):
     kpk = int(np.argmax(fz))
     uz = run.col("pavement.tracked_uz")
     ux = run.col("pavement.tracked_ux")
+    # after the patch has left the layer the tracked particle only recovers (Kelvin parts);
+    # its end value after the same recovery time at every speed is the permanent
+    # displacement compared across speeds, and a fit extrapolates it to t -> infinity
+    t_off = t[np.argmax(x_w > sl.SEED000_PATCH_OFF)] if np.any(x_w > sl.SEED000_PATCH_OFF) else t[-1]
+    fit = sl.recovery_fit(t, uz, t_off)
     m = {
         "speed": speed,
         "peak_bottom_fz": float(fz[kpk]),
@@ -80,9 +88,12 @@ def metrics(run, speed):
         "peak_abs_bottom_fx": float(np.max(np.abs(fx))),
         "mean_hub_fz_on_layer": float(np.mean(run.col("tire.hub_fz")[on])) if on.any() else float("nan"),
         "peak_tracked_uz": float(np.min(uz)),
-        "permanent_uz": float(uz[-1]),
+        "permanent_uz": sl.end_mean(t, uz),
+        "recovery_s": float(t[-1] - t_off),
+        "permanent_uz_inf": fit[0] if fit else float("nan"),
+        "recovery_tau_s": fit[1] if fit else float("nan"),
         "peak_abs_tracked_ux": float(np.max(np.abs(ux))),
-        "permanent_ux": float(ux[-1]),
+        "permanent_ux": sl.end_mean(t, ux),
         "peak_strong_contact_share": float(np.max(run.col("pavement.strong_contact_share"))),
         "peak_top_v_max": float(np.max(run.col("pavement.top_v_max"))),
         "wall_s": run.wall,
@@ -148,20 +159,27 @@ def plots(runs, speeds, out):
     figs.append("fig11_strong_network.png")
     plt.close(fig)
 
-    # Fig. 12: tracked particle displacement per speed, permanent displacement vs speed
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    # Fig. 12: tracked particle displacement per speed, its recovery after the pass,
+    # permanent displacement vs speed
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4))
     perm = []
     for v in speeds:
         r = get(v, False)
         if r and r.ok:
-            xw = r.col("tire.x_w")
-            ax[0].plot((xw - SPECIMEN_X0) / SPECIMEN_LENGTH, r.col("pavement.tracked_uz") * 1e3, label=f"{v:g} m/s")
-            perm.append((v, -r.col("pavement.tracked_uz")[-1] * 1e3))
-    ax[0].set(title="(a) tracked surface particle, vertical", xlabel="(x_w - x_0) / L [-]", ylabel="u_z [mm]")
+            xw, t, uz = r.col("tire.x_w"), r.col("time"), r.col("pavement.tracked_uz")
+            during = xw <= sl.SEED000_PATCH_OFF
+            ax[0].plot((xw[during] - SPECIMEN_X0) / SPECIMEN_LENGTH, uz[during] * 1e3, label=f"{v:g} m/s")
+            t_off = t[np.argmax(~during)] if (~during).any() else t[-1]
+            ax[1].plot((t[~during] - t_off) * 1e3, uz[~during] * 1e3, label=f"{v:g} m/s")
+            perm.append((v, -sl.end_mean(t, uz) * 1e3))
+    ax[0].set(title="(a) tracked surface particle during the pass", xlabel="(x_w - x_0) / L [-]", ylabel="u_z [mm]")
     ax[0].legend()
+    ax[1].set(title="(b) recovery after the patch left the layer", xlabel="t - t_off [ms]", ylabel="u_z [mm]")
+    ax[1].legend()
     if perm:
-        ax[1].plot(*zip(*perm), "o-")
-    ax[1].set(title="(b) permanent displacement after the pass", xlabel="speed [m/s]", ylabel="-u_z,end [mm]")
+        ax[2].plot(*zip(*perm), "o-")
+    ax[2].set(title=f"(c) permanent displacement, {sl.SEED000_RECOVERY * 1e3:g} ms after the pass",
+              xlabel="speed [m/s]", ylabel=f"-u_z, mean of the last {sl.END_MEAN_WINDOW * 1e3:g} ms [mm]")
     fig.tight_layout()
     fig.savefig(out / "fig12_tracked_displacement.png", dpi=120)
     figs.append("fig12_tracked_displacement.png")
@@ -202,7 +220,10 @@ def statements(m, speeds):
         perm = [-x["permanent_uz"] for x in free]
         mono = all(perm[i] > perm[i + 1] for i in range(len(perm) - 1))
         rows.append(("Fig. 12d: slower speed -> larger permanent displacement",
-                     ", ".join(f"{x['speed']:g} m/s: {-x['permanent_uz'] * 1e3:.4f} mm" for x in free), mono))
+                     ", ".join(f"{x['speed']:g} m/s: {-x['permanent_uz'] * 1e3:.4f} mm" for x in free)
+                     + f" (mean of the last {sl.END_MEAN_WINDOW * 1e3:g} ms of a {sl.SEED000_RECOVERY * 1e3:g} ms "
+                     "recovery after the patch left the layer; extrapolated "
+                     + ", ".join(f"{-x['permanent_uz_inf'] * 1e3:.4f}" for x in free) + " mm)", mono))
         peak_mid = all(abs((x["x_w_at_peak"] - SPECIMEN_X0) / SPECIMEN_LENGTH - 0.5) < 0.2 for x in free)
         rows.append(("Fig. 10a: bottom force peaks in the middle of the loading time",
                      ", ".join(f"{x['speed']:g} m/s at (x_w-x0)/L = {(x['x_w_at_peak'] - SPECIMEN_X0) / SPECIMEN_LENGTH:.2f}"
@@ -227,7 +248,12 @@ def report(out, runs, m, rows, figs, speeds, vtk_case):
              "Scene `scenes/seed000_pass`: quarter car (5 kN static wheel load) + FEM tire (185/65R15, 2.2 bar, "
              "mu = 0.8) + DEM wearing layer 0.3 x 0.3 x 0.04 m (Burgers contacts, seed 000 Table 1), two-way "
              "coupled by the master (Gauss-Seidel, extrapolation order 1, macro step 1e-4 s: the setting the run-time-vs-error "
-             "benchmark chose). Our x is the rolling direction (the paper's y).", "",
+             "benchmark chose). Our x is the rolling direction (the paper's y). Each run continues "
+             f"{sl.SEED000_RECOVERY * 1e3:g} ms after the contact patch has left the layer (x_w = "
+             f"{sl.SEED000_PATCH_OFF:g} m), at every speed, so that the permanent displacements compare the same "
+             "recovery time (the contacts' Kelvin time is Ck/Kk = 10.5 ms); the permanent displacement is the mean "
+             f"over the last {sl.END_MEAN_WINDOW * 1e3:g} ms (the undamped layer rings around it by ~0.01 mm), "
+             "'extrapolated' the asymptote of a fit a + b exp(-t/tau) to that recovery.", "",
              "## The paper's statements beside ours", "", "| statement (seed 000) | ours | agrees |", "|---|---|---|"]
     for s, ours, ok in rows:
         cell = ours.replace("|", "\\|")  # |Fx| inside a Markdown table cell
@@ -263,7 +289,7 @@ def report(out, runs, m, rows, figs, speeds, vtk_case):
               "5e-5 s step); ours is an explicit step of a few microseconds, so the table gives the ratio per "
               "particle-step and per particle and simulated second.", "", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in figs]
-    lines += ["", f"ParaView series of the `{vtk_case}` run, one frame per millisecond: `vtk/pavement/*.pvd` "
+    lines += ["", f"ParaView series of the `{vtk_case}` run, one frame per {VTK_INTERVAL * 1e3:g} ms: `vtk/pavement/*.pvd` "
               "(particles with velocity, displacement, phase, layer; contacts as lines with their force) and "
               "`vtk/tire/*.pvd` (tread points with pressure, shear force and stick/slip state; belt surface; "
               "the contact-force field on the grid with the surface displacement the tire saw).", ""]
