@@ -166,6 +166,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="fewer steps and algorithms")
     ap.add_argument("--ref-step", type=float, default=2.5e-5)
     ap.add_argument("--reuse", action="store_true", help="read completed runs of identical commands")
+    ap.add_argument("--only", nargs="+", metavar="NAME",
+                    help="run only the cases whose names contain one of these strings (and the references)")
     a = ap.parse_args()
     global REUSE
     REUSE = a.reuse
@@ -191,6 +193,8 @@ def main():
         ref_self = errors(ref2, ref)
         rows = []
         for name, family, sets, args in cases(a.quick):
+            if a.only and not any(o in name for o in a.only):
+                continue
             if any(k.startswith("pavement.") for k, _ in sets):
                 # a new specimen: generate and cache it first, so the timing is the run's
                 run_one(master, scene, out, name + " warm-up", braking, sets, [], stop=1e-4)

@@ -171,20 +171,31 @@ def end_mean(t, u, window=END_MEAN_WINDOW):
 
 def recovery_fit(t, u, t0):
     """Fits u(t) = a + b exp(-(t - t0) / tau) to the samples at t >= t0 (grid search over
-    tau in 0.2 ms .. 0.2 s, linear least squares for a and b). Returns (a, tau, rms of the
-    residual), a being u extrapolated to t -> infinity, or None for too short a record."""
+    tau in 0.2 ms .. 0.2 s refined by golden section, linear least squares for a and b).
+    Returns (a, tau, rms of the residual), a being u extrapolated to t -> infinity, or
+    None for too short a record."""
     m = t >= t0
     tt, uu = t[m] - t0, u[m]
     if len(tt) < 20 or tt[-1] <= 0:
         return None
-    best = None
-    for tau in np.geomspace(2e-4, 0.2, 300):
+
+    def fit(tau):
         a_mat = np.column_stack([np.ones_like(tt), np.exp(-tt / tau)])
         coef, *_ = np.linalg.lstsq(a_mat, uu, rcond=None)
-        rms = float(np.sqrt(np.mean((a_mat @ coef - uu) ** 2)))
-        if best is None or rms < best[2]:
-            best = (float(coef[0]), float(tau), rms)
-    return best
+        return float(coef[0]), float(tau), float(np.sqrt(np.mean((a_mat @ coef - uu) ** 2)))
+
+    grid = np.geomspace(2e-4, 0.2, 300)
+    k = min(range(len(grid)), key=lambda i: fit(grid[i])[2])
+    # golden-section refinement of log(tau) between the grid neighbours of the best point
+    lo, hi = np.log(grid[max(k - 1, 0)]), np.log(grid[min(k + 1, len(grid) - 1)])
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(40):
+        x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+        if fit(np.exp(x1))[2] < fit(np.exp(x2))[2]:
+            hi = x2
+        else:
+            lo = x1
+    return fit(np.exp(0.5 * (lo + hi)))
 
 
 def rel_l2(a, b):
