@@ -64,9 +64,23 @@ pub struct Params {
     pub near_fraction: f64,
     /// with `threads > 1`, run the step loop of a `run`/`advance` call on a worker of the
     /// engine's pool (stages fork within the pool) instead of handing every stage over from
-    /// the calling thread; default false. Same results either way.
-    #[serde(default)]
+    /// the calling thread; default true (since session 5: faster in every quiet-machine
+    /// run, BENCHMARKS.md). Same results either way.
+    #[serde(default = "yes")]
     pub pool_loop: bool,
+    /// in the fast kick (no clumps, bonds, sleeping or damping) write the starting values of
+    /// the next force evaluation (gravity and external loads) while the forces are read,
+    /// instead of in a separate pass at the start of the force stage; default true (one
+    /// pass over the force and torque arrays fewer per step). Same results either way.
+    #[serde(default = "yes")]
+    pub init_in_kick: bool,
+    /// with [`Params::pool_loop`] and `threads > 1`, keep one worker polling for the other
+    /// stages' work for the whole `run`/`advance` call (it burns its core between stages
+    /// instead of going to sleep, so no stage waits for a sleeping worker to be woken;
+    /// the serial parts of a step run on the other worker); default false. Same results
+    /// either way.
+    #[serde(default)]
+    pub spin_wait: bool,
     /// closed-contact pass in two loops per group of 16 contact pairs (geometry, then law
     /// and scatter) instead of one; default false. The fused loop body (≈ 490
     /// instructions per two contacts) is longer than the core's reorder window, so one
@@ -80,6 +94,10 @@ pub struct Params {
 
 fn default_near_fraction() -> f64 {
     0.06
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Sleeping particles ([`Params::sleep`]). A free sphere that has been *quiet* — speed
@@ -129,7 +147,9 @@ impl Default for Params {
             domain: None,
             sleep: None,
             near_fraction: default_near_fraction(),
-            pool_loop: false,
+            pool_loop: true,
+            init_in_kick: true,
+            spin_wait: false,
             split_kernel: false,
         }
     }
@@ -271,7 +291,10 @@ pub struct ContactForce {
     pub force: V3,
 }
 
+/// Per-chunk scratch of the force stage. Aligned to two cache lines so that the `Vec`
+/// headers (lengths) one worker updates never share a line with another worker's.
 #[derive(Debug, Default, Clone)]
+#[repr(align(128))]
 struct ForceBuf {
     wall: Vec<V3>,
     contacts: usize,
@@ -862,6 +885,26 @@ impl<M: ContactModel> Simulation<M> {
         let r = match self.pool.clone() {
             // the whole loop on a worker of the pool: the parallel stages then fork inside
             // the pool instead of being handed over from (and back to) the calling thread
+            Some(pool) if self.params.pool_loop && self.params.spin_wait => pool.install(|| {
+                // one worker runs the loop, another polls for the stages' halves until the
+                // loop is done (rayon steals the oldest job first: the poller)
+                let done = std::sync::atomic::AtomicBool::new(false);
+                let (r, ()) = rayon::join(
+                    || {
+                        let r = self.steps_inner(n, dt);
+                        done.store(true, std::sync::atomic::Ordering::Release);
+                        r
+                    },
+                    || {
+                        while !done.load(std::sync::atomic::Ordering::Acquire) {
+                            if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                                std::hint::spin_loop();
+                            }
+                        }
+                    },
+                );
+                r
+            }),
             Some(pool) if self.params.pool_loop => pool.install(|| self.steps_inner(n, dt)),
             _ => self.steps_inner(n, dt),
         };
@@ -924,7 +967,14 @@ impl<M: ContactModel> Simulation<M> {
         for s in 0..n {
             let h = if s == 0 { 0.5 * dt } else { dt };
             let t0 = Instant::now();
-            let (bad, v2max) = self.kick_with(h, true, dt, lazy);
+            // with `pre`, the kick also wrote the force evaluation's starting values
+            // (gravity, loads) into `force`/`torque` (except for spheres it flagged), so
+            // the forces of the state are incomplete until `compute_forces_in` below
+            let mut pre = lazy && self.params.init_in_kick;
+            let (bad, v2max) = self.kick_with(h, true, dt, lazy, pre);
+            if pre {
+                self.state.forces_valid = false;
+            }
             // the drift wrote the packed positions; clumps move their spheres afterwards
             // and sleepers are skipped by the drift, so then they are refilled
             self.xr_fresh = self.state.clumps.is_empty() && self.n_asleep == 0;
@@ -944,6 +994,9 @@ impl<M: ContactModel> Simulation<M> {
             if bad {
                 self.sync_pos();
                 self.check_blowup(dt)?;
+                // not a blow-up after all: the spheres the kick flagged kept their force,
+                // so the force stage initialises every sphere itself
+                pre = false;
             }
             let rb = if self.state.clumps.is_empty() {
                 // cheap upper bound of the largest displacement since the last build
@@ -976,7 +1029,7 @@ impl<M: ContactModel> Simulation<M> {
                 self.rebuild_neighbors()?;
             }
             self.near_req = self.near_mode();
-            self.compute_forces_in(dt, true);
+            self.compute_forces_with(dt, true, pre);
             if self.params.sleep.is_some() {
                 self.sleep_update();
             }
@@ -1031,12 +1084,19 @@ impl<M: ContactModel> Simulation<M> {
     /// particle is non-finite or faster than `max_speed` (checked after the kick), and the
     /// largest squared displacement since the last neighbour-list build (after the drift).
     fn kick(&mut self, h: f64, drift: bool, dt: f64) -> (bool, f64) {
-        self.kick_with(h, drift, dt, false)
+        self.kick_with(h, drift, dt, false, false)
     }
 
     /// [`Simulation::kick`]; with `lazy` the drift advances the positions in `xr` only
-    /// (which must be current), not `particles.pos`.
-    fn kick_with(&mut self, h: f64, drift: bool, dt: f64, lazy: bool) -> (bool, f64) {
+    /// (which must be current), not `particles.pos`. With `pre` (only with `lazy` and
+    /// `drift`) the kick leaves in `force`/`torque` the starting values of the next force
+    /// evaluation (gravity and external loads, as `process_chunk` would write them) — except
+    /// for the spheres whose velocity flags it raised or whose velocity jump over a whole
+    /// step reaches half the guard's limit, which keep their force for
+    /// [`Simulation::check_blowup`].
+    fn kick_with(&mut self, h: f64, drift: bool, dt: f64, lazy: bool, pre: bool) -> (bool, f64) {
+        let pre = pre && lazy && drift;
+        let (ext_f, ext_t) = self.ext_any;
         let p = &mut self.state.particles;
         let n = p.pos.len();
         let kp = KickParams {
@@ -1048,6 +1108,8 @@ impl<M: ContactModel> Simulation<M> {
             vmax2: self.params.max_speed * self.params.max_speed,
             jump2: (self.params.max_velocity_jump / (2.0 * h / dt).max(1.0)).powi(2),
             lazy,
+            init: pre.then_some(self.params.gravity),
+            keep2: 0.25 * (self.params.max_velocity_jump * h / dt).powi(2),
         };
         self.xr.resize(n, Xr::default());
         let sl = KickSlices {
@@ -1056,10 +1118,13 @@ impl<M: ContactModel> Simulation<M> {
             x: &mut p.pos[..n],
             xr: &mut self.xr[..n],
             r: &p.radius[..n],
-            f: &p.force[..n],
-            t: &p.torque[..n],
+            f: &mut p.force[..n],
+            t: &mut p.torque[..n],
             im: &p.inv_mass[..n],
             ii: &p.inv_inertia[..n],
+            m: &p.mass[..n],
+            ef: (pre && ext_f).then_some(&p.ext_force[..n]),
+            et: (pre && ext_t).then_some(&p.ext_torque[..n]),
             asleep: (self.n_asleep > 0 && p.asleep.len() == n).then_some(&p.asleep[..n]),
         };
         let (bad, d2) = match &self.pool {
@@ -1227,6 +1292,12 @@ impl<M: ContactModel> Simulation<M> {
     /// [`Simulation::compute_forces`]; `in_steps`: called by the stepper, which keeps `xr`
     /// current across the force evaluation (positions may then be only in `xr`).
     fn compute_forces_in(&mut self, dt: f64, in_steps: bool) {
+        self.compute_forces_with(dt, in_steps, false);
+    }
+
+    /// [`Simulation::compute_forces_in`]; `pre`: the kick has already written the starting
+    /// values (gravity, loads) of every sphere ([`Params::init_in_kick`]).
+    fn compute_forces_with(&mut self, dt: f64, in_steps: bool, pre: bool) {
         let t0 = Instant::now();
         let threads = self.params.threads;
         let n = self.state.particles.len();
@@ -1271,6 +1342,7 @@ impl<M: ContactModel> Simulation<M> {
                 asleep: (self.n_asleep > 0).then_some(&st.particles.asleep[..]),
                 near,
                 split: self.params.split_kernel,
+                pre,
             };
             let chunks = &nl.chunks;
             if nl.touch.len() != nl.hist.len() {
@@ -1788,6 +1860,9 @@ struct Ctx<'a, M: ContactModel> {
     near: NearMode,
     /// [`Params::split_kernel`]
     split: bool,
+    /// `force`/`torque` of the own rows already hold gravity and the loads
+    /// ([`Params::init_in_kick`])
+    pre: bool,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1995,7 +2070,9 @@ fn process_chunk<M: ContactModel>(
     // own rows start from gravity and the external loads
     let g = ctx.gravity;
     let rows = r0c..r1c;
-    if ctx.ext_force {
+    if ctx.pre {
+        // written by the kick
+    } else if ctx.ext_force {
         for (((bf, ef), m), b) in fo
             .iter_mut()
             .zip(&p.ext_force[rows.clone()])
@@ -2013,7 +2090,9 @@ fn process_chunk<M: ContactModel>(
             *bf = if *b == NO_BODY { g * *m } else { V3::zeros() };
         }
     }
-    if ctx.ext_torque {
+    if ctx.pre {
+        // written by the kick
+    } else if ctx.ext_torque {
         to.copy_from_slice(&p.ext_torque[rows]);
     } else {
         to.iter_mut().for_each(|v| *v = V3::zeros());
@@ -2742,6 +2821,12 @@ struct KickParams {
     /// drift `xr` only (positions read from it, `x` untouched); only with the fast path (no
     /// damping, no sleepers), which the stepper guarantees
     lazy: bool,
+    /// `Some(gravity)`: leave the next force evaluation's starting values in `f`/`t`
+    /// (fast lazy path only; [`Params::init_in_kick`])
+    init: Option<V3>,
+    /// squared velocity change within the kick above which a sphere keeps its force for
+    /// the blow-up check (half the guard's limit over a whole step)
+    keep2: f64,
 }
 
 /// Equal-length slices of the particle arrays one kick pass works on.
@@ -2752,10 +2837,14 @@ struct KickSlices<'a> {
     /// packed positions and radii, written with the drift
     xr: &'a mut [Xr],
     r: &'a [f64],
-    f: &'a [V3],
-    t: &'a [V3],
+    f: &'a mut [V3],
+    t: &'a mut [V3],
     im: &'a [f64],
     ii: &'a [f64],
+    /// masses and external loads, read only with [`KickParams::init`]
+    m: &'a [f64],
+    ef: Option<&'a [V3]>,
+    et: Option<&'a [V3]>,
     asleep: Option<&'a [u8]>,
 }
 
@@ -2766,17 +2855,23 @@ impl<'a> KickSlices<'a> {
         let (x0, x1) = self.x.split_at_mut(at);
         let (p0, p1) = self.xr.split_at_mut(at);
         let (r0, r1) = self.r.split_at(at);
-        let (f0, f1) = self.f.split_at(at);
-        let (t0, t1) = self.t.split_at(at);
+        let (f0, f1) = self.f.split_at_mut(at);
+        let (t0, t1) = self.t.split_at_mut(at);
         let (m0, m1) = self.im.split_at(at);
         let (i0, i1) = self.ii.split_at(at);
-        let (s0, s1) = match self.asleep {
-            Some(a) => {
-                let (x, y) = a.split_at(at);
-                (Some(x), Some(y))
+        let (ma0, ma1) = self.m.split_at(at);
+        fn opt<T>(a: Option<&[T]>, at: usize) -> (Option<&[T]>, Option<&[T]>) {
+            match a {
+                Some(a) => {
+                    let (x, y) = a.split_at(at);
+                    (Some(x), Some(y))
+                }
+                None => (None, None),
             }
-            None => (None, None),
-        };
+        }
+        let (s0, s1) = opt(self.asleep, at);
+        let (e0, e1) = opt(self.ef, at);
+        let (q0, q1) = opt(self.et, at);
         (
             KickSlices {
                 v: v0,
@@ -2788,6 +2883,9 @@ impl<'a> KickSlices<'a> {
                 t: t0,
                 im: m0,
                 ii: i0,
+                m: ma0,
+                ef: e0,
+                et: q0,
                 asleep: s0,
             },
             KickSlices {
@@ -2800,6 +2898,9 @@ impl<'a> KickSlices<'a> {
                 t: t1,
                 im: m1,
                 ii: i1,
+                m: ma1,
+                ef: e1,
+                et: q1,
                 asleep: s1,
             },
         )
@@ -2823,6 +2924,85 @@ fn kick_par(kp: &KickParams, sl: KickSlices<'_>, cuts: &[usize], base: usize) ->
     (ra.0 | rb.0, ra.1.max(rb.1))
 }
 
+/// The slices of [`kick_init`] (all of the same length).
+struct InitSlices<'a> {
+    v: &'a mut [V3],
+    w: &'a mut [V3],
+    xr: &'a mut [Xr],
+    f: &'a mut [V3],
+    t: &'a mut [V3],
+    im: &'a [f64],
+    ii: &'a [f64],
+    m: &'a [f64],
+}
+
+/// The fast lazy kick and drift ([`kick_slices`]) that also leaves in `f`/`t` the starting
+/// values of the next force evaluation, bitwise those `process_chunk` writes: `ext + g m`
+/// (`EF`) or `g m`, and `ext_t` (`ET`) or 0 — except for spheres whose flags it raises or
+/// whose velocity change reaches `keep2`, which keep their force for the blow-up check.
+fn kick_init<const EF: bool, const ET: bool>(
+    kp: &KickParams,
+    g: V3,
+    sl: InitSlices<'_>,
+    ef: &[V3],
+    et: &[V3],
+) -> (bool, f64) {
+    let n = sl.v.len();
+    let InitSlices {
+        v,
+        w,
+        xr,
+        f,
+        t,
+        im,
+        ii,
+        m,
+    } = sl;
+    let (w, xr, f, t, im, ii, m) = (
+        &mut w[..n],
+        &mut xr[..n],
+        &mut f[..n],
+        &mut t[..n],
+        &im[..n],
+        &ii[..n],
+        &m[..n],
+    );
+    let (ef, et) = (&ef[..if EF { n } else { 0 }], &et[..if ET { n } else { 0 }]);
+    let (h, dt) = (kp.h, kp.dt);
+    let (vmax2, jump2, keep2) = (kp.vmax2, kp.jump2, kp.keep2);
+    let mut bad = false;
+    let mut v2max = 0.0f64;
+    for k in 0..n {
+        let (mi, mr) = (im[k], ii[k]);
+        let mut dv2 = 0.0;
+        if mi > 0.0 {
+            let dv = f[k] * (mi * h);
+            v[k] += dv;
+            dv2 = dv.norm_squared();
+        }
+        if mr > 0.0 {
+            w[k] += t[k] * (mr * h);
+        }
+        let o = xr[k].0;
+        let xn = V3::new(o[0], o[1], o[2]) + v[k] * dt;
+        xr[k] = Xr([xn.x, xn.y, xn.z, o[3]]);
+        let v2 = v[k].norm_squared();
+        let w2 = w[k].norm_squared();
+        let vf = over(v2, vmax2) | over(w2, f64::MAX);
+        bad |= over(dv2, jump2) | vf;
+        if v2 > v2max {
+            v2max = v2;
+        }
+        // keep2 <= jump2: a sphere flagged for its velocity change is kept too
+        if !(vf | over(dv2, keep2)) {
+            let gm = g * m[k];
+            f[k] = if EF { ef[k] + gm } else { gm };
+            t[k] = if ET { et[k] } else { V3::zeros() };
+        }
+    }
+    (bad, v2max)
+}
+
 /// The kick (and drift) of one contiguous range: plain indexed loops over slices of equal
 /// length (no bounds checks), the blow-up flags combined without branches.
 fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
@@ -2837,6 +3017,9 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
         t,
         im,
         ii,
+        m,
+        ef,
+        et,
         asleep,
     } = sl;
     let (w, x, xr, r, f, t, im, ii) = (
@@ -2844,8 +3027,8 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
         &mut x[..n],
         &mut xr[..n],
         &r[..n],
-        &f[..n],
-        &t[..n],
+        &mut f[..n],
+        &mut t[..n],
         &im[..n],
         &ii[..n],
     );
@@ -2854,7 +3037,26 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
     let drift = kp.drift;
     let mut bad = false;
     let mut v2max = 0.0f64;
-    if kp.cv == 0.0 && kp.al == 0.0 && asleep.is_none() && kp.lazy && drift {
+    if let (Some(g), true) = (kp.init, kp.cv == 0.0 && kp.al == 0.0 && asleep.is_none()) {
+        // the fast lazy kick that also leaves the next force evaluation's starting values
+        let _ = (x, r);
+        let sl = InitSlices {
+            v,
+            w,
+            xr,
+            f,
+            t,
+            im,
+            ii,
+            m: &m[..n],
+        };
+        return match (ef, et) {
+            (None, None) => kick_init::<false, false>(kp, g, sl, &[], &[]),
+            (Some(e), None) => kick_init::<true, false>(kp, g, sl, &e[..n], &[]),
+            (None, Some(q)) => kick_init::<false, true>(kp, g, sl, &[], &q[..n]),
+            (Some(e), Some(q)) => kick_init::<true, true>(kp, g, sl, &e[..n], &q[..n]),
+        };
+    } else if kp.cv == 0.0 && kp.al == 0.0 && asleep.is_none() && kp.lazy && drift {
         for k in 0..n {
             let (mi, mr) = (im[k], ii[k]);
             let mut dv2 = 0.0;

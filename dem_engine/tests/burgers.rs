@@ -184,3 +184,44 @@ fn simple_cubic_specimen_creep_equals_continuum_compliance() {
     }
     assert!(worst < 0.005, "specimen creep {worst}");
 }
+
+/// Shear creep: sphere 1 pressed against fixed sphere 0 by a constant normal force and
+/// pushed sideways by a constant tangential force (its rotation locked, so the contact point
+/// moves with its centre; no friction limit): tangential displacement = F_t·J_s(t) with the
+/// shear element `K_s = K·L/(2(1+ν))` (normal → shear through ν).
+#[test]
+fn shear_creep_under_constant_tangential_force_matches_compliance() {
+    let el = BurgersElement::SEED_000;
+    let nu = 0.35;
+    let l = 2.0 * R;
+    let es = el.scaled(l / (2.0 * (1.0 + nu)));
+    let mut p = Particles::default();
+    let a = p.add_sphere(Vector3::zeros(), R, RHO);
+    let d0 = 1e-9;
+    let b = p.add_sphere(Vector3::new(2.0 * R - d0, 0.0, 0.0), R, RHO);
+    p.fix(a);
+    let (fnrm, ft) = (0.1, 0.05);
+    let ib = p.idx(b);
+    p.ext_force[ib] = Vector3::new(-fnrm, ft, 0.0);
+    p.inv_inertia[ib] = 0.0; // no rotation: the contact point moves with the centre
+    let m = p.mass[ib];
+    let mut prm = params(1.0);
+    prm.dt = None;
+    // as in the normal test (kills the Maxwell-spring/mass ringing); the damping force
+    // c·m·v on the creeping sphere is what remains of the error (3e-3 at 5 ms, 1.6e-4 at 0.2 s)
+    prm.viscous_damping = (el.scaled(l).km / m).sqrt();
+    let mut sim = Simulation::new(Burgers::new(el, nu), prm, p).unwrap();
+    let mut worst = 0.0f64;
+    for &t in &[0.005, 0.01, 0.02, 0.05, 0.1, 0.2] {
+        sim.advance(t - sim.state.time).unwrap();
+        let p = &sim.state.particles;
+        let uy = p.position(b).y - p.position(a).y;
+        let th = ft * es.creep_compliance(t);
+        println!(
+            "t = {t:.3} s: tangential displacement {uy:.5e} m, F_t·J_s(t) {th:.5e} m, rel {:.2e}",
+            rel(uy, th)
+        );
+        worst = worst.max(rel(uy, th));
+    }
+    assert!(worst < 0.005, "shear creep error {worst}");
+}

@@ -118,24 +118,39 @@ fn full_state(sim: &Simulation<HertzMindlin>) -> (Vec<Vector3<f64>>, Vec<[f64; 9
 
 #[test]
 fn near_list_pool_loop_and_split_kernel_change_nothing() {
-    // the near-pair list (default on), the step loop on a pool worker and the split
-    // closed-contact kernel must give bitwise the same run as testing every listed pair
-    // with the fused kernel and the loop on the calling thread; the packing settles
-    // (rebuilds, contacts opening and closing) over several run calls
+    // the near-pair list (default on), the step loop on a pool worker (default on), the
+    // force arrays initialised by the kick (default on) and the split closed-contact kernel
+    // must give bitwise the same run as testing every listed pair with the fused kernel,
+    // the loop on the calling thread and a separate initialisation pass; the packing
+    // settles (rebuilds, contacts opening and closing) over several run calls, a few
+    // spheres carry external forces and torques (the other initialisation branch)
     for threads in [1, 2] {
-        let mk = |near: f64, pool_loop: bool, split_kernel: bool| {
-            packing_with(Params {
+        let mk = |near: f64, pool_loop: bool, split_kernel: bool, init_in_kick: bool| {
+            let mut s = packing_with(Params {
                 threads,
                 near_fraction: near,
                 pool_loop,
                 split_kernel,
+                init_in_kick,
+                // the polling worker with the pool loop (the `all` run)
+                spin_wait: pool_loop && split_kernel && init_in_kick,
                 ..Params::default()
-            })
+            });
+            let p = &mut s.state.particles;
+            for g in [3u32, 77, 200] {
+                let i = p.idx(g);
+                p.ext_force[i] = Vector3::new(1e-5, -2e-5, -3e-5);
+                p.ext_torque[i] = Vector3::new(0.0, 1e-9, -2e-9);
+            }
+            s
         };
-        let mut off = mk(0.0, false, false);
-        let mut on = mk(Params::default().near_fraction, false, false);
-        let mut pl = mk(Params::default().near_fraction, threads > 1, true);
-        for s in [&mut off, &mut on, &mut pl] {
+        let near = Params::default().near_fraction;
+        let mut off = mk(0.0, false, false, false);
+        let mut on = mk(near, false, false, false);
+        let mut pl = mk(near, threads > 1, true, false);
+        let mut ik = mk(near, false, false, true);
+        let mut all = mk(near, true, true, true);
+        for s in [&mut off, &mut on, &mut pl, &mut ik, &mut all] {
             for _ in 0..6 {
                 s.run(500).unwrap();
             }
@@ -166,6 +181,18 @@ fn near_list_pool_loop_and_split_kernel_change_nothing() {
             r == full_state(&pl),
             "pool loop / split kernel: not bitwise identical"
         );
+        assert!(
+            r == full_state(&ik),
+            "initialisation in the kick: not bitwise identical"
+        );
+        assert!(r == full_state(&all), "all variants: not bitwise identical");
+        // and the external loads do act (the comparison has teeth)
+        let mut free = mk(near, false, false, false);
+        let p = &mut free.state.particles;
+        p.ext_force.iter_mut().for_each(|f| *f = Vector3::zeros());
+        p.ext_torque.iter_mut().for_each(|t| *t = Vector3::zeros());
+        free.run(3000).unwrap();
+        assert!(r != full_state(&free), "the loads must change the run");
     }
 }
 

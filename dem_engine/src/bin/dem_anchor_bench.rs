@@ -17,9 +17,12 @@
 //! that the fastest and median chunks of both codes are compared under the same (shared,
 //! fluctuating) machine load, besides the totals. `--threads 1,2` times our engine with each
 //! thread count in every round (same state, alternating) and prints the speed-up of every
-//! count over the first one. A count may carry variant letters: `p` runs the step loop on
-//! a pool worker (`Params::pool_loop`), `s` splits the closed-contact kernel
-//! (`Params::split_kernel`), e.g. `--threads 1,1s,2,2p`.
+//! count over the first one. A count may carry variant letters: `h` hands every stage over
+//! from the calling thread (`Params::pool_loop = false`; the default since session 5 runs
+//! the step loop on a pool worker, `p` says so explicitly), `i` initialises the force
+//! arrays in a pass of their own (`Params::init_in_kick = false`), `w` keeps a worker
+//! polling between stages (`Params::spin_wait`), `s` splits the closed-contact kernel
+//! (`Params::split_kernel`), e.g. `--threads 1,2,2w,2h,2hi`.
 
 use dem_engine::contact::HertzMindlin;
 use dem_engine::scene::{ANCHOR_BOX, ANCHOR_DENSITY, anchor_lattice, read_liggghts_dump};
@@ -42,10 +45,22 @@ fn peak_rss_kb() -> Option<f64> {
     l.split_whitespace().nth(1)?.parse().ok()
 }
 
+/// One configuration of our engine: thread count and variant flags.
+#[derive(Clone, Copy)]
+struct Variant {
+    threads: usize,
+    pool_loop: bool,
+    split: bool,
+    init_in_kick: bool,
+    spin_wait: bool,
+    /// the letters given after the count
+    letters: [u8; 5],
+}
+
 #[derive(Clone)]
 struct Args {
-    /// (threads, pool loop, split kernel) of every configuration
-    threads: Vec<(usize, bool, bool)>,
+    /// every configuration to time
+    threads: Vec<Variant>,
     steps: u64,
     chunks: u64,
     rounds: u64,
@@ -66,7 +81,7 @@ const USAGE: &str = "usage: dem_anchor_bench [--threads N[,M...]] [--steps N] [-
 fn parse() -> Result<Args, String> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut a = Args {
-        threads: vec![(1, false, false)],
+        threads: vec![variant(1, "").unwrap_or_else(|e| fail(e))],
         steps: 2000,
         chunks: 10,
         rounds: 1,
@@ -103,21 +118,14 @@ fn parse() -> Result<Args, String> {
                     .split(',')
                     .map(|t| {
                         let t = t.trim();
-                        // variant letters after the count: p = pool loop, s = split kernel
+                        // variant letters after the count (see the module docs)
                         let digits = t.trim_end_matches(|c: char| c.is_ascii_alphabetic());
                         let flags = &t[digits.len()..];
-                        if let Some(c) = flags.chars().find(|c| !"ps".contains(*c)) {
-                            return Err(format!("--threads {t}: unknown variant letter {c}"));
-                        }
                         digits
                             .parse::<usize>()
                             .map_err(|e| format!("--threads {t}: {e}"))
                             .and_then(|n| {
-                                if n == 0 {
-                                    Err("--threads: a thread count must be >= 1".to_string())
-                                } else {
-                                    Ok((n, flags.contains('p'), flags.contains('s')))
-                                }
+                                variant(n, flags).map_err(|e| format!("--threads {t}: {e}"))
                             })
                     })
                     .collect::<Result<Vec<_>, _>>()?;
@@ -369,15 +377,43 @@ fn fail(e: impl std::fmt::Display) -> ! {
     std::process::exit(1)
 }
 
-/// Label of a configuration: the thread count, "p" for the pool loop, "s" for the split
-/// contact kernel.
-fn label(c: &(usize, bool, bool)) -> String {
-    format!(
-        "{}{}{}",
-        c.0,
-        if c.1 { "p" } else { "" },
-        if c.2 { "s" } else { "" }
-    )
+/// Configuration of `threads` with variant letters `flags` (`p`, `h`, `i`, `w`, `s`).
+fn variant(threads: usize, flags: &str) -> Result<Variant, String> {
+    if threads == 0 {
+        return Err("a thread count must be >= 1".into());
+    }
+    if let Some(c) = flags.chars().find(|c| !"phiws".contains(*c)) {
+        return Err(format!("unknown variant letter {c}"));
+    }
+    if flags.len() > 5 || (flags.contains('p') && flags.contains('h')) {
+        return Err("at most one of p, h and each letter once".into());
+    }
+    let d = Params::default();
+    let mut letters = [0u8; 5];
+    letters[..flags.len()].copy_from_slice(flags.as_bytes());
+    Ok(Variant {
+        threads,
+        pool_loop: if flags.contains('h') {
+            false
+        } else {
+            flags.contains('p') || d.pool_loop
+        },
+        split: flags.contains('s') || d.split_kernel,
+        init_in_kick: !flags.contains('i') && d.init_in_kick,
+        spin_wait: flags.contains('w') || d.spin_wait,
+        letters,
+    })
+}
+
+/// Label of a configuration: the thread count and its variant letters.
+fn label(c: &Variant) -> String {
+    let l: String = c
+        .letters
+        .iter()
+        .filter(|&&b| b != 0)
+        .map(|&b| b as char)
+        .collect();
+    format!("{}{l}", c.threads)
 }
 
 /// One of our engine's configurations (a thread count) and what it measured.
@@ -391,6 +427,31 @@ struct Ours {
     /// peak RSS after this engine's warm-up and the growth it caused (kB)
     rss: f64,
     rss_own: f64,
+}
+
+/// Work of every thread chunk: rows (spheres), listed pairs, closed sphere–sphere contacts
+/// (by the row that owns them), wall pairs and closed wall contacts.
+fn print_balance(sim: &Simulation<HertzMindlin>) {
+    let nl = &sim.state.neighbors;
+    let p = &sim.state.particles;
+    let cf = sim.contact_forces();
+    for (k, c) in nl.chunks.iter().enumerate() {
+        let mine = |i: usize| (c.row0..c.row1).contains(&i);
+        let closed = cf
+            .iter()
+            .filter(|f| f.j.is_some() && mine(p.idx(f.i)))
+            .count();
+        let wall = cf
+            .iter()
+            .filter(|f| f.j.is_none() && mine(p.idx(f.i)))
+            .count();
+        println!(
+            "chunk {k}: rows {}, pairs {}, closed contacts {closed}, wall pairs {}, wall contacts {wall}",
+            c.row1 - c.row0,
+            nl.row_start[c.row1] - nl.row_start[c.row0],
+            c.w1 - c.w0
+        );
+    }
 }
 
 fn main() {
@@ -420,7 +481,8 @@ fn main() {
     let n = particles.len();
     let mut ours: Vec<Ours> = Vec::new();
     let mut particles = Some(particles);
-    for (k, &(threads, pool_loop, split)) in a.threads.iter().enumerate() {
+    for (k, var) in a.threads.iter().enumerate() {
+        let threads = var.threads;
         // the last engine takes the particle set, the others a copy
         let ps = if k + 1 == a.threads.len() {
             particles.take()
@@ -437,8 +499,10 @@ fn main() {
             skin: Some(a.skin),
             threads,
             near_fraction: a.near.unwrap_or(Params::default().near_fraction),
-            pool_loop,
-            split_kernel: split,
+            pool_loop: var.pool_loop,
+            split_kernel: var.split,
+            init_in_kick: var.init_in_kick,
+            spin_wait: var.spin_wait,
             ..Params::default()
         };
         let model = HertzMindlin::material(5e7, 0.3, 0.5, a.mu);
@@ -451,6 +515,9 @@ fn main() {
             sim.run(ns).unwrap_or_else(|e| fail(e));
         }
         sim.run(10).unwrap_or_else(|e| fail(e)); // warm-up: first list build and forces
+        if threads > 1 {
+            print_balance(&sim);
+        }
         // peak RSS before the rollback copy below (with several thread counts it includes
         // the engines set up before this one)
         let rss = peak_rss_kb().unwrap_or(f64::NAN);
@@ -458,7 +525,7 @@ fn main() {
         sim.counters = Default::default();
         ours.push(Ours {
             threads,
-            label: label(&(threads, pool_loop, split)),
+            label: label(var),
             sim,
             start,
             chunks: Vec::new(),
