@@ -131,8 +131,19 @@ impl SurfaceMap {
         }
         let bins = self.bin(centres, surface, h);
         self.start.push(0);
-        for r in nodes {
+        for (n, r) in nodes.iter().enumerate() {
             let first = self.particle.len();
+            if n > 0 && nodes[n - 1] == *r {
+                // The same point as the node before (the grid's nodes beyond the
+                // specimen's edge are clamped onto it, so whole rows repeat one point,
+                // all of them once the wheel has left the layer): the same weights.
+                let (a, b) = (self.start[n - 1] as usize, self.start[n] as usize);
+                self.particle.extend_from_within(a..b);
+                self.weight.extend_from_within(a..b);
+                self.linear.push(self.linear[n - 1]);
+                self.start.push(self.particle.len() as u32);
+                continue;
+            }
             let (bx, by) = bins.locate(r.x, r.y);
             let mut total = 0.0;
             for ix in bx.saturating_sub(1)..(bx + 2).min(bins.count[0]) {
@@ -641,6 +652,35 @@ mod tests {
                 "{linear} of {} nodes have linear-precision weights",
                 map.nodes()
             );
+        }
+    }
+
+    #[test]
+    fn repeated_node_points_get_the_weights_of_a_fresh_build() {
+        // Clamped rows repeat one point; the build copies the previous node's entries.
+        // They must be exactly what the point gets when it stands alone.
+        let mut rng = Lcg(11);
+        let (centres, radii) = random_surface(&mut rng, 5000);
+        let surface = surface_particles(&centres, &radii, 0.01, 0.004);
+        let mut nodes = grid(0.3, 41, 21, 0.005);
+        for r in nodes.iter_mut() {
+            r.x = r.x.clamp(0.0, 0.3);
+        }
+        let mut map = SurfaceMap::default();
+        map.build(&nodes, &centres, &surface, 0.012);
+        let repeats = (1..nodes.len())
+            .filter(|&n| nodes[n] == nodes[n - 1])
+            .count();
+        assert!(repeats > 100, "{repeats} repeated points");
+        for (n, r) in nodes.iter().enumerate() {
+            let mut alone = SurfaceMap::default();
+            alone.build(std::slice::from_ref(r), &centres, &surface, 0.012);
+            assert_eq!(
+                map.entries(n).collect::<Vec<_>>(),
+                alone.entries(0).collect::<Vec<_>>(),
+                "node {n}"
+            );
+            assert_eq!(map.linear[n], alone.linear[0], "node {n}");
         }
     }
 
