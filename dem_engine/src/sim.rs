@@ -361,6 +361,9 @@ pub struct Simulation<M: ContactModel> {
     in_pairs: Vec<(u32, u32)>,
     in_start: Vec<u32>,
     in_valid: bool,
+    /// the spill lists of the last force evaluation are not yet added to `force`/`torque`:
+    /// the next kick adds them, each worker to its own rows (only inside the fast loop)
+    spills_pending: bool,
     /// stage timers
     pub counters: Counters,
 }
@@ -436,6 +439,7 @@ impl<M: ContactModel> Simulation<M> {
             in_pairs: Vec::new(),
             in_start: Vec::new(),
             in_valid: false,
+            spills_pending: false,
             counters: Counters::default(),
         };
         let sleep = s.params.sleep;
@@ -891,9 +895,10 @@ impl<M: ContactModel> Simulation<M> {
                 let done = std::sync::atomic::AtomicBool::new(false);
                 let (r, ()) = rayon::join(
                     || {
-                        let r = self.steps_inner(n, dt);
-                        done.store(true, std::sync::atomic::Ordering::Release);
-                        r
+                        // set on return and on unwinding (a panic must not leave the
+                        // poller spinning, join waits for it)
+                        let _done = SetOnDrop(&done);
+                        self.steps_inner(n, dt)
                     },
                     || {
                         while !done.load(std::sync::atomic::Ordering::Acquire) {
@@ -908,9 +913,25 @@ impl<M: ContactModel> Simulation<M> {
             Some(pool) if self.params.pool_loop => pool.install(|| self.steps_inner(n, dt)),
             _ => self.steps_inner(n, dt),
         };
+        self.flush_spills();
         self.sync_pos();
         self.xr_fresh = false;
         r
+    }
+
+    /// Add spill lists left for the next kick (cannot be pending when the step loop
+    /// returns: every deferring force evaluation is followed by a kick; kept as a guard).
+    fn flush_spills(&mut self) {
+        if !std::mem::replace(&mut self.spills_pending, false) {
+            return;
+        }
+        let p = &mut self.state.particles;
+        for b in &self.bufs {
+            for &(j, f, t) in &b.spill {
+                p.force[j as usize] += f;
+                p.torque[j as usize] += t;
+            }
+        }
     }
 
     /// Copy the positions advanced in `xr` by a position-only-in-`xr` drift back to
@@ -1029,7 +1050,11 @@ impl<M: ContactModel> Simulation<M> {
                 self.rebuild_neighbors()?;
             }
             self.near_req = self.near_mode();
-            self.compute_forces_with(dt, true, pre);
+            // in the fast loop the next kick adds the cross-chunk contributions, each worker
+            // to its own rows (same order per sphere: fixed chunk order)
+            // (with the pool loop, where the kick's halves run where the force chunks ran)
+            let defer = lazy && s + 1 < n && self.params.threads > 1 && self.params.pool_loop;
+            self.compute_forces_with(dt, true, pre, defer);
             if self.params.sleep.is_some() {
                 self.sleep_update();
             }
@@ -1110,6 +1135,11 @@ impl<M: ContactModel> Simulation<M> {
             lazy,
             init: pre.then_some(self.params.gravity),
             keep2: 0.25 * (self.params.max_velocity_jump * h / dt).powi(2),
+            spills: if std::mem::replace(&mut self.spills_pending, false) {
+                &self.bufs[..]
+            } else {
+                &[]
+            },
         };
         self.xr.resize(n, Xr::default());
         let sl = KickSlices {
@@ -1142,7 +1172,7 @@ impl<M: ContactModel> Simulation<M> {
                     };
                 pool.install(|| kick_par(&kp, sl, &cuts, 0))
             }
-            None => kick_slices(&kp, sl),
+            None => kick_slices(&kp, sl, 0),
         };
         (bad, d2)
     }
@@ -1292,12 +1322,14 @@ impl<M: ContactModel> Simulation<M> {
     /// [`Simulation::compute_forces`]; `in_steps`: called by the stepper, which keeps `xr`
     /// current across the force evaluation (positions may then be only in `xr`).
     fn compute_forces_in(&mut self, dt: f64, in_steps: bool) {
-        self.compute_forces_with(dt, in_steps, false);
+        self.compute_forces_with(dt, in_steps, false, false);
     }
 
     /// [`Simulation::compute_forces_in`]; `pre`: the kick has already written the starting
-    /// values (gravity, loads) of every sphere ([`Params::init_in_kick`]).
-    fn compute_forces_with(&mut self, dt: f64, in_steps: bool, pre: bool) {
+    /// values (gravity, loads) of every sphere ([`Params::init_in_kick`]); `defer`: leave the
+    /// spill lists to the next kick (`spills_pending`).
+    fn compute_forces_with(&mut self, dt: f64, in_steps: bool, pre: bool, defer: bool) {
+        self.flush_spills();
         let t0 = Instant::now();
         let threads = self.params.threads;
         let n = self.state.particles.len();
@@ -1377,10 +1409,14 @@ impl<M: ContactModel> Simulation<M> {
             }
         }
         // cross-chunk contributions, in fixed chunk order (deterministic)
-        for b in &self.bufs {
-            for &(j, f, t) in &b.spill {
-                force[j as usize] += f;
-                torque[j as usize] += t;
+        if defer {
+            self.spills_pending = true;
+        } else {
+            for b in &self.bufs {
+                for &(j, f, t) in &b.spill {
+                    force[j as usize] += f;
+                    torque[j as usize] += t;
+                }
             }
         }
         self.state.particles.force = force;
@@ -2777,6 +2813,15 @@ fn clump_point_mass(c: &Clump, m: usize, rad: f64) -> f64 {
     m_n.min(3.5 / lt)
 }
 
+/// Sets the flag when dropped ([`Params::spin_wait`]).
+struct SetOnDrop<'a>(&'a std::sync::atomic::AtomicBool);
+
+impl Drop for SetOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, std::sync::atomic::Ordering::Release);
+    }
+}
+
 /// Damping parameters: local `0 ≤ α ≤ 1`, viscous `c ≥ 0` (1/s), both finite.
 fn check_damping(local: f64, viscous: f64) -> Result<(), DemError> {
     if !(0.0..=1.0).contains(&local) {
@@ -2810,7 +2855,7 @@ fn over(x: f64, lim: f64) -> bool {
 }
 
 /// Constants of one kick pass.
-struct KickParams {
+struct KickParams<'a> {
     h: f64,
     dt: f64,
     drift: bool,
@@ -2827,6 +2872,9 @@ struct KickParams {
     /// squared velocity change within the kick above which a sphere keeps its force for
     /// the blow-up check (half the guard's limit over a whole step)
     keep2: f64,
+    /// force scratch whose spill lists are still to be added (each range adds the entries
+    /// of its own spheres, chunk by chunk in order); empty when none are pending
+    spills: &'a [ForceBuf],
 }
 
 /// Equal-length slices of the particle arrays one kick pass works on.
@@ -2912,7 +2960,7 @@ impl<'a> KickSlices<'a> {
 fn kick_par(kp: &KickParams, sl: KickSlices<'_>, cuts: &[usize], base: usize) -> (bool, f64) {
     let n = sl.v.len();
     if cuts.len() <= 1 || n < 4096 {
-        return kick_slices(kp, sl);
+        return kick_slices(kp, sl, base);
     }
     let h = cuts.len() / 2;
     let at = cuts[h].saturating_sub(base).min(n);
@@ -3005,8 +3053,18 @@ fn kick_init<const EF: bool, const ET: bool>(
 
 /// The kick (and drift) of one contiguous range: plain indexed loops over slices of equal
 /// length (no bounds checks), the blow-up flags combined without branches.
-fn kick_slices(kp: &KickParams, sl: KickSlices<'_>) -> (bool, f64) {
+fn kick_slices(kp: &KickParams, sl: KickSlices<'_>, base: usize) -> (bool, f64) {
     let n = sl.v.len();
+    // pending cross-chunk contributions to this range, in fixed chunk order (bitwise the
+    // serial merge: a sphere's entries are added in the same order)
+    for b in kp.spills {
+        for &(j, fj, tj) in &b.spill {
+            if let Some(k) = (j as usize).checked_sub(base).filter(|&k| k < n) {
+                sl.f[k] += fj;
+                sl.t[k] += tj;
+            }
+        }
+    }
     let KickSlices {
         v,
         w,

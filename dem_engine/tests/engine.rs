@@ -534,3 +534,65 @@ fn forces_after_a_failed_step_use_current_positions() {
     assert_eq!(sim.state.particles.force[ib], Vector3::zeros());
     assert_eq!(sim.state.particles.force[ia], Vector3::zeros());
 }
+
+#[test]
+fn large_bed_on_two_threads_variants_are_bitwise_equal() {
+    // above the kick's parallel threshold (4096 spheres): the kick runs in the force
+    // chunks' halves, and with the pool loop each half adds the cross-chunk (spill)
+    // contributions to its own spheres instead of a serial merge after the force stage
+    let mk = |pool_loop: bool, init_in_kick: bool| {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let mut p = Particles::default();
+        let a = 1.92 * R; // overlapping a little: in contact from the start
+        for k in 0..13 {
+            for j in 0..20 {
+                for i in 0..20 {
+                    let x = Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * a
+                        + Vector3::new(
+                            rng.random_range(-0.04..0.04),
+                            rng.random_range(-0.04..0.04),
+                            0.0,
+                        ) * R;
+                    p.add_sphere(x, R * rng.random_range(0.96..1.0), 2500.0);
+                }
+            }
+        }
+        let prm = Params {
+            threads: 2,
+            pool_loop,
+            init_in_kick,
+            dt: Some(1e-5),
+            ..Params::default()
+        };
+        let mut sim = Simulation::new(HertzMindlin::material(1e7, 0.3, 0.5, 0.5), prm, p).unwrap();
+        for w in Wall::box_walls(Vector3::zeros(), Vector3::new(20.0 * a, 20.0 * a, 1.0)) {
+            sim.add_wall(w);
+        }
+        for _ in 0..3 {
+            sim.run(200).unwrap();
+        }
+        sim
+    };
+    let base = mk(false, false);
+    assert!(base.state.particles.len() > 4096);
+    println!(
+        "large bed: {} spheres, {} contacts, {} rebuilds",
+        base.state.particles.len(),
+        base.counters.contacts,
+        base.counters.rebuilds
+    );
+    assert!(base.counters.contacts > 1000, "the bed must be in contact");
+    let r = full_state(&base);
+    assert!(
+        r == full_state(&mk(true, false)),
+        "pool loop: not bitwise identical"
+    );
+    assert!(
+        r == full_state(&mk(true, true)),
+        "pool loop + init in kick: not bitwise identical"
+    );
+    assert!(
+        r == full_state(&mk(false, true)),
+        "init in kick: not bitwise identical"
+    );
+}
