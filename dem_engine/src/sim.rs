@@ -903,7 +903,9 @@ impl<M: ContactModel> Simulation<M> {
                     || {
                         while !done.load(std::sync::atomic::Ordering::Acquire) {
                             if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                                std::hint::spin_loop();
+                                // nothing to steal: let other processes have the core (an
+                                // immediate return when nothing else is runnable)
+                                std::thread::yield_now();
                             }
                         }
                     },
