@@ -18,7 +18,7 @@
 use fmi_export::{FmuModel, Log, ModelError, ModelInfo, Values, Variable};
 use pavement::cohesive::BondStrength;
 use pavement::model::{Cohesion, Grid, Pavement, PavementParams};
-use pavement::specimen::{Kind, Packing, Specimen, SpecimenSpec};
+use pavement::specimen::{AggregateModel, Kind, Packing, Specimen, SpecimenSpec};
 use serde::{Deserialize, Serialize};
 
 /// Value references.
@@ -148,6 +148,7 @@ pub enum Vr {
     LayerInternalFtSum = 137,
     LayerInternalFtMax = 138,
     AggregateRatio = 139,
+    AggregateModel = 140,
 }
 
 /// Slots of the per-layer outputs (layer 0 = top).
@@ -265,6 +266,13 @@ pub const VARIABLES: &[Variable] = &[
         "aggregate_packing",
         1,
         "Coarse aggregates of the layered specimens (2, 3): 1 = settled skeleton (placed at random, then moved down until each rests on another aggregate or its layer's lowest plane, refilled to the gradation's volume), 0 = random sequential addition with mastic between (before 2026-12-20: aggregates rarely touch)",
+    )
+    .range(0.0, 1.0),
+    Variable::int_parameter(
+        Vr::AggregateModel as u32,
+        "aggregate_model",
+        0,
+        "Coarse aggregates of the layered specimens (2, 3): 0 = bonded clusters of lattice balls (bonds inside an aggregate at aggregate_ratio x the mastic), 1 = rigid clumps (one rigid body per aggregate, no contacts inside it; the step is bounded by the clump's point mass at its stone-on-stone contacts)",
     )
     .range(0.0, 1.0),
     p(
@@ -1268,6 +1276,14 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
                     "parameter 'aggregate_packing' = {other}: must be 0 (random) or 1 (settled)"
                 )));
             }
+        },
+        aggregate_model: {
+            let code = values.int(Vr::AggregateModel);
+            AggregateModel::from_code(code).ok_or_else(|| {
+                ModelError::error(format!(
+                    "parameter 'aggregate_model' = {code}: must be 0 (bonded clusters) or 1 (rigid clumps)"
+                ))
+            })?
         },
     };
     spec.validate()

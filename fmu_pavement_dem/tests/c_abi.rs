@@ -465,3 +465,82 @@ fn aggregate_packing_and_ratio_are_parameters_and_bad_values_are_refused_by_name
         "aggregate-aggregate contacts: settled {settled}, random {random}"
     );
 }
+
+#[test]
+fn aggregate_model_rigid_clumps_have_no_contacts_inside_and_bad_values_are_refused_by_name() {
+    let f = lib();
+    let i = f.instantiate("model", PavementFmu::INFO.instantiation_token);
+    assert_eq!(i.set_i32(&[Vr::AggregateModel as u32], &[2]), ERROR);
+    assert!(i.logged(&["aggregate_model"]), "{:?}", i.messages());
+    assert_eq!(i.set_i32(&[Vr::AggregateModel as u32], &[-1]), ERROR);
+    // the small seed-002 specimen of the packing test (settled), bonded then rigid:
+    // (coarse-coarse contacts between aggregates, bonds inside aggregates) over 3 layers
+    let run = |model: i32| {
+        let i = f.instantiate("seed002", PavementFmu::INFO.instantiation_token);
+        assert_eq!(
+            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
+            OK
+        );
+        assert_eq!(
+            i.set_i32(
+                &[
+                    Vr::SpecimenKind as u32,
+                    Vr::AggregatePacking as u32,
+                    Vr::AggregateModel as u32,
+                    Vr::LoadMode as u32
+                ],
+                &[2, 1, model, 1]
+            ),
+            OK
+        );
+        let vrs: Vec<u32> = [
+            Vr::Length,
+            Vr::Width,
+            Vr::Thickness,
+            Vr::RMin,
+            Vr::RMax,
+            Vr::GridDx,
+            Vr::GridDy,
+            Vr::LoadPressure,
+            Vr::LoadLength,
+            Vr::LoadWidth,
+            Vr::LoadX0,
+        ]
+        .iter()
+        .map(|&v| v as u32)
+        .collect();
+        let vals = [
+            0.04, 0.04, 0.045, 0.002, 0.002, 0.004, 0.004, 1e5, 0.02, 0.02, 0.02,
+        ];
+        assert_eq!(i.set_f64(&vrs, &vals), OK);
+        assert_eq!(i.init(), OK, "{:?}", i.messages());
+        assert_eq!(i.step(0.0, 1e-5), OK);
+        let (rc, cc) = i.get_f64(&[Vr::PairContacts as u32], 24);
+        assert_eq!(rc, OK);
+        let (rc, internal) = i.get_f64(&[Vr::LayerInternalBonds as u32], 4);
+        assert_eq!(rc, OK);
+        let (rc, fn_sum) = i.get_f64(&[Vr::LayerInternalFnSum as u32], 4);
+        assert_eq!(rc, OK);
+        let (rc, uz) = i.get_f64(&[Vr::TrackedUz as u32], 1);
+        assert_eq!(rc, OK);
+        assert!(uz[0].is_finite() && uz[0] < 0.0, "tracked uz {uz:?}");
+        (
+            (0..3).map(|l| cc[l * 6 + 2]).sum::<f64>(),
+            internal.iter().sum::<f64>(),
+            fn_sum.iter().sum::<f64>(),
+        )
+    };
+    let (bonded, rigid) = (run(0), run(1));
+    assert!(
+        bonded.1 > 0.0 && bonded.2 > 0.0,
+        "bonded clusters: {bonded:?}"
+    );
+    assert_eq!((rigid.1, rigid.2), (0.0, 0.0), "rigid clumps: {rigid:?}");
+    // the contacts between different aggregates are there in both models
+    assert!(
+        rigid.0 > 0.0 && (rigid.0 / bonded.0 - 1.0).abs() < 0.05,
+        "coarse-coarse contacts: rigid {} against bonded {}",
+        rigid.0,
+        bonded.0
+    );
+}

@@ -48,6 +48,7 @@ fn main() {
         } else {
             Packing::Settled
         },
+        ..SpecimenSpec::default()
     };
     // `block<l>`: a homogeneous block of seed 002's layer l instead of the layered specimen
     // (no interfaces: separates them from the realisation scatter)

@@ -31,6 +31,7 @@ fn main() {
         } else {
             Packing::Settled
         },
+        ..SpecimenSpec::default()
     };
     let dir = std::env::temp_dir().join("tirepave-specimens");
     let t0 = std::time::Instant::now();

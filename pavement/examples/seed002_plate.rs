@@ -2,11 +2,12 @@
 //! static plate: the coupled scene `scenes/seed002_plate` at half its footprint.
 //!
 //! `cargo run --release -p pavement --example seed002_plate -- [packing] [seed] [length]
-//! [width] [thickness] [plate] [time] [aggregate_ratio]` — packing `settled` (default: the aggregate skeleton)
+//! [width] [thickness] [plate] [time] [aggregate_ratio] [model] [dt_safety]` — packing `settled` (default: the aggregate skeleton)
 //! or `random` (the generator before 2026-12-20); defaults seed 1, 0.10 × 0.08 × 0.18 m,
 //! the plate's quarter 0.048 m square in the corner x, y = 0 (the scene's 0.096 m quarter of
 //! the 19 cm square, halved with the footprint), 4 ms simulated as the scene, aggregate bonds
-//! 10× the mastic (the model's default; seed 002 Table 3: 110). Parameters as
+//! 10× the mastic (the model's default; seed 002 Table 3: 110), model `bonded` (default:
+//! aggregates as bonded ball clusters) or `clump` (rigid clumps). Parameters as
 //! the scene: 0.7 MPa = 11.2 N on each 4 mm ball under the plate, PFC local damping 0.7,
 //! frictionless side walls (symmetry planes), gravity, the seed's bonds (Table 3 mastic,
 //! 1.2 MPa), one thread. Prints per layer the contacts and force sums by phase pair, with
@@ -14,7 +15,9 @@
 //! bonded ball cluster whose bonds are contacts "in coarse aggregates") included.
 
 use pavement::model::{Cohesion, Grid, Pavement, PavementParams};
-use pavement::specimen::{Kind, Packing, Phase, Specimen, SpecimenSpec, layer_of, phase_of};
+use pavement::specimen::{
+    AggregateModel, Kind, Packing, Phase, Specimen, SpecimenSpec, layer_of, phase_of,
+};
 use pavement::stats::LayerContactStats;
 
 fn cpu_seconds() -> f64 {
@@ -111,6 +114,11 @@ fn main() {
         num(6, 4e-3),
     );
     let ratio = num(7, pavement::model::AGGREGATE_RATIO);
+    let aggregate_model = match args.get(8).map(String::as_str) {
+        Some("clump") => AggregateModel::RigidClump,
+        None | Some("bonded") => AggregateModel::BondedCluster,
+        Some(other) => panic!("model '{other}': expected bonded or clump"),
+    };
     let spec = SpecimenSpec {
         kind: Kind::Seed002,
         length: l,
@@ -121,6 +129,7 @@ fn main() {
         density: 2400.0,
         seed,
         packing,
+        aggregate_model,
     };
     let t0 = std::time::Instant::now();
     let sp = Specimen::generate(&spec).expect("specimen");
@@ -194,16 +203,51 @@ fn main() {
         friction: 0.0,
         cohesion: Some(Cohesion::for_r_min(spec.r_min)),
         aggregate_ratio: ratio,
+        dt_safety: num(9, 0.15),
         ..PavementParams::default()
     };
+    let (c_build, w_build) = (cpu_seconds(), std::time::Instant::now());
     let mut pave = Pavement::new(&sp, params, grid).expect("model");
     println!(
-        "model: {} balls ({} loose pruned), {} bonds, aggregate/mastic modulus {ratio}, dt = {:.3e} s",
+        "model {aggregate_model:?}: {} balls ({} loose pruned), {} clumps, {} bonds, aggregate/mastic modulus {ratio}, dt = {:.3e} s, mass {:.4} kg (built in {:.1} s CPU, {:.1} s wall)",
         pave.len(),
         pave.pruned(),
+        pave.clumps(),
         pave.bonds(),
-        pave.dt()
+        pave.dt(),
+        pave.mass(),
+        cpu_seconds() - c_build,
+        w_build.elapsed().as_secs_f64()
     );
+    if pave.clumps() > 0 {
+        let (free, stone, members) = pave.step_limits();
+        let sizes: Vec<usize> = pave
+            .simulation()
+            .state
+            .clumps
+            .iter()
+            .map(|c| c.members.len())
+            .collect();
+        let ones = sizes.iter().filter(|&&n| n == 1).count();
+        println!(
+            "  critical steps: spheres vs mastic {free:.3e} s, stone-on-stone members {stone:.3e} s (a clump of {members} balls); clumps of 1 ball {ones}, largest {} balls",
+            sizes.iter().max().unwrap_or(&0)
+        );
+        // the step the clumps would allow if the smaller ones had no stone-on-stone bond
+        let crit = pave.clump_critical_dt();
+        for min in [1, 2, 3, 7, 20] {
+            let (mut c, mut k) = (f64::INFINITY, 0);
+            for (n, x) in sizes.iter().zip(crit) {
+                if *n >= min && x.is_finite() {
+                    c = c.min(*x);
+                    k += 1;
+                }
+            }
+            println!(
+                "  clumps of >= {min:2} balls: {k} bonded stone on stone, smallest critical step {c:.3e} s"
+            );
+        }
+    }
     let f = -0.7e6 * a * a;
     let fz = vec![f; n * n];
     let zero = vec![0.0; n * n];
@@ -211,7 +255,14 @@ fn main() {
     let (c0, w0) = (cpu_seconds(), std::time::Instant::now());
     let steps = 10;
     for k in 1..=steps {
-        pave.advance(time / steps as f64).expect("advance");
+        if let Err(e) = pave.advance(time / steps as f64) {
+            println!(
+                "advance failed at t = {:.3} ms after {:.1} s CPU: {e}",
+                pave.simulation().state.time * 1e3,
+                cpu_seconds() - c0
+            );
+            std::process::exit(2);
+        }
         if k == steps / 2 || k == steps {
             let (_, layers) = pave.all_contact_stats(3);
             report(k as f64 * time / steps as f64, &layers);

@@ -127,6 +127,12 @@ pub struct CohesiveBurgers {
     pub strength: Option<BondStrength>,
     /// Further bond materials (`CohesiveState::mat` = index + 1).
     pub extra: Vec<BondMaterial>,
+    /// Modulus [Pa] that bounds [`ContactModel::critical_dt`]: `None` (default) takes the
+    /// stiffest material for every sphere; with rigid aggregate clumps the model sets the
+    /// stiffest material a free sphere can meet (its mastic) and bounds the clumps' step
+    /// itself (`Pavement`: clump mass against the stiffness of its contacts).
+    #[serde(default)]
+    pub critical_km: Option<f64>,
 }
 
 impl CohesiveBurgers {
@@ -145,6 +151,27 @@ impl CohesiveBurgers {
             friction,
             strength,
             extra: Vec::new(),
+            critical_km: None,
+        }
+    }
+
+    /// Normal Maxwell modulus Km of the stiffest material [Pa].
+    pub fn stiffest_km(&self) -> f64 {
+        self.extra
+            .iter()
+            .map(|x| x.normal.km)
+            .fold(self.normal.km, f64::max)
+    }
+
+    /// Instantaneous (Maxwell) normal and shear moduli [Pa] of material `mat`
+    /// (`CohesiveState::mat`; 0: the main material).
+    pub fn moduli(&self, mat: u8) -> (f64, f64) {
+        match mat {
+            0 => (self.normal.km, self.shear.km),
+            k => {
+                let m = &self.extra[k as usize - 1];
+                (m.normal.km, m.shear.km)
+            }
         }
     }
 
@@ -416,14 +443,10 @@ impl ContactModel for CohesiveBurgers {
     }
 
     /// `sqrt(m / K)` with the instantaneous stiffness `K = Km·L`, `L = 2R` (true radius),
-    /// of the stiffest material.
+    /// of the stiffest material (or of [`CohesiveBurgers::critical_km`] when set).
     fn critical_dt(&self, r: f64, m: f64) -> f64 {
         let l = (2.0 * (r - self.reach)).max(1e-300);
-        let km = self
-            .extra
-            .iter()
-            .map(|x| x.normal.km)
-            .fold(self.normal.km, f64::max);
+        let km = self.critical_km.unwrap_or_else(|| self.stiffest_km());
         (m / (km * l)).sqrt()
     }
 }

@@ -12,7 +12,7 @@ use dem_engine::{DemError, Params, Particles, Simulation, Vector3, Wall};
 use crate::cohesive::{BondStrength, CohesiveBurgers};
 
 use crate::mapping::{SurfaceMap, surface_particles};
-use crate::specimen::Specimen;
+use crate::specimen::{AggregateModel, Specimen};
 
 /// The contact grid shared with the tire.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -210,6 +210,10 @@ pub struct Pavement {
     version: u64,
     /// Aggregate (cluster) of every particle by permanent id, `u32::MAX` for none.
     cluster: Vec<u32>,
+    /// See [`Pavement::step_limits`].
+    step_limits: (f64, f64, usize),
+    /// See [`Pavement::clump_critical_dt`].
+    clump_crit: Vec<f64>,
 }
 
 impl Pavement {
@@ -231,37 +235,61 @@ impl Pavement {
                 expected: "1 <= aggregate/mastic modulus ratio <= 1000",
             });
         }
+        // Rigid aggregates: every coarse aggregate becomes one dem_engine clump of its balls.
+        let rigid = specimen.spec.aggregate_model == AggregateModel::RigidClump
+            && specimen.cluster.iter().any(|&c| c != u32::MAX);
+        let cluster_of = |k: usize| specimen.cluster.get(k).copied().unwrap_or(u32::MAX);
         // Loose chips: with mastic bonds, particles held by fewer than `min_bonds` bonds
         // (a few on the trimmed top) are a mechanism without rolling resistance and are
-        // left out of the model (counted in `pruned`).
+        // left out of the model (counted in `pruned`). A rigid aggregate counts as one body:
+        // its bonds to other bodies.
         let keep = match params.cohesion {
             Some(c) if c.min_bonds > 0 => {
-                well_bonded(&specimen.pos, &specimen.radius, c.gap, c.min_bonds)
+                let groups = if rigid { &specimen.cluster[..] } else { &[] };
+                well_bonded_groups(&specimen.pos, &specimen.radius, c.gap, c.min_bonds, groups)
             }
             _ => vec![true; specimen.pos.len()],
         };
         let pruned = keep.iter().filter(|&&k| !k).count();
-        let mut pos = Vec::with_capacity(specimen.pos.len() - pruned);
-        let mut radius = Vec::with_capacity(pos.capacity());
-        let mut tags = Vec::with_capacity(pos.capacity());
-        let mut clusters = Vec::with_capacity(pos.capacity());
-        for (k, &kept) in keep.iter().enumerate() {
-            if kept {
-                pos.push(specimen.pos[k]);
-                radius.push(specimen.radius[k]);
-                tags.push(specimen.tag[k]);
-                clusters.push(specimen.cluster.get(k).copied().unwrap_or(u32::MAX));
-            }
+        // Permanent ids: the specimen's order; with rigid clumps the free balls first, then
+        // the balls of each aggregate (the engine numbers clump members after the spheres).
+        let mut order: Vec<usize> = (0..keep.len()).filter(|&k| keep[k]).collect();
+        if rigid {
+            order.sort_by_key(|&k| (cluster_of(k) != u32::MAX, cluster_of(k)));
         }
+        let n_free = if rigid {
+            order.iter().filter(|&&k| cluster_of(k) == u32::MAX).count()
+        } else {
+            order.len()
+        };
+        let pos: Vec<Vector3<f64>> = order.iter().map(|&k| specimen.pos[k]).collect();
+        let radius: Vec<f64> = order.iter().map(|&k| specimen.radius[k]).collect();
+        let tags: Vec<u32> = order.iter().map(|&k| specimen.tag[k]).collect();
+        let clusters: Vec<u32> = order.iter().map(|&k| cluster_of(k)).collect();
+        let ball_mass =
+            |r: f64| specimen.spec.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
         let mut p = Particles::default();
-        for ((c, r), tag) in pos.iter().zip(&radius).zip(&tags) {
+        for ((c, r), tag) in pos.iter().zip(&radius).zip(&tags).take(n_free) {
             // Mass and inertia of the true sphere; the engine's radius carries the reach.
-            let m = specimen.spec.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+            let m = ball_mass(*r);
             let gid = p.add_sphere_mass(*c, *r + reach, m);
             let i = p.idx(gid);
             p.tag[i] = *tag;
             p.inv_inertia[i] = 1.0 / (0.4 * m * r * r);
         }
+        let clumps = if rigid {
+            clump_members(
+                &mut p,
+                &pos[n_free..],
+                &radius[n_free..],
+                &tags[n_free..],
+                &clusters[n_free..],
+                reach,
+                specimen.spec.density,
+            )
+        } else {
+            Vec::new()
+        };
         let engine = Params {
             gravity: if params.gravity {
                 Vector3::new(0.0, 0.0, -9.81)
@@ -292,6 +320,16 @@ impl Pavement {
             law.shear = mastic.shear;
             law.strength = mastic.strength;
         }
+        if rigid {
+            // a free sphere meets only mastic materials (bonds to mastic, to aggregates,
+            // unbonded contacts); the clumps' step is bounded below from their mass
+            law.critical_km = Some(
+                layered
+                    .iter()
+                    .map(|(m, _)| m.normal.km)
+                    .fold(law.normal.km, f64::max),
+            );
+        }
         for (mastic, aggregate) in &layered {
             law.extra.push(*mastic);
             law.extra.push(*aggregate);
@@ -320,7 +358,22 @@ impl Pavement {
             }
             (1 + 2 * l) as u8
         };
+        let law_copy = law.clone();
+        let mut step_limits = (f64::NAN, f64::INFINITY, 0);
+        let mut clump_crit = Vec::new();
         let mut sim = Simulation::new(law, engine, p)?;
+        if rigid {
+            let st = &mut sim.state;
+            for (b, c) in clumps.iter().enumerate() {
+                for &g in &c.members {
+                    let i = st.particles.idx(g);
+                    st.particles.body[i] = b as u32;
+                }
+            }
+            st.clumps = clumps;
+            sim.invalidate();
+            sim.update_dt()?;
+        }
         let s = &specimen.spec;
         // The support touches the lowest sphere: a lattice whose thickness is not a whole
         // number of spacings would otherwise hang above it (a settled layer rests on it).
@@ -372,6 +425,21 @@ impl Pavement {
                 }
             }
         }
+        if rigid {
+            // the engine bounded every sphere by the mastic; the members bonded stone on
+            // stone by their stiffer material, with the clump's point mass
+            let (crit, who, per_clump) = stone_critical_dt(&sim, &law_copy, reach);
+            clump_crit = per_clump;
+            let dt = params.dt_safety * crit.min(sim.critical_dt());
+            let members = if who == u32::MAX {
+                0
+            } else {
+                let b = sim.state.particles.body[sim.state.particles.idx(who)];
+                sim.state.clumps[b as usize].members.len()
+            };
+            step_limits = (sim.critical_dt(), crit, members);
+            sim.set_dt(Some(dt))?;
+        }
         let surface = surface_particles(&pos, &radius, 2.0 * s.r_max, s.r_max);
         let centre = Vector3::new(0.5 * s.length, 0.5 * s.width, 0.0);
         let tracked = surface
@@ -410,7 +478,24 @@ impl Pavement {
             skipped_steps: 0,
             version: 0,
             cluster: clusters,
+            step_limits,
+            clump_crit,
         })
+    }
+
+    /// Rigid clumps: per clump (engine order) the critical step [s] of its members bonded
+    /// stone on stone (infinite for a clump without such a bond); see
+    /// [`Pavement::step_limits`].
+    pub fn clump_critical_dt(&self) -> &[f64] {
+        &self.clump_crit
+    }
+
+    /// Rigid clumps: the critical steps [s] (of the spheres against the mastic, the
+    /// clump's point mass at members that rest stone on stone against the aggregate
+    /// material) and the size (balls) of the clump that sets the second; the step is
+    /// `dt_safety` × the smaller. NaN, ∞, 0 without clumps.
+    pub fn step_limits(&self) -> (f64, f64, usize) {
+        self.step_limits
     }
 
     /// The DEM simulation (diagnostics, counters, contact forces).
@@ -765,8 +850,27 @@ impl Pavement {
 
     /// Total weight of the specimen [N].
     pub fn weight(&self) -> f64 {
-        let p = &self.sim.state.particles;
-        p.mass.iter().sum::<f64>() * self.sim.params().gravity.norm()
+        self.mass() * self.sim.params().gravity.norm()
+    }
+
+    /// Total mass of the specimen [kg]: the free spheres and the clumps (a clump
+    /// member's engine mass is its clump's, counted once).
+    pub fn mass(&self) -> f64 {
+        let st = &self.sim.state;
+        let p = &st.particles;
+        let free: f64 = p
+            .mass
+            .iter()
+            .zip(&p.body)
+            .filter(|(_, b)| **b == dem_engine::NO_BODY)
+            .map(|(m, _)| m)
+            .sum();
+        free + st.clumps.iter().map(|c| c.mass).sum::<f64>()
+    }
+
+    /// Rigid clumps (coarse aggregates with [`AggregateModel::RigidClump`]; 0 otherwise).
+    pub fn clumps(&self) -> usize {
+        self.sim.state.clumps.len()
     }
 
     /// Permanent ids of the surface particles (those the load is mapped onto).
@@ -861,7 +965,29 @@ impl Pavement {
 /// Which particles keep at least `min_bonds` neighbours within `gap` (surface to
 /// surface) among the kept ones: removes the weakest repeatedly until stable.
 pub fn well_bonded(pos: &[Vector3<f64>], radius: &[f64], gap: f64, min_bonds: u32) -> Vec<bool> {
+    well_bonded_groups(pos, radius, gap, min_bonds, &[])
+}
+
+/// [`well_bonded`] for rigid bodies: particles with the same `group` (not `u32::MAX`; an
+/// empty slice: none) are one body, kept or left out together, whose count is the number
+/// of its neighbours within `gap` in other bodies. The result (the largest set in which
+/// every body has `min_bonds` such neighbours) does not depend on the removal order.
+pub fn well_bonded_groups(
+    pos: &[Vector3<f64>],
+    radius: &[f64],
+    gap: f64,
+    min_bonds: u32,
+    group: &[u32],
+) -> Vec<bool> {
     let n = pos.len();
+    // body of each particle: its group's first particle, or itself
+    let mut first: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+    let body: Vec<usize> = (0..n)
+        .map(|i| match group.get(i) {
+            Some(&g) if g != u32::MAX => *first.entry(g).or_insert(i),
+            _ => i,
+        })
+        .collect();
     let r_max = radius.iter().copied().fold(0.0, f64::max);
     let cell = 2.0 * r_max + gap;
     let key = |c: &Vector3<f64>| {
@@ -884,8 +1010,10 @@ pub fn well_bonded(pos: &[Vector3<f64>], radius: &[f64], gap: f64, min_bonds: u3
                 for dz in -1..=1 {
                     if let Some(list) = cells.get(&(x + dx, y + dy, z + dz)) {
                         for &j in list {
-                            if j != i && (pos[j] - c).norm() - radius[i] - radius[j] < gap {
-                                nbrs[i].push(j);
+                            if body[j] != body[i]
+                                && (pos[j] - c).norm() - radius[i] - radius[j] < gap
+                            {
+                                nbrs[body[i]].push(body[j]);
                             }
                         }
                     }
@@ -893,9 +1021,12 @@ pub fn well_bonded(pos: &[Vector3<f64>], radius: &[f64], gap: f64, min_bonds: u3
             }
         }
     }
+    // bodies are indexed by their first particle; the others have no links
     let mut keep = vec![true; n];
     let mut count: Vec<u32> = nbrs.iter().map(|l| l.len() as u32).collect();
-    let mut queue: Vec<usize> = (0..n).filter(|&i| count[i] < min_bonds).collect();
+    let mut queue: Vec<usize> = (0..n)
+        .filter(|&i| body[i] == i && count[i] < min_bonds)
+        .collect();
     while let Some(i) = queue.pop() {
         if !keep[i] {
             continue;
@@ -910,7 +1041,100 @@ pub fn well_bonded(pos: &[Vector3<f64>], radius: &[f64], gap: f64, min_bonds: u3
             }
         }
     }
-    keep
+    (0..n).map(|i| keep[body[i]]).collect()
+}
+
+/// The rigid clumps of the aggregates: `pos`, `radius`, `tags`, `clusters` of the clump
+/// members, sorted by aggregate, appended to `p` as clump members (ids in that order) with
+/// the engine's radius `r + reach` (not yet marked as members: the engine's `body` is set
+/// when the clumps are pushed into its state); returns the clumps in aggregate order. Mass and inertia are those of the true, touching
+/// balls (the sum of spheres).
+fn clump_members(
+    p: &mut Particles,
+    pos: &[Vector3<f64>],
+    radius: &[f64],
+    tags: &[u32],
+    clusters: &[u32],
+    reach: f64,
+    density: f64,
+) -> Vec<dem_engine::clump::Clump> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    while start < pos.len() {
+        let end = start
+            + clusters[start..]
+                .iter()
+                .take_while(|&&c| c == clusters[start])
+                .count();
+        // The lattice balls touch exactly; shrunk by 1e-9 the mass properties take the
+        // exact sum-of-spheres branch (no volume sampling) and are scaled back below.
+        let shrunk: Vec<f64> = radius[start..end]
+            .iter()
+            .map(|r| r * (1.0 - 1e-9))
+            .collect();
+        let mut c = dem_engine::clump::clump_from_spheres(&pos[start..end], &shrunk, density, 16);
+        let exact: f64 = radius[start..end]
+            .iter()
+            .map(|r| density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            .sum();
+        c.inertia *= exact / c.mass;
+        c.mass = exact;
+        for k in start..end {
+            let id = p.add_sphere_mass(pos[k], radius[k] + reach, exact);
+            let i = p.idx(id);
+            p.inv_mass[i] = 0.0;
+            p.inv_inertia[i] = 0.0;
+            p.tag[i] = tags[k];
+            c.members.push(id);
+        }
+        out.push(c);
+        start = end;
+    }
+    out
+}
+
+/// Critical step [s] of the clump members whose stiffest contact is stiffer than the law's
+/// `critical_km` (bonded to another aggregate: stone on stone), by the engine's rule for
+/// its other spheres: `sqrt(m / (K_m L))`, `L = 2R`, `m` the clump's point mass at the
+/// member ([`Simulation::critical_mass`]), `K_m` the member's stiffest bond material.
+/// Returns (step, id of the limiting member; per clump its smallest such step, infinite
+/// for clumps without such members).
+fn stone_critical_dt(sim: &Simulation<Law>, law: &Law, reach: f64) -> (f64, u32, Vec<f64>) {
+    let st = &sim.state;
+    let (p, nl) = (&st.particles, &st.neighbors);
+    let floor = law.critical_km.unwrap_or(0.0);
+    let mut km = vec![0.0f64; p.len()];
+    for i in 0..p.len() {
+        for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
+            let h = &nl.hist[k];
+            if h.bonded {
+                let e = law.moduli(h.mat).0;
+                let j = nl.partner[k] as usize;
+                km[i] = km[i].max(e);
+                km[j] = km[j].max(e);
+            }
+        }
+    }
+    for w in nl.walls.iter().filter(|w| w.h.bonded) {
+        let i = w.p as usize;
+        km[i] = km[i].max(law.moduli(w.h.mat).0);
+    }
+    let mut best = (f64::INFINITY, u32::MAX);
+    let mut per_clump = vec![f64::INFINITY; st.clumps.len()];
+    for (i, &k) in km.iter().enumerate() {
+        if p.body[i] == dem_engine::NO_BODY || k <= floor {
+            continue;
+        }
+        let m = sim.critical_mass(p.gid[i]);
+        let l = 2.0 * (p.radius[i] - reach);
+        let c = (m / (k * l)).sqrt();
+        let b = p.body[i] as usize;
+        per_clump[b] = per_clump[b].min(c);
+        if c < best.0 {
+            best = (c, p.gid[i]);
+        }
+    }
+    (best.0, best.1, per_clump)
 }
 
 #[cfg(test)]

@@ -80,9 +80,37 @@ pub enum Packing {
     Settled,
 }
 
+/// How the coarse aggregates of a layered kind are modelled in the DEM (ignored by the kinds
+/// without aggregates). The geometry (which lattice balls form an aggregate) is the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AggregateModel {
+    /// Each aggregate a cluster of lattice balls bonded to each other at
+    /// `PavementParams::aggregate_ratio` × the layer's mastic modulus (deformable, its
+    /// bonds are contacts; the explicit step shrinks like 1/√ratio).
+    #[default]
+    BondedCluster,
+    /// Each aggregate one rigid dem_engine clump of its lattice balls (PFC's clump, seed 002
+    /// "clumps of 2 mm balls"): no bonds or contacts inside an aggregate; contacts between
+    /// aggregates and with the mastic as for the bonded cluster. The step is bounded by the
+    /// clump's mass against the stiffness of its contacts.
+    RigidClump,
+}
+
+impl AggregateModel {
+    /// The FMU's integer code (0 bonded cluster, 1 rigid clump).
+    pub fn from_code(code: i64) -> Option<Self> {
+        match code {
+            0 => Some(AggregateModel::BondedCluster),
+            1 => Some(AggregateModel::RigidClump),
+            _ => None,
+        }
+    }
+}
+
 /// Version of the generators and of the cache file: files of another version are rebuilt.
 /// 2 (2026-12-20): `Packing` (settled aggregate skeleton by default) in the spec.
-pub const CACHE_FORMAT: u32 = 2;
+/// 3 (2026-12-20): `AggregateModel` in the spec (bonded clusters by default).
+pub const CACHE_FORMAT: u32 = 3;
 
 /// One layer of a layered specimen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -194,6 +222,10 @@ pub struct SpecimenSpec {
     /// Arrangement of the coarse aggregates of the layered kinds. Default: settled.
     #[serde(default)]
     pub packing: Packing,
+    /// Model of the coarse aggregates of the layered kinds (part of the cache key).
+    /// Default: bonded clusters.
+    #[serde(default)]
+    pub aggregate_model: AggregateModel,
 }
 
 impl Default for SpecimenSpec {
@@ -208,6 +240,7 @@ impl Default for SpecimenSpec {
             density: 2400.0,
             seed: 1,
             packing: Packing::Settled,
+            aggregate_model: AggregateModel::BondedCluster,
         }
     }
 }

@@ -123,9 +123,9 @@ pub struct LayerContactStats {
     pub normal_histogram: [usize; HISTOGRAM_DECADES],
     /// Contacts per decade of tangential force.
     pub tangential_histogram: [usize; HISTOGRAM_DECADES],
-    /// Normal-force statistics of the bonds inside one coarse aggregate (a bonded
-    /// cluster here, a rigid clump in PFC, where they are no contacts): kept out of
-    /// everything above.
+    /// Normal-force statistics of the bonds inside one coarse aggregate (bonded clusters,
+    /// `AggregateModel::BondedCluster`; with rigid clumps, as in PFC, an aggregate has no
+    /// contacts inside and this stays empty): kept out of everything above.
     pub internal: ForceStats,
     /// Tangential-force statistics of the same bonds inside one aggregate.
     pub internal_tangential: ForceStats,

@@ -24,6 +24,7 @@ fn spec(kind: Kind, l: f64, t: f64) -> SpecimenSpec {
         // the realisations measured in README "Layered-elastic check" (2026-12-14) are of
         // the random-sequential-addition generator
         packing: Packing::Random,
+        ..SpecimenSpec::default()
     }
 }
 

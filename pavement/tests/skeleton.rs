@@ -22,6 +22,7 @@ fn plate(packing: Packing) -> Vec<(f64, f64)> {
         density: 2400.0,
         seed: 1,
         packing,
+        ..SpecimenSpec::default()
     };
     let sp = Specimen::generate(&spec).unwrap();
     let (a, n) = (0.004, 6);
