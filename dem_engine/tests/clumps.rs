@@ -378,3 +378,42 @@ fn clump_member_stable_dt_uses_the_clump_point_mass() {
     assert!(rel(rod.critical_mass(1), 3.0 * ms) < 1e-12);
     assert!(rel(rod.critical_dt(), model.critical_dt(r, end)) < 1e-12);
 }
+
+#[test]
+fn clump_on_a_burgers_floor_settles_at_the_point_mass_dt() {
+    // Burgers contacts of clump members: the law uses no mass in its force, the stable dt
+    // uses the member's point mass; a damped two-sphere clump resting on a Burgers floor at
+    // the default dt carries its weight
+    use dem_engine::contact::{Burgers, BurgersElement};
+    let (r, rho) = (2e-3, 2700.0);
+    let ms = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let model = Burgers::new(BurgersElement::SEED_000, 0.35);
+    let prm = Params {
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        local_damping: 0.7,
+        dt: Some(1e-7), // no particle yet; the default dt is set below
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(model.clone(), prm, Particles::default()).unwrap();
+    sim.add_wall(Wall::new(Vector3::zeros(), Vector3::z()));
+    let c = [Vector3::new(0.0, 0.0, r), Vector3::new(2.0 * r, 0.0, r)];
+    sim.add_clump(&c, &[r, r], rho, 60).unwrap();
+    sim.set_dt(None).unwrap();
+    let mp = ms / (0.5 + 1.0 / 2.8);
+    assert!(rel(sim.critical_dt(), model.critical_dt(r, mp)) < 1e-12);
+    sim.advance(0.05).unwrap();
+    let weight = sim.state.clumps[0].mass * 9.81;
+    let floor = -sim.state.walls[0].force.z;
+    let v = sim.state.clumps[0].vel.norm();
+    println!(
+        "Burgers floor: dt {:.3e} s (point mass {:.4} m_sphere), floor/weight {:.6}, |v| {v:.2e} m/s",
+        sim.dt(),
+        mp / ms,
+        floor / weight
+    );
+    assert!(
+        (floor / weight - 1.0).abs() < 1e-3,
+        "floor carries the weight"
+    );
+    assert!(v < 1e-4, "at rest but for the creep");
+}
