@@ -16,6 +16,7 @@ Frames: ours x rolling, y lateral, z up; the paper's longitudinal axis is its y.
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -41,7 +42,7 @@ def case_name(speed, braking):
     return f"v{speed:g}_{'brake' if braking else 'free'}"
 
 
-def run_cases(master, scene, out, speeds, modes, vtk_case, progress):
+def run_cases(master, scene, out, speeds, modes, vtk_case, progress, dem_threads=1, reuse=False):
     runs = {}
     cases = [(v, b) for b in modes for v in speeds]
     for k, (v, braking) in enumerate(cases, 1):
@@ -57,12 +58,35 @@ def run_cases(master, scene, out, speeds, modes, vtk_case, progress):
                      ("tire.vtk_interval", VTK_INTERVAL)]
         print(f"[{k}/{len(cases)}] {name}: {v:g} m/s, {'full braking' if braking else 'free rolling'}, "
               f"t = 0 .. {stop:.4g} s", flush=True)
+        if dem_threads != 1:
+            extra = extra + [("pavement.threads", dem_threads)]
         r = sl.run_master(master, scene, out / name, sl.seed000_sets(v, braking, extra), args,
-                          quiet=not progress)
+                          quiet=not progress, reuse=reuse)
         status = "ok" if r.ok else "FAILED"
         print(f"      {status} in {r.wall:.1f} s" + ("" if r.ok else f": {r.message}"), flush=True)
         runs[name] = r
     return runs
+
+
+def load_history_position(t, fz, x_w):
+    """Where along the layer the bottom-force history peaks, as xi = (x_w - x0) / L: the
+    maximum of its 1 ms moving average and its load-weighted centroid, over the time the
+    wheel centre is above the layer."""
+    dt = (t[-1] - t[0]) / max(len(t) - 1, 1)
+    k = max(int(round(1e-3 / dt)), 1)
+    mean = np.convolve(fz, np.ones(k) / k, mode="same")
+    on = (x_w > SPECIMEN_X0) & (x_w < SPECIMEN_X0 + SPECIMEN_LENGTH)
+    if not on.any():
+        return {"xi_peak_1ms": float("nan"), "xi_centroid": float("nan"), "peak_bottom_fz_1ms": float("nan"),
+                "xi_top_95": [float("nan")] * 2}
+    xi = (x_w - SPECIMEN_X0) / SPECIMEN_LENGTH
+    w = np.clip(mean, 0.0, None) * on
+    k_peak = int(np.argmax(np.where(on, mean, -np.inf)))
+    top = on & (mean >= 0.95 * mean[k_peak])
+    return {"xi_peak_1ms": float(xi[k_peak]), "peak_bottom_fz_1ms": float(mean[k_peak]),
+            # a flat top rather than a peak: where the 1 ms mean stays within 5 % of its maximum
+            "xi_top_95": [float(xi[top].min()), float(xi[top].max())],
+            "xi_centroid": float(np.sum(w * xi) / np.sum(w)) if w.sum() > 0 else float("nan")}
 
 
 def metrics(run, speed):
@@ -85,6 +109,10 @@ def metrics(run, speed):
         "peak_bottom_fz": float(fz[kpk]),
         "t_peak_bottom_fz": float(t[kpk]),
         "x_w_at_peak": float(x_w[kpk]),
+        # the layer rings at 2-4 kHz by about +-200 N around the load it carries, so the raw
+        # maximum is a ringing spike; the 1 ms mean and the load-weighted centroid of the
+        # history over the layer say where the load history peaks
+        **load_history_position(t, fz, x_w),
         "peak_abs_bottom_fx": float(np.max(np.abs(fx))),
         "mean_hub_fz_on_layer": float(np.mean(run.col("tire.hub_fz")[on])) if on.any() else float("nan"),
         "peak_tracked_uz": float(np.min(uz)),
@@ -136,8 +164,13 @@ def plots(runs, speeds, out):
     for v in speeds:
         r = get(v, False)
         if r and r.ok:
-            xw = r.col("tire.x_w")
-            ax[1].plot((xw - SPECIMEN_X0) / SPECIMEN_LENGTH, -r.col("pavement.bottom_fz"), label=f"{v:g} m/s")
+            xw, t, fz = r.col("tire.x_w"), r.col("time"), -r.col("pavement.bottom_fz")
+            keep = xw <= sl.SEED000_PATCH_OFF
+            line, = ax[1].plot((xw[keep] - SPECIMEN_X0) / SPECIMEN_LENGTH, fz[keep], lw=0.5, alpha=0.5)
+            k = max(int(round(1e-3 / ((t[-1] - t[0]) / max(len(t) - 1, 1)))), 1)
+            mean = np.convolve(fz, np.ones(k) / k, mode="same")
+            ax[1].plot((xw[keep] - SPECIMEN_X0) / SPECIMEN_LENGTH, mean[keep], color=line.get_color(),
+                       label=f"{v:g} m/s (1 ms mean)")
     ax[1].set(title="(b) bottom Fz vs wheel position", xlabel="(x_w - x_0) / L [-]", ylabel="Fz [N]")
     ax[1].legend()
     fig.tight_layout()
@@ -207,6 +240,11 @@ def plots(runs, speeds, out):
     return figs
 
 
+def verdict(ok):
+    """'yes' / 'no' for a statement's check, or its own word ('partly')."""
+    return ok if isinstance(ok, str) else ("yes" if ok else "no")
+
+
 def statements(m, speeds):
     """The paper's statements, each with our numbers and whether they agree."""
     rows = []
@@ -214,9 +252,13 @@ def statements(m, speeds):
     if len(free) >= 2:
         pk = [x["peak_bottom_fz"] for x in free]
         spread = (max(pk) - min(pk)) / np.mean(pk)
+        pk1 = [x["peak_bottom_fz_1ms"] for x in free]
+        spread1 = (max(pk1) - min(pk1)) / np.mean(pk1)
         rows.append(("Fig. 10b: peak bottom Fz about independent of speed",
                      ", ".join(f"{x['speed']:g} m/s: {x['peak_bottom_fz']:.0f} N" for x in free)
-                     + f" (spread {spread * 100:.1f} %)", spread < 0.10))
+                     + f" (spread {spread * 100:.1f} %); 1 ms mean "
+                     + ", ".join(f"{p:.0f}" for p in pk1) + f" N (spread {spread1 * 100:.1f} %)",
+                     spread < 0.10 and spread1 < 0.10))
         perm = [-x["permanent_uz"] for x in free]
         mono = all(perm[i] > perm[i + 1] for i in range(len(perm) - 1))
         rows.append(("Fig. 12d: slower speed -> larger permanent displacement",
@@ -224,10 +266,20 @@ def statements(m, speeds):
                      + f" (mean of the last {sl.END_MEAN_WINDOW * 1e3:g} ms of a {sl.SEED000_RECOVERY * 1e3:g} ms "
                      "recovery after the patch left the layer; extrapolated "
                      + ", ".join(f"{-x['permanent_uz_inf'] * 1e3:.4f}" for x in free) + " mm)", mono))
-        peak_mid = all(abs((x["x_w_at_peak"] - SPECIMEN_X0) / SPECIMEN_LENGTH - 0.5) < 0.2 for x in free)
+        centred = all(abs(x["xi_peak_1ms"] - 0.5) < 0.2 and abs(x["xi_centroid"] - 0.5) < 0.1 for x in free)
+        # a peak, not a plateau: the top 5 % spans less than half the loading time
+        peaked = all(x["xi_top_95"][1] - x["xi_top_95"][0] < 0.5 for x in free)
+        peak_mid = (centred and peaked) or ("partly" if centred else False)
         rows.append(("Fig. 10a: bottom force peaks in the middle of the loading time",
-                     ", ".join(f"{x['speed']:g} m/s at (x_w-x0)/L = {(x['x_w_at_peak'] - SPECIMEN_X0) / SPECIMEN_LENGTH:.2f}"
-                               for x in free), peak_mid))
+                     "1 ms mean peaks at (x_w-x0)/L = " + ", ".join(f"{x['xi_peak_1ms']:.2f}" for x in free)
+                     + ", load centroid at " + ", ".join(f"{x['xi_centroid']:.2f}" for x in free)
+                     + " (10 / 20 / 30 m/s; the raw maximum, a ringing spike, at "
+                     + ", ".join(f"{(x['x_w_at_peak'] - SPECIMEN_X0) / SPECIMEN_LENGTH:.2f}" for x in free)
+                     + ("); a peak" if peaked else "); a flat top rather than a peak")
+                     + ": within 5 % of its maximum over "
+                     + ", ".join(f"{x['xi_top_95'][0]:.2f}-{x['xi_top_95'][1]:.2f}" for x in free)
+                     + " of the loading time",
+                     peak_mid))
     v = max(speeds)
     f, b = m.get(case_name(v, False)), m.get(case_name(v, True))
     if f and b:
@@ -241,10 +293,10 @@ def statements(m, speeds):
     return rows
 
 
-def report(out, runs, m, rows, figs, speeds, vtk_case):
+def report(out, runs, m, rows, figs, speeds, vtk_case, dem_threads):
     lines = ["# Seed 000 reproduced by co-simulation", "",
              f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {platform.node()} "
-             f"({platform.processor() or platform.machine()}).", "",
+             f"({platform.processor() or platform.machine()}); the pavement's DEM on {dem_threads} thread(s).", "",
              "Scene `scenes/seed000_pass`: quarter car (5 kN static wheel load) + FEM tire (185/65R15, 2.2 bar, "
              "mu = 0.8) + DEM wearing layer 0.3 x 0.3 x 0.04 m (Burgers contacts, seed 000 Table 1), two-way "
              "coupled by the master (Gauss-Seidel, extrapolation order 1, macro step 1e-4 s: the setting the run-time-vs-error "
@@ -257,7 +309,7 @@ def report(out, runs, m, rows, figs, speeds, vtk_case):
              "## The paper's statements beside ours", "", "| statement (seed 000) | ours | agrees |", "|---|---|---|"]
     for s, ours, ok in rows:
         cell = ours.replace("|", "\\|")  # |Fx| inside a Markdown table cell
-        lines.append(f"| {s} | {cell} | {'yes' if ok else 'no'} |")
+        lines.append(f"| {s} | {cell} | {verdict(ok)} |")
     lines += ["", "## Runs", "",
               "| case | status | wall [s] | pavement [s] | tire [s] | master [s] | peak bottom Fz [N] | "
               "mean hub Fz on layer [N] | peak u_z [mm] | permanent u_z [mm] | max particle speed [m/s] | s per particle-step | vs LMGC90 |",
@@ -304,24 +356,31 @@ def main():
     ap.add_argument("--speeds", type=float, nargs="+", default=[10.0, 20.0, 30.0])
     ap.add_argument("--modes", nargs="+", default=["free", "brake"], choices=["free", "brake"])
     ap.add_argument("--progress", action="store_true", help="show the master's progress bar")
+    ap.add_argument("--reuse", action="store_true",
+                    help="read completed runs of identical commands (rewrite the report and plots only)")
+    ap.add_argument("--dem-threads", type=int, default=min(2, os.cpu_count() or 1),
+                    help="DEM worker threads of the pavement (results are deterministic per count; "
+                         "default: 2 where the machine has two cores — the car and the tire run in turn "
+                         "with the pavement, so the second core is otherwise idle)")
     a = ap.parse_args()
     out = Path(a.out) / "seed000"
     out.mkdir(parents=True, exist_ok=True)
     modes = [m == "brake" for m in a.modes]
     vtk_case = case_name(max(a.speeds), False)
     t0 = time.perf_counter()
-    runs = run_cases(Path(a.master), Path(a.scene), out, a.speeds, modes, vtk_case, a.progress)
+    runs = run_cases(Path(a.master), Path(a.scene), out, a.speeds, modes, vtk_case, a.progress, a.dem_threads,
+                     a.reuse)
     m = {n: metrics(r, float(n.split("_")[0][1:])) for n, r in runs.items() if r.ok}
     figs = plots(runs, a.speeds, out)
     rows = statements(m, a.speeds)
-    report(out, runs, m, rows, figs, a.speeds, vtk_case)
+    report(out, runs, m, rows, figs, a.speeds, vtk_case, a.dem_threads)
     (out / "summary.json").write_text(json.dumps(
         {"cases": m, "failed": {n: r.message for n, r in runs.items() if not r.ok},
-         "statements": [{"statement": s, "ours": o, "agrees": bool(k)} for s, o, k in rows],
+         "statements": [{"statement": s, "ours": o, "agrees": verdict(k)} for s, o, k in rows],
          "wall_s": time.perf_counter() - t0}, indent=2))
     print(f"report: {out / 'report.md'}  ({time.perf_counter() - t0:.0f} s)")
     for s, o, k in rows:
-        print(f"  [{'agrees' if k else 'differs'}] {s}: {o}")
+        print(f"  [{ {'yes': 'agrees', 'no': 'differs'}.get(verdict(k), verdict(k))}] {s}: {o}")
     failed = [n for n, r in runs.items() if not r.ok]
     if failed:
         print(f"failed runs: {', '.join(failed)} (messages in report.md)", file=sys.stderr)
