@@ -91,3 +91,26 @@ def test_braking_loads_the_layer_longitudinally(passes):
     free, brake = share(passes[False]), share(passes[True])
     assert brake > 0.5, brake
     assert free < 0.1, free
+
+
+def test_the_main_jobs_analysis_reads_the_pass(passes, tmp_path):
+    """seed000.py's metrics, statements, plots and report on the short passes (the main job
+    itself is `cargo xtask run`, too long for the suite): every number it tables is finite
+    where the record covers it, and the braking statement of Fig. 13 holds."""
+    import seed000
+    m = {seed000.case_name(30.0, b): seed000.metrics(passes[b], 30.0) for b in (False, True)}
+    for x in m.values():
+        for k in ("peak_bottom_fz", "peak_bottom_fz_1ms", "xi_peak_1ms", "xi_centroid", "peak_tracked_uz",
+                  "permanent_uz", "peak_abs_tracked_ux", "s_per_particle_step"):
+            assert np.isfinite(x[k]), k
+        # the record ends with the patch on the layer: no recovery to fit
+        assert not np.isfinite(x["permanent_uz_inf"])
+        assert 0.0 < x["xi_centroid"] < 1.0
+    rows = seed000.statements(m, [30.0])
+    fig13 = [ok for s, _, ok in rows if s.startswith("Fig. 13")]
+    assert fig13 == [True]
+    runs = {seed000.case_name(30.0, b): passes[b] for b in (False, True)}
+    figs = seed000.plots(runs, [30.0], tmp_path)
+    seed000.report(tmp_path, runs, m, rows, figs, [30.0], "v30_free", 1)
+    text = (tmp_path / "report.md").read_text()
+    assert "Fig. 13" in text and all((tmp_path / f).is_file() for f in figs)
