@@ -85,6 +85,13 @@ fn report(t: f64, layers: &[LayerContactStats]) {
             above(&s.normal_histogram),
             above(&s.tangential_histogram),
         );
+        let (tm, tc, tcc) = (s.tangential[0], s.tangential[1], s.tangential[2]);
+        println!(
+            "         | coarse share of the tangential-force sum {:.1} % ({:.1} % incl. internal)",
+            100.0 * tcc.sum / (tm.sum + tc.sum + tcc.sum),
+            100.0 * (tcc.sum + s.internal_tangential.sum)
+                / (tm.sum + tc.sum + tcc.sum + s.internal_tangential.sum)
+        );
         println!(
             "         | mean fn MM / MC / CC / internal: {:.3} / {:.3} / {:.2} / {:.2} N; mean ft MM / MC / CC {:.3} / {:.3} / {:.2} N",
             mm.mean(),
