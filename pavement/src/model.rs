@@ -483,6 +483,53 @@ impl Pavement {
         })
     }
 
+    /// Settles the unloaded specimen under its own weight before it is loaded: runs
+    /// `duration` [s] with PFC local damping `alpha` (dem_engine's run-time damping setter;
+    /// the viscous damping is kept), then restores the model's damping, stops every sphere
+    /// and clump (the remaining speeds of the damped approach), takes the settled centres as
+    /// the initial ones (displacements are measured from the settled state) and resets the
+    /// clock to 0. Any load set before is removed. Returns the largest speed reached at the
+    /// end of the damped run [m/s] and the bottom force then [N].
+    pub fn settle(&mut self, duration: f64, alpha: f64) -> Result<(f64, Vector3<f64>), DemError> {
+        if !(duration.is_finite() && duration >= 0.0) {
+            return Err(DemError::InvalidParameter {
+                name: "settle duration",
+                value: duration,
+                expected: "a finite time >= 0 (s)",
+            });
+        }
+        let (a0, c0) = (
+            self.sim.params().local_damping,
+            self.sim.params().viscous_damping,
+        );
+        self.sim.set_damping(alpha, c0)?;
+        let p = &mut self.sim.state.particles;
+        p.ext_force.iter_mut().for_each(|f| *f = Vector3::zeros());
+        p.ext_torque.iter_mut().for_each(|f| *f = Vector3::zeros());
+        self.version += 1;
+        let run = self.sim.advance(duration);
+        self.sim.set_damping(a0, c0)?;
+        run?;
+        let st = &mut self.sim.state;
+        let p = &mut st.particles;
+        let vmax = p.vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let bottom = st.walls[self.bottom_wall].force;
+        p.vel.iter_mut().for_each(|v| *v = Vector3::zeros());
+        p.omega.iter_mut().for_each(|v| *v = Vector3::zeros());
+        for c in st.clumps.iter_mut() {
+            c.vel = Vector3::zeros();
+            c.ang_mom = Vector3::zeros();
+        }
+        for (k, g) in p.gid.iter().enumerate() {
+            self.initial[*g as usize] = p.pos[k];
+        }
+        st.time = 0.0;
+        self.map = SurfaceMap::default();
+        self.mapped.clear();
+        self.x_w = f64::NAN;
+        Ok((vmax, bottom))
+    }
+
     /// Rigid clumps: per clump (engine order) the critical step [s] of its members bonded
     /// stone on stone (infinite for a clump without such a bond); see
     /// [`Pavement::step_limits`].

@@ -1,7 +1,7 @@
 //! Coarse aggregates as rigid clumps (`AggregateModel::RigidClump`): one dem_engine clump
 //! per aggregate, no contacts inside it, the specimen's mass kept, members moving with
-//! their rigid body, the loaded specimen coming to rest on its support, deterministic, and
-//! a cache entry of its own.
+//! their rigid body, the loaded specimen coming to rest on its support, deterministic, a
+//! cache entry of its own, and settling under gravity with damping (`Pavement::settle`).
 
 use std::collections::HashMap;
 
@@ -275,4 +275,68 @@ fn the_specimen_cache_is_rebuilt_when_the_aggregate_model_changes() {
     let (_, rebuilt) = Specimen::load_or_generate(&bonded, &dir).unwrap();
     assert_eq!(rebuilt, CacheOutcome::Generated);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_rigid_clump_specimen_settled_under_gravity_with_damping_stays_at_rest_undamped() {
+    // the model undamped (as the FMU's cohesive default), gravity on, no load
+    let build = || {
+        let s = spec(AggregateModel::RigidClump);
+        let sp = Specimen::generate(&s).unwrap();
+        let grid = Grid {
+            nx: 2,
+            ny: 2,
+            dx: 0.004,
+            dy: 0.004,
+            y_centre: 0.02,
+        };
+        let params = PavementParams {
+            local_damping: 0.0,
+            friction: 0.0,
+            cohesion: Some(Cohesion::for_r_min(s.r_min)),
+            ..PavementParams::default()
+        };
+        Pavement::new(&sp, params, grid).unwrap()
+    };
+    let vmax = |pave: &Pavement| {
+        let p = &pave.simulation().state.particles;
+        p.vel.iter().map(|v| v.norm()).fold(0.0, f64::max)
+    };
+    let sag = |pave: &Pavement| {
+        let p = &pave.simulation().state.particles;
+        let x0 = pave.initial_positions();
+        (0..p.len())
+            .map(|i| (p.pos[i] - x0[p.gid[i] as usize]).norm())
+            .fold(0.0, f64::max)
+    };
+    // bonded in place at zero force, the undamped specimen rings under its own weight
+    let mut raw = build();
+    raw.advance(1e-3).unwrap();
+    let (v_raw, d_raw) = (vmax(&raw), sag(&raw));
+    // settled with local damping 0.7 for 3 ms, then undamped for 1 ms
+    let mut pave = build();
+    let (v_end, bottom) = pave.settle(3e-3, 0.7).unwrap();
+    let w = pave.weight();
+    assert_eq!(pave.simulation().state.time, 0.0);
+    assert_eq!(pave.simulation().params().local_damping, 0.0);
+    pave.advance(1e-3).unwrap();
+    let (v_after, d_after) = (vmax(&pave), sag(&pave));
+    println!(
+        "unsettled: max speed {v_raw:.3e} m/s, max move {d_raw:.3e} m; settled: speed at the end of settling {v_end:.3e} m/s, bottom {:.4} N against the weight {w:.4} N; 1 ms undamped after: max speed {v_after:.3e} m/s, max move {d_after:.3e} m, bottom {:.4} N",
+        -bottom.z,
+        -pave.bottom_force().z
+    );
+    // measured 2026-12-20: unsettled 5.95e-4 m/s and 3.8e-8 m; settled 9.9e-14 m/s at the end
+    // of settling, then 2.6e-13 m/s and 3.6e-18 m; bottom = weight to 1e-4
+    assert!(
+        (-bottom.z / w - 1.0).abs() < 1e-3,
+        "bottom {bottom:?} against {w}"
+    );
+    assert!(
+        (-pave.bottom_force().z / w - 1.0).abs() < 1e-3,
+        "bottom after {:?} against {w}",
+        pave.bottom_force()
+    );
+    assert!(v_after < 1e-6 * v_raw, "{v_after} against {v_raw}");
+    assert!(d_after < 1e-6 * d_raw, "{d_after} against {d_raw}");
 }
