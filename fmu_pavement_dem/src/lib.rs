@@ -149,6 +149,7 @@ pub enum Vr {
     LayerInternalFtMax = 138,
     AggregateRatio = 139,
     AggregateModel = 140,
+    SettleTime = 141,
 }
 
 /// Slots of the per-layer outputs (layer 0 = top).
@@ -275,6 +276,15 @@ pub const VARIABLES: &[Variable] = &[
         "Coarse aggregates of the layered specimens (2, 3): 0 = bonded clusters of lattice balls (bonds inside an aggregate at aggregate_ratio x the mastic), 1 = rigid clumps (one rigid body per aggregate, no contacts inside it; the step is bounded by the clump's point mass at its stone-on-stone contacts)",
     )
     .range(0.0, 1.0),
+    p(
+        Vr::SettleTime,
+        "settle_time",
+        0.0,
+        "s",
+        0.0,
+        1.0,
+        "Before t = 0, settle the unloaded specimen under gravity for this long with PFC local damping 0.7 (then the damping of local_damping, everything stopped, displacements measured from the settled state); 0 = as generated (bonded in place at zero force)",
+    ),
     p(
         Vr::AggregateRatio,
         "aggregate_ratio",
@@ -995,6 +1005,9 @@ pub struct Config {
     idle_skip: bool,
     #[serde(default = "default_aggregate_ratio")]
     aggregate_ratio: f64,
+    /// Settling time under gravity with damping before t = 0 (0: none).
+    #[serde(default)]
+    settle_time: f64,
 }
 
 fn default_aggregate_ratio() -> f64 {
@@ -1002,6 +1015,9 @@ fn default_aggregate_ratio() -> f64 {
 }
 
 type DemState = pavement::model::DemState;
+
+/// PFC local damping of the settling before t = 0 (`settle_time`).
+const SETTLE_DAMPING: f64 = 0.7;
 
 /// How the DEM pavement is built and its state moved (see [`fmi_export::Live`]).
 #[derive(Debug)]
@@ -1058,7 +1074,13 @@ impl fmi_export::Kernel for PavementKernel {
             dy,
             y_centre: y,
         };
-        Pavement::new(&specimen, params, grid).map_err(|e| ModelError::error(e.to_string()))
+        let mut pave =
+            Pavement::new(&specimen, params, grid).map_err(|e| ModelError::error(e.to_string()))?;
+        if config.settle_time > 0.0 {
+            pave.settle(config.settle_time, SETTLE_DAMPING)
+                .map_err(|e| ModelError::error(format!("settling the specimen: {e}")))?;
+        }
+        Ok(pave)
     }
 
     fn state(p: &Pavement) -> DemState {
@@ -1332,6 +1354,7 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
         cache_dir: values.str(Vr::SpecimenCache).to_string(),
         idle_skip: values.bool(Vr::IdleSkip),
         aggregate_ratio: values.f64(Vr::AggregateRatio),
+        settle_time: values.f64(Vr::SettleTime),
         spec,
     })
 }

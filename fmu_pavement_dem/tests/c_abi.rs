@@ -544,3 +544,52 @@ fn aggregate_model_rigid_clumps_have_no_contacts_inside_and_bad_values_are_refus
         bonded.0
     );
 }
+
+#[test]
+fn settle_time_settles_the_specimen_under_gravity_before_t0_and_bad_values_are_refused() {
+    let f = lib();
+    let i = f.instantiate("settle", PavementFmu::INFO.instantiation_token);
+    assert_eq!(i.set_f64(&[Vr::SettleTime as u32], &[-1.0]), ERROR);
+    assert!(i.logged(&["settle_time"]), "{:?}", i.messages());
+    // a small rigid-clump seed-002 specimen, unloaded, undamped, under gravity: the largest
+    // layer speed after 0.2 ms with and without settling (measured 2026-12-20: 5.8e-4 m/s
+    // as generated, 3.8e-15 m/s after 2 ms of settling)
+    let run = |settle: f64| {
+        let i = f.instantiate("seed002", PavementFmu::INFO.instantiation_token);
+        assert_eq!(
+            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
+            OK
+        );
+        assert_eq!(
+            i.set_i32(
+                &[Vr::SpecimenKind as u32, Vr::AggregateModel as u32],
+                &[2, 1]
+            ),
+            OK
+        );
+        let vrs: Vec<u32> = [
+            Vr::Length,
+            Vr::Width,
+            Vr::Thickness,
+            Vr::RMin,
+            Vr::RMax,
+            Vr::GridDx,
+            Vr::GridDy,
+            Vr::SettleTime,
+        ]
+        .iter()
+        .map(|&v| v as u32)
+        .collect();
+        let vals = [0.04, 0.04, 0.045, 0.002, 0.002, 0.004, 0.004, settle];
+        assert_eq!(i.set_f64(&vrs, &vals), OK);
+        assert_eq!(i.init(), OK, "{:?}", i.messages());
+        assert_eq!(i.step(0.0, 2e-4), OK);
+        let (rc, v) = i.get_f64(&[Vr::LayerVMax as u32], 4);
+        assert_eq!(rc, OK);
+        v[..3].iter().copied().fold(0.0, f64::max)
+    };
+    let (raw, settled) = (run(0.0), run(2e-3));
+    println!("largest speed after 0.2 ms: {raw:.3e} m/s as generated, {settled:.3e} m/s settled");
+    assert!(raw > 1e-6, "the unsettled specimen sags: {raw}");
+    assert!(settled < 1e-6 * raw, "settled {settled} against {raw}");
+}
