@@ -81,6 +81,14 @@ pub struct Params {
     /// either way.
     #[serde(default)]
     pub spin_wait: bool,
+    /// with `threads > 1`, split the spheres into `threads × chunks_per_thread` chunks of
+    /// balanced work (-); default 1. More chunks than threads let the pool balance the work
+    /// dynamically (a worker delayed by the host or another process leaves its remaining
+    /// chunks to the other) at the price of more cross-chunk (spill) contributions. Results
+    /// depend on the number of chunks (summation order), not on which thread runs a chunk:
+    /// bitwise reproducible for fixed `threads` and `chunks_per_thread`.
+    #[serde(default = "one")]
+    pub chunks_per_thread: usize,
     /// closed-contact pass in two loops per group of 16 contact pairs (geometry, then law
     /// and scatter) instead of one; default false. The fused loop body (≈ 490
     /// instructions per two contacts) is longer than the core's reorder window, so one
@@ -98,6 +106,10 @@ fn default_near_fraction() -> f64 {
 
 fn yes() -> bool {
     true
+}
+
+fn one() -> usize {
+    1
 }
 
 /// Sleeping particles ([`Params::sleep`]). A free sphere that has been *quiet* — speed
@@ -150,6 +162,7 @@ impl Default for Params {
             pool_loop: true,
             init_in_kick: true,
             spin_wait: false,
+            chunks_per_thread: 1,
             split_kernel: false,
         }
     }
@@ -224,6 +237,14 @@ pub struct Counters {
     /// pairs in the near-pair list at its last build
     #[serde(default)]
     pub near_pairs: usize,
+    /// with `threads > 1`: time each thread chunk spent in its part of the force stage and
+    /// of the kicks (s), to compare with the stage times (the rest of a stage's time is
+    /// waiting for the slower chunk, hand-over and the serial parts)
+    #[serde(default)]
+    pub chunk_forces: Vec<Duration>,
+    /// see [`Counters::chunk_forces`]
+    #[serde(default)]
+    pub chunk_kick: Vec<Duration>,
 }
 
 impl std::fmt::Display for Counters {
@@ -249,7 +270,14 @@ impl std::fmt::Display for Counters {
             self.awake,
             self.near_builds,
             self.near_pairs
-        )
+        )?;
+        if self.chunk_forces.len() > 1 {
+            write!(f, "\nbusy per thread chunk (forces / kicks, s):")?;
+            for (k, (a, b)) in self.chunk_forces.iter().zip(&self.chunk_kick).enumerate() {
+                write!(f, "  {k}: {:.4} / {:.4}", a.as_secs_f64(), b.as_secs_f64())?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -311,6 +339,8 @@ struct ForceBuf {
     nbuf: Vec<u32>,
     /// geometry of a group of contact pairs ([`Params::split_kernel`])
     geo: Vec<Geom2>,
+    /// time of the last `process_chunk` of this chunk
+    busy: Duration,
 }
 
 /// How the overlap pass uses the near-pair list ([`Params::near_fraction`]).
@@ -385,6 +415,13 @@ impl<M: ContactModel> Simulation<M> {
             }
         }
         check_damping(params.local_damping, params.viscous_damping)?;
+        if params.chunks_per_thread == 0 {
+            return Err(DemError::InvalidParameter {
+                name: "chunks_per_thread",
+                value: 0.0,
+                expected: ">= 1",
+            });
+        }
         if params.threads == 0 {
             return Err(DemError::InvalidParameter {
                 name: "threads",
@@ -446,6 +483,15 @@ impl<M: ContactModel> Simulation<M> {
         s.set_sleep(sleep)?;
         s.update_dt()?;
         Ok(s)
+    }
+
+    /// Number of thread chunks: `threads × chunks_per_thread`, 1 on one thread.
+    fn nchunks(&self) -> usize {
+        if self.params.threads > 1 {
+            self.params.threads * self.params.chunks_per_thread
+        } else {
+            1
+        }
     }
 
     /// Parameters in use.
@@ -700,8 +746,9 @@ impl<M: ContactModel> Simulation<M> {
             .iter()
             .filter(|&&a| a != 0)
             .count();
-        if self.state.neighbors.chunks.len() != self.params.threads {
-            neighbor::make_chunks(&mut self.state.neighbors, self.params.threads);
+        let nc = self.nchunks();
+        if self.state.neighbors.chunks.len() != nc {
+            neighbor::make_chunks(&mut self.state.neighbors, nc);
         }
     }
 
@@ -741,6 +788,7 @@ impl<M: ContactModel> Simulation<M> {
         self.sync_pos();
         let t0 = Instant::now();
         let skin = self.skin();
+        let nc = self.nchunks();
         neighbor::rebuild_with_pool(
             &mut self.state.particles,
             &self.state.walls,
@@ -749,7 +797,7 @@ impl<M: ContactModel> Simulation<M> {
             skin,
             self.params.domain.as_ref(),
             self.params.reorder,
-            self.params.threads,
+            nc,
             self.pool.as_deref(),
         )?;
         self.disp_bound = 0.0;
@@ -1124,6 +1172,7 @@ impl<M: ContactModel> Simulation<M> {
     fn kick_with(&mut self, h: f64, drift: bool, dt: f64, lazy: bool, pre: bool) -> (bool, f64) {
         let pre = pre && lazy && drift;
         let (ext_f, ext_t) = self.ext_any;
+        let parts = self.nchunks();
         let p = &mut self.state.particles;
         let n = p.pos.len();
         let kp = KickParams {
@@ -1161,7 +1210,6 @@ impl<M: ContactModel> Simulation<M> {
         };
         let (bad, d2) = match &self.pool {
             Some(pool) => {
-                let parts = self.params.threads;
                 // split where the force chunks split: with the loop on a pool worker
                 // ([`Params::pool_loop`]) each worker then kicks the spheres whose forces it
                 // has just written (still in its cache)
@@ -1172,7 +1220,9 @@ impl<M: ContactModel> Simulation<M> {
                     } else {
                         (0..parts).map(|k| n * k / parts).collect()
                     };
-                pool.install(|| kick_par(&kp, sl, &cuts, 0))
+                let ct = &mut self.counters.chunk_kick;
+                ct.resize(parts, Duration::ZERO);
+                pool.install(|| kick_par(&kp, sl, &cuts, 0, &mut ct[..]))
             }
             None => kick_slices(&kp, sl, 0),
         };
@@ -1333,7 +1383,7 @@ impl<M: ContactModel> Simulation<M> {
     fn compute_forces_with(&mut self, dt: f64, in_steps: bool, pre: bool, defer: bool) {
         self.flush_spills();
         let t0 = Instant::now();
-        let threads = self.params.threads;
+        let threads = self.nchunks();
         let n = self.state.particles.len();
         let nw = self.state.walls.len();
         let mut near = std::mem::replace(&mut self.near_req, NearMode::Off);
@@ -1424,6 +1474,13 @@ impl<M: ContactModel> Simulation<M> {
         self.state.particles.force = force;
         self.state.particles.torque = torque;
         self.counters.contacts = self.bufs.iter().map(|b| b.contacts).sum();
+        if threads > 1 {
+            let cf = &mut self.counters.chunk_forces;
+            cf.resize(threads, Duration::ZERO);
+            for (t, b) in cf.iter_mut().zip(&self.bufs) {
+                *t += b.busy;
+            }
+        }
         for (w, wall) in self.state.walls.iter_mut().enumerate() {
             wall.force = self
                 .bufs
@@ -1915,6 +1972,7 @@ fn run_chunks<M: ContactModel>(
     touch: &mut [u8],
 ) {
     if chunks.len() == 1 {
+        let t0 = Instant::now();
         process_chunk(
             ctx,
             &chunks[0],
@@ -1925,6 +1983,7 @@ fn run_chunks<M: ContactModel>(
             torque,
             touch,
         );
+        bufs[0].busy = t0.elapsed();
         return;
     }
     let mid = chunks.len() / 2;
@@ -2959,17 +3018,30 @@ impl<'a> KickSlices<'a> {
 
 /// Kick in contiguous pieces starting at `cuts` (relative to `base`, the first sphere of
 /// `sl`) on the current rayon pool (OR / max: order-free).
-fn kick_par(kp: &KickParams, sl: KickSlices<'_>, cuts: &[usize], base: usize) -> (bool, f64) {
+/// `times` (one per cut) accumulates the time of each piece (on its first cut).
+fn kick_par(
+    kp: &KickParams,
+    sl: KickSlices<'_>,
+    cuts: &[usize],
+    base: usize,
+    times: &mut [Duration],
+) -> (bool, f64) {
     let n = sl.v.len();
-    if cuts.len() <= 1 || n < 4096 {
-        return kick_slices(kp, sl, base);
+    if cuts.len() <= 1 || n < 4096 || times.len() != cuts.len() {
+        let t0 = Instant::now();
+        let r = kick_slices(kp, sl, base);
+        if let Some(t) = times.first_mut() {
+            *t += t0.elapsed();
+        }
+        return r;
     }
     let h = cuts.len() / 2;
     let at = cuts[h].saturating_sub(base).min(n);
     let (a, b) = sl.split(at);
+    let (ta, tb) = times.split_at_mut(h);
     let (ra, rb) = rayon::join(
-        || kick_par(kp, a, &cuts[..h], base),
-        || kick_par(kp, b, &cuts[h..], base + at),
+        || kick_par(kp, a, &cuts[..h], base, ta),
+        || kick_par(kp, b, &cuts[h..], base + at, tb),
     );
     (ra.0 | rb.0, ra.1.max(rb.1))
 }

@@ -540,7 +540,7 @@ fn large_bed_on_two_threads_variants_are_bitwise_equal() {
     // above the kick's parallel threshold (4096 spheres): the kick runs in the force
     // chunks' halves, and with the pool loop each half adds the cross-chunk (spill)
     // contributions to its own spheres instead of a serial merge after the force stage
-    let mk = |pool_loop: bool, init_in_kick: bool| {
+    let mk_k = |pool_loop: bool, init_in_kick: bool, chunks_per_thread: usize| {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
         let mut p = Particles::default();
         let a = 1.92 * R; // overlapping a little: in contact from the start
@@ -561,6 +561,7 @@ fn large_bed_on_two_threads_variants_are_bitwise_equal() {
             threads: 2,
             pool_loop,
             init_in_kick,
+            chunks_per_thread,
             dt: Some(1e-5),
             ..Params::default()
         };
@@ -573,6 +574,7 @@ fn large_bed_on_two_threads_variants_are_bitwise_equal() {
         }
         sim
     };
+    let mk = |pool_loop: bool, init_in_kick: bool| mk_k(pool_loop, init_in_kick, 1);
     let base = mk(false, false);
     assert!(base.state.particles.len() > 4096);
     println!(
@@ -595,4 +597,22 @@ fn large_bed_on_two_threads_variants_are_bitwise_equal() {
         r == full_state(&mk(false, true)),
         "init in kick: not bitwise identical"
     );
+    // four chunks per thread: reproducible, and equal to two chunks but for summation order
+    let k4 = full_state(&mk_k(true, true, 4));
+    assert!(
+        k4 == full_state(&mk_k(true, true, 4)),
+        "4 chunks per thread: not reproducible"
+    );
+    assert!(
+        k4 == full_state(&mk_k(false, false, 4)),
+        "4 chunks per thread: variants differ"
+    );
+    let dx =
+        k4.0.iter()
+            .zip(&r.0)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+    println!("4 vs 1 chunks per thread: max difference of positions and histories {dx:.2e}");
+    // (round-off grows in this lively bed: 69 rebuilds in 600 steps)
+    assert!(dx < 1e-6 * R, "summation order only: {dx:e}");
 }

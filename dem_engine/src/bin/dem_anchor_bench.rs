@@ -21,8 +21,9 @@
 //! from the calling thread (`Params::pool_loop = false`; the default since session 5 runs
 //! the step loop on a pool worker, `p` says so explicitly), `i` initialises the force
 //! arrays in a pass of their own (`Params::init_in_kick = false`), `w` keeps a worker
-//! polling between stages (`Params::spin_wait`), `s` splits the closed-contact kernel
-//! (`Params::split_kernel`), e.g. `--threads 1,2,2w,2h,2hi`.
+//! polling between stages (`Params::spin_wait`), `k` uses four chunks per thread
+//! (`Params::chunks_per_thread = 4`), `s` splits the closed-contact kernel
+//! (`Params::split_kernel`), e.g. `--threads 1,2,2w,2k,2h,2hi`.
 
 use dem_engine::contact::HertzMindlin;
 use dem_engine::scene::{ANCHOR_BOX, ANCHOR_DENSITY, anchor_lattice, read_liggghts_dump};
@@ -53,8 +54,9 @@ struct Variant {
     split: bool,
     init_in_kick: bool,
     spin_wait: bool,
+    chunks_per_thread: usize,
     /// the letters given after the count
-    letters: [u8; 5],
+    letters: [u8; 6],
 }
 
 #[derive(Clone)]
@@ -377,19 +379,19 @@ fn fail(e: impl std::fmt::Display) -> ! {
     std::process::exit(1)
 }
 
-/// Configuration of `threads` with variant letters `flags` (`p`, `h`, `i`, `w`, `s`).
+/// Configuration of `threads` with variant letters `flags` (`p`, `h`, `i`, `w`, `k`, `s`).
 fn variant(threads: usize, flags: &str) -> Result<Variant, String> {
     if threads == 0 {
         return Err("a thread count must be >= 1".into());
     }
-    if let Some(c) = flags.chars().find(|c| !"phiws".contains(*c)) {
+    if let Some(c) = flags.chars().find(|c| !"phiwks".contains(*c)) {
         return Err(format!("unknown variant letter {c}"));
     }
-    if flags.len() > 5 || (flags.contains('p') && flags.contains('h')) {
+    if flags.len() > 6 || (flags.contains('p') && flags.contains('h')) {
         return Err("at most one of p, h and each letter once".into());
     }
     let d = Params::default();
-    let mut letters = [0u8; 5];
+    let mut letters = [0u8; 6];
     letters[..flags.len()].copy_from_slice(flags.as_bytes());
     Ok(Variant {
         threads,
@@ -401,6 +403,11 @@ fn variant(threads: usize, flags: &str) -> Result<Variant, String> {
         split: flags.contains('s') || d.split_kernel,
         init_in_kick: !flags.contains('i') && d.init_in_kick,
         spin_wait: flags.contains('w') || d.spin_wait,
+        chunks_per_thread: if flags.contains('k') {
+            4
+        } else {
+            d.chunks_per_thread
+        },
         letters,
     })
 }
@@ -503,6 +510,7 @@ fn main() {
             split_kernel: var.split,
             init_in_kick: var.init_in_kick,
             spin_wait: var.spin_wait,
+            chunks_per_thread: var.chunks_per_thread,
             ..Params::default()
         };
         let model = HertzMindlin::material(5e7, 0.3, 0.5, a.mu);
