@@ -33,6 +33,7 @@ RECORD = ("pavement.bottom_fz pavement.tracked_uz pavement.asleep pavement.parti
 CASES = {
     "all active": [("pavement.sleep", "false")],
     "sleeping, engine defaults": [("pavement.sleep", "true")],
+    "sleeping, 1e-4 m/s": [("pavement.sleep", "true"), ("pavement.sleep_speed", 1e-4)],
     "sleeping, loose (1e-3 m/s, 30 m/s^2)": [("pavement.sleep", "true"), ("pavement.sleep_speed", 1e-3),
                                              ("pavement.sleep_accel", 30.0)],
 }
@@ -46,16 +47,20 @@ def main():
     ap.add_argument("--length", type=float, default=1.2, help="track length [m] (seed 000: 0.3)")
     ap.add_argument("--stop", type=float, default=0.03, help="simulated time [s]")
     ap.add_argument("--reuse", action="store_true", help="read completed runs of identical commands")
+    ap.add_argument("--settle", type=float, default=0.0,
+                    help="settle the specimen under gravity with local damping for this long first "
+                         "(pavement.settle_time) [s]; without it the bonded layer rings at mm/s unloaded")
     a = ap.parse_args()
-    out = Path(a.out) / "sleep_track"
+    out = Path(a.out) / ("sleep_track" + (f"_settled{a.settle:g}" if a.settle > 0 else ""))
     out.mkdir(parents=True, exist_ok=True)
-    common = [("pavement.length", a.length)]
+    common = [("pavement.length", a.length)] + ([("pavement.settle_time", a.settle)] if a.settle > 0 else [])
     # generate and cache the specimen first, so that no timed run pays for it
     sl.run_master(a.master, a.scene, out / "warm-up", common, ["--stop-time", 1e-4], reuse=a.reuse)
     runs = {}
     for name, sets in CASES.items():
         print(f"{name} ...", flush=True)
-        r = sl.run_master(a.master, a.scene, out / name.split(",")[0].replace(" ", "_") / name.split()[-1].strip("()"),
+        slug = "".join(c if c.isalnum() or c in "-." else "_" for c in name)
+        r = sl.run_master(a.master, a.scene, out / slug,
                           common + sets, ["--stop-time", a.stop, "--record", RECORD], reuse=a.reuse)
         if not r.ok:
             print(f"  FAILED: {sl.last_line(r.message)}", flush=True)
@@ -67,6 +72,7 @@ def main():
            "length": a.length, "stop": a.stop, "runs": {}}
     md = [f"# Sleeping on a {a.length:g} m track ({res['date']}, {res['machine']})", "",
           f"DEM layer alone, moving 0.7 MPa patch at 30 m/s, {a.stop * 1e3:g} ms, "
+          + (f"settled {a.settle * 1e3:g} ms under gravity with local damping first, " if a.settle > 0 else "") +
           f"{int(base.col('pavement.particles')[-1])} particles, dt {base.col('pavement.dt')[-1]:.3g} s.", "",
           "| run | pavement wall [s] | DEM sub-steps [s] | CPU [s] | awake (mean) | max ΔFz / peak Fz | max Δu_z / peak u_z |",
           "|---|---|---|---|---|---|---|"]
