@@ -77,9 +77,13 @@ pub struct Params {
     /// with [`Params::pool_loop`] and `threads > 1`, keep one worker polling for the other
     /// stages' work for the whole `run`/`advance` call (it burns its core between stages
     /// instead of going to sleep, so no stage waits for a sleeping worker to be woken;
-    /// the serial parts of a step run on the other worker); default false. Same results
-    /// either way.
-    #[serde(default)]
+    /// the serial parts of a step run on the other worker; it yields the core to other
+    /// processes whenever it finds no work, and it stops when the call returns); default
+    /// true — the active wait policy of OpenMP runtimes and MPI progress engines (two
+    /// threads: median 1.85× one thread in the session-5 quiet window against 1.66×
+    /// sleeping; on a host loaded by other jobs 0.89× the sleeping wait, so set false
+    /// there). Same results either way.
+    #[serde(default = "yes")]
     pub spin_wait: bool,
     /// with `threads > 1`, split the spheres into `threads × chunks_per_thread` chunks of
     /// balanced work (-); default 1. More chunks than threads let the pool balance the work
@@ -161,7 +165,7 @@ impl Default for Params {
             near_fraction: default_near_fraction(),
             pool_loop: true,
             init_in_kick: true,
-            spin_wait: false,
+            spin_wait: true,
             chunks_per_thread: 1,
             split_kernel: false,
         }

@@ -21,7 +21,8 @@
 //! from the calling thread (`Params::pool_loop = false`; the default since session 5 runs
 //! the step loop on a pool worker, `p` says so explicitly), `i` initialises the force
 //! arrays in a pass of their own (`Params::init_in_kick = false`), `w` keeps a worker
-//! polling between stages (`Params::spin_wait`), `k` uses four chunks per thread
+//! polling between stages (`Params::spin_wait`, the default since session 5), `n` lets it
+//! sleep between stages instead (`spin_wait = false`), `k` uses four chunks per thread
 //! (`Params::chunks_per_thread = 4`), `s` splits the closed-contact kernel
 //! (`Params::split_kernel`), e.g. `--threads 1,2,2w,2k,2h,2hi`.
 
@@ -379,16 +380,19 @@ fn fail(e: impl std::fmt::Display) -> ! {
     std::process::exit(1)
 }
 
-/// Configuration of `threads` with variant letters `flags` (`p`, `h`, `i`, `w`, `k`, `s`).
+/// Configuration of `threads` with variant letters `flags` (`p`, `h`, `i`, `w`, `n`, `k`, `s`).
 fn variant(threads: usize, flags: &str) -> Result<Variant, String> {
     if threads == 0 {
         return Err("a thread count must be >= 1".into());
     }
-    if let Some(c) = flags.chars().find(|c| !"phiwks".contains(*c)) {
+    if let Some(c) = flags.chars().find(|c| !"phiwnks".contains(*c)) {
         return Err(format!("unknown variant letter {c}"));
     }
-    if flags.len() > 6 || (flags.contains('p') && flags.contains('h')) {
-        return Err("at most one of p, h and each letter once".into());
+    if flags.len() > 6
+        || (flags.contains('p') && flags.contains('h'))
+        || (flags.contains('w') && flags.contains('n'))
+    {
+        return Err("at most one of p, h, one of w, n and each letter once".into());
     }
     let d = Params::default();
     let mut letters = [0u8; 6];
@@ -402,7 +406,11 @@ fn variant(threads: usize, flags: &str) -> Result<Variant, String> {
         },
         split: flags.contains('s') || d.split_kernel,
         init_in_kick: !flags.contains('i') && d.init_in_kick,
-        spin_wait: flags.contains('w') || d.spin_wait,
+        spin_wait: if flags.contains('n') {
+            false
+        } else {
+            flags.contains('w') || d.spin_wait
+        },
         chunks_per_thread: if flags.contains('k') {
             4
         } else {
