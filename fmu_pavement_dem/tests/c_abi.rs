@@ -394,6 +394,32 @@ fn per_layer_statistics_and_observation_particles_are_read_on_demand() {
     );
 }
 
+/// Geometry and plate load of the small seed-002 specimen (10 x 10 x 11 balls of 2 mm
+/// under 0.1 MPa on a 2 cm square) that the aggregate tests share: value references and
+/// values.
+fn small_seed002_reals() -> (Vec<u32>, Vec<f64>) {
+    let vrs = [
+        Vr::Length,
+        Vr::Width,
+        Vr::Thickness,
+        Vr::RMin,
+        Vr::RMax,
+        Vr::GridDx,
+        Vr::GridDy,
+        Vr::LoadPressure,
+        Vr::LoadLength,
+        Vr::LoadWidth,
+        Vr::LoadX0,
+    ]
+    .iter()
+    .map(|&v| v as u32)
+    .collect();
+    let vals = vec![
+        0.04, 0.04, 0.045, 0.002, 0.002, 0.004, 0.004, 1e5, 0.02, 0.02, 0.02,
+    ];
+    (vrs, vals)
+}
+
 #[test]
 fn aggregate_packing_and_ratio_are_parameters_and_bad_values_are_refused_by_name() {
     let f = lib();
@@ -423,25 +449,7 @@ fn aggregate_packing_and_ratio_are_parameters_and_bad_values_are_refused_by_name
             ),
             OK
         );
-        let vrs: Vec<u32> = [
-            Vr::Length,
-            Vr::Width,
-            Vr::Thickness,
-            Vr::RMin,
-            Vr::RMax,
-            Vr::GridDx,
-            Vr::GridDy,
-            Vr::LoadPressure,
-            Vr::LoadLength,
-            Vr::LoadWidth,
-            Vr::LoadX0,
-        ]
-        .iter()
-        .map(|&v| v as u32)
-        .collect();
-        let vals = [
-            0.04, 0.04, 0.045, 0.002, 0.002, 0.004, 0.004, 1e5, 0.02, 0.02, 0.02,
-        ];
+        let (vrs, vals) = small_seed002_reals();
         assert_eq!(i.set_f64(&vrs, &vals), OK);
         assert_eq!(i.init(), OK, "{:?}", i.messages());
         assert_eq!(i.step(0.0, 1e-5), OK);
@@ -493,25 +501,7 @@ fn aggregate_model_rigid_clumps_have_no_contacts_inside_and_bad_values_are_refus
             ),
             OK
         );
-        let vrs: Vec<u32> = [
-            Vr::Length,
-            Vr::Width,
-            Vr::Thickness,
-            Vr::RMin,
-            Vr::RMax,
-            Vr::GridDx,
-            Vr::GridDy,
-            Vr::LoadPressure,
-            Vr::LoadLength,
-            Vr::LoadWidth,
-            Vr::LoadX0,
-        ]
-        .iter()
-        .map(|&v| v as u32)
-        .collect();
-        let vals = [
-            0.04, 0.04, 0.045, 0.002, 0.002, 0.004, 0.004, 1e5, 0.02, 0.02, 0.02,
-        ];
+        let (vrs, vals) = small_seed002_reals();
         assert_eq!(i.set_f64(&vrs, &vals), OK);
         assert_eq!(i.init(), OK, "{:?}", i.messages());
         assert_eq!(i.step(0.0, 1e-5), OK);
