@@ -563,6 +563,20 @@ impl<M: ContactModel> Simulation<M> {
         let p = &self.state.particles;
         let mut crit = f64::INFINITY;
         let mut who = 0u32;
+        // a particle marked as a member of a clump that does not exist (a state edited by
+        // hand, e.g. members pushed without their clump) is refused, not indexed past
+        if let Some(i) = (0..p.len())
+            .find(|&i| p.body[i] != NO_BODY && p.body[i] as usize >= self.state.clumps.len())
+        {
+            return Err(DemError::InvalidParticle {
+                particle: p.gid[i],
+                what: format!(
+                    "member of clump {} but there are {} clumps",
+                    p.body[i],
+                    self.state.clumps.len()
+                ),
+            });
+        }
         // stand-in masses of clump members ([`Simulation::critical_mass`])
         let mut cm = vec![
             0.0;

@@ -417,3 +417,21 @@ fn clump_on_a_burgers_floor_settles_at_the_point_mass_dt() {
     );
     assert!(v < 1e-4, "at rest but for the creep");
 }
+
+#[test]
+fn a_member_of_a_clump_that_does_not_exist_is_refused_not_indexed() {
+    // A state edited by hand (members marked before their clump is pushed, or a clump
+    // removed) used to panic with an index out of bounds in the time-step update.
+    let mut p = Particles::default();
+    let a = p.add_sphere(Vector3::new(0.0, 0.0, 0.002), 0.002, 2700.0);
+    p.add_sphere(Vector3::new(0.01, 0.0, 0.002), 0.002, 2700.0);
+    let model = HertzMindlin::material(5e7, 0.3, 0.5, 0.5);
+    let mut sim = Simulation::new(model, Params::default(), p).unwrap();
+    let i = sim.state.particles.idx(a);
+    sim.state.particles.body[i] = 0;
+    let err = sim.update_dt().unwrap_err().to_string();
+    assert!(
+        err.contains(&format!("particle {a}")) && err.contains("clump 0"),
+        "{err}"
+    );
+}
