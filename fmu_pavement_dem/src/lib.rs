@@ -13,7 +13,11 @@
 //! displacement (Fig. 12), the load actually applied.
 //!
 //! Specimens are generated once per description and cached in the folder
-//! `specimen_cache` (empty: `$TIREPAVE_SPECIMEN_CACHE`, else the system temporary folder).
+//! `specimen_cache` (empty: `$TIREPAVE_SPECIMEN_CACHE`, else `tirepave-specimens` in the
+//! system temporary folder); so is the state settled by `settle_time`
+//! (`pavement::settled`): a second instantiation loads it instead of settling again. How
+//! the settled state was obtained is logged at instantiation (a rejected or unwritable
+//! cache file as a warning).
 
 use fmi_export::{FmuModel, Log, ModelError, ModelInfo, Values, Variable};
 use pavement::cohesive::BondStrength;
@@ -283,7 +287,7 @@ pub const VARIABLES: &[Variable] = &[
         "s",
         0.0,
         1.0,
-        "Before t = 0, settle the unloaded specimen under gravity for this long with PFC local damping 0.7 (then the damping of local_damping, everything stopped, displacements measured from the settled state); 0 = as generated (bonded in place at zero force)",
+        "Before t = 0, settle the unloaded specimen under gravity for this long with PFC local damping 0.7 (then the damping of local_damping, everything stopped, displacements measured from the settled state); 0 = as generated (bonded in place at zero force). The settled state is cached in specimen_cache (settled-<key>.bin, keyed by the specimen, every parameter of the settling and settle_time): a second instantiation loads it (bitwise the same state); a corrupt or mismatched file is rebuilt with a warning; a folder that cannot be written gives a warning and the settled state is used",
     ),
     p(
         Vr::AggregateRatio,
@@ -313,7 +317,7 @@ pub const VARIABLES: &[Variable] = &[
         Vr::SpecimenCache as u32,
         "specimen_cache",
         "",
-        "Folder of the specimen cache (empty: $TIREPAVE_SPECIMEN_CACHE, else the system temporary folder)",
+        "Folder of the specimen cache and of the settled-state cache of settle_time (empty: $TIREPAVE_SPECIMEN_CACHE, else the folder tirepave-specimens in the system temporary folder)",
     ),
     p(
         Vr::Km,
@@ -1010,6 +1014,20 @@ pub struct Config {
     settle_time: f64,
 }
 
+impl Config {
+    /// The folder of the specimen and settled-state caches: `specimen_cache`, else
+    /// `$TIREPAVE_SPECIMEN_CACHE`, else `tirepave-specimens` in the temporary folder.
+    fn cache_folder(&self) -> std::path::PathBuf {
+        if self.cache_dir.is_empty() {
+            std::env::var_os("TIREPAVE_SPECIMEN_CACHE")
+                .map(std::path::PathBuf::from)
+                .unwrap_or_else(|| std::env::temp_dir().join("tirepave-specimens"))
+        } else {
+            std::path::PathBuf::from(&self.cache_dir)
+        }
+    }
+}
+
 fn default_aggregate_ratio() -> f64 {
     pavement::model::AGGREGATE_RATIO
 }
@@ -1028,13 +1046,7 @@ impl fmi_export::Kernel for PavementKernel {
     type State = DemState;
     type Model = Pavement;
     fn build(config: &Config) -> Result<Pavement, ModelError> {
-        let dir = if config.cache_dir.is_empty() {
-            std::env::var_os("TIREPAVE_SPECIMEN_CACHE")
-                .map(std::path::PathBuf::from)
-                .unwrap_or_else(|| std::env::temp_dir().join("tirepave-specimens"))
-        } else {
-            std::path::PathBuf::from(&config.cache_dir)
-        };
+        let dir = config.cache_folder();
         let (specimen, _) = Specimen::load_or_generate(&config.spec, &dir)
             .map_err(|e| ModelError::error(e.to_string()))?;
         let [km, cm, kk, ck] = config.burgers;
@@ -1077,7 +1089,7 @@ impl fmi_export::Kernel for PavementKernel {
         let mut pave =
             Pavement::new(&specimen, params, grid).map_err(|e| ModelError::error(e.to_string()))?;
         if config.settle_time > 0.0 {
-            pave.settle(config.settle_time, SETTLE_DAMPING)
+            pave.settle_cached(config.settle_time, SETTLE_DAMPING, &dir)
                 .map_err(|e| ModelError::error(format!("settling the specimen: {e}")))?;
         }
         Ok(pave)
@@ -1370,11 +1382,7 @@ impl FmuModel for PavementFmu {
     };
     const VARIABLES: &'static [Variable] = VARIABLES;
 
-    fn initialize(
-        values: &mut Values,
-        start_time: f64,
-        _log: &dyn Log,
-    ) -> Result<Self, ModelError> {
+    fn initialize(values: &mut Values, start_time: f64, log: &dyn Log) -> Result<Self, ModelError> {
         let vtk = match values.str(Vr::VtkDir) {
             "" => None,
             dir => Some((
@@ -1415,6 +1423,14 @@ impl FmuModel for PavementFmu {
             probes: None,
             lazy_version: None,
         };
+        if let Some(r) = m.live()?.settle_report() {
+            let text = r.message();
+            if r.is_warning() {
+                log.warning(&text);
+            } else {
+                log.info(&text);
+            }
+        }
         let x = m.load(values, start_time);
         let field = std::mem::take(&mut m.field);
         m.live()?.set_field(x, &field[0], &field[1], &field[2]);

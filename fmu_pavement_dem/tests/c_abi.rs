@@ -583,3 +583,85 @@ fn settle_time_settles_the_specimen_under_gravity_before_t0_and_bad_values_are_r
     assert!(raw > 1e-6, "the unsettled specimen sags: {raw}");
     assert!(settled < 1e-6 * raw, "settled {settled} against {raw}");
 }
+
+#[test]
+fn the_settled_state_is_cached_loaded_bitwise_and_a_corrupt_file_rebuilt_with_a_warning() {
+    let f = lib();
+    let dir = std::env::temp_dir().join(format!("fmu-pave-settled-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let folder = dir.to_string_lossy().to_string();
+    // the small rigid-clump seed-002 specimen settled 1 ms, loaded by the plate for 0.2 ms:
+    // (log of the instantiation, every output read bitwise)
+    let run = || {
+        let i = f.instantiate("settled", PavementFmu::INFO.instantiation_token);
+        assert_eq!(
+            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
+            OK
+        );
+        assert_eq!(
+            i.set_i32(
+                &[
+                    Vr::SpecimenKind as u32,
+                    Vr::AggregateModel as u32,
+                    Vr::LoadMode as u32
+                ],
+                &[2, 1, 1]
+            ),
+            OK
+        );
+        assert_eq!(i.set_str(&[Vr::SpecimenCache as u32], &[&folder]), OK);
+        let (mut vrs, mut vals) = small_seed002_reals();
+        vrs.push(Vr::SettleTime as u32);
+        vals.push(1e-3);
+        assert_eq!(i.set_f64(&vrs, &vals), OK);
+        assert_eq!(i.init(), OK, "{:?}", i.messages());
+        let log: Vec<String> = i.messages().into_iter().map(|(_, m)| m).collect();
+        assert_eq!(i.step(0.0, 2e-4), OK);
+        let outs = [
+            Vr::BottomFz,
+            Vr::TrackedUz,
+            Vr::MeanNormalForce,
+            Vr::StrongContactShare,
+        ];
+        let mut bits: Vec<u64> = i
+            .f64s(&outs.map(|v| v as u32))
+            .iter()
+            .map(|x| x.to_bits())
+            .collect();
+        let (rc, v) = i.get_f64(&[Vr::LayerVMax as u32], 4);
+        assert_eq!(rc, OK);
+        bits.extend(v.iter().map(|x| x.to_bits()));
+        (log, bits)
+    };
+    let has = |log: &[String], needles: &[&str]| {
+        log.iter().any(|m| needles.iter().all(|n| m.contains(n)))
+    };
+    let (log1, fresh) = run();
+    assert!(has(&log1, &["specimen settled", "written"]), "{log1:?}");
+    let (log2, loaded) = run();
+    assert!(has(&log2, &["settled state loaded from"]), "{log2:?}");
+    assert_eq!(
+        loaded, fresh,
+        "the run from the cached settled state differs"
+    );
+    // a corrupt file: rebuilt with a warning naming the reason, the same results
+    let file = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("settled-"))
+        })
+        .expect("a settled-state file in the cache folder");
+    let mut bytes = std::fs::read(&file).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x40;
+    std::fs::write(&file, &bytes).unwrap();
+    let (log3, rebuilt) = run();
+    assert!(has(&log3, &["rejected", "checksum"]), "{log3:?}");
+    assert_eq!(rebuilt, fresh);
+    let (log4, again) = run();
+    assert!(has(&log4, &["loaded"]), "{log4:?}");
+    assert_eq!(again, fresh);
+    let _ = std::fs::remove_dir_all(&dir);
+}

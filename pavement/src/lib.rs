@@ -8,6 +8,7 @@
 //! - [`layered`]: layered linear elasticity (Burmister) by Hankel transform, Boussinesq;
 //! - [`loads`]: standalone loads (pressure shapes, seed 003's twin patches, field files);
 //! - [`model`]: the specimen in its mould with Burgers contacts, loaded by the grid;
+//! - [`settled`]: on-disk cache of the settled DEM state (`Pavement::settle_cached`);
 //! - [`stats`]: contact-force statistics by phase, strong/weak network, per-layer motion;
 //! - [`verify`]: lattice under a circular load vs Boussinesq / layered elasticity;
 //! - [`vtk`]: ParaView frames of particles and contacts with `.pvd` time series.
@@ -18,6 +19,7 @@ pub mod layered;
 pub mod loads;
 pub mod mapping;
 pub mod model;
+pub mod settled;
 pub mod specimen;
 pub mod stats;
 pub mod verify;

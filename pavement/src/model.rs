@@ -214,6 +214,8 @@ pub struct Pavement {
     step_limits: (f64, f64, usize),
     /// See [`Pavement::clump_critical_dt`].
     clump_crit: Vec<f64>,
+    /// See [`Pavement::settle_report`].
+    settle_report: Option<crate::settled::SettleReport>,
 }
 
 impl Pavement {
@@ -480,6 +482,7 @@ impl Pavement {
             cluster: clusters,
             step_limits,
             clump_crit,
+            settle_report: None,
         })
     }
 
@@ -520,14 +523,178 @@ impl Pavement {
             c.vel = Vector3::zeros();
             c.ang_mom = Vector3::zeros();
         }
+        st.time = 0.0;
+        // Put the settled state back through the engine's restore, as a state read from the
+        // settled-state cache is (`settle_cached`): the next step starts from the same
+        // engine bookkeeping (a fresh neighbour-list build) either way, so a run from a
+        // cached settled state is bitwise the run from a fresh one.
+        let settled = self.sim.save_state();
+        self.adopt_settled(&settled);
+        Ok((vmax, bottom))
+    }
+
+    /// Puts a settled state into the engine and takes its centres as the initial ones.
+    fn adopt_settled(&mut self, state: &DemState) {
+        self.sim.restore_state(state);
+        let p = &self.sim.state.particles;
         for (k, g) in p.gid.iter().enumerate() {
             self.initial[*g as usize] = p.pos[k];
         }
-        st.time = 0.0;
         self.map = SurfaceMap::default();
         self.mapped.clear();
         self.x_w = f64::NAN;
-        Ok((vmax, bottom))
+    }
+
+    /// The key of the settled-state cache for settling the current state `duration` [s]
+    /// with local damping `alpha` (see [`crate::settled`] for what it covers).
+    pub fn settle_key(&self, duration: f64, alpha: f64) -> u64 {
+        use crate::settled::{HASH_SEED, SETTLED_FORMAT, hash_bytes};
+        let mut h = hash_bytes(HASH_SEED, b"tirepave settled DEM state");
+        h = hash_bytes(h, &SETTLED_FORMAT.to_le_bytes());
+        for x in [duration, alpha, self.sim.dt()] {
+            h = hash_bytes(h, &x.to_bits().to_le_bytes());
+        }
+        // the engine's parameters as the settling runs them: its damping is `alpha`
+        // (the model's own local damping, restored after it, plays no part)
+        let mut run = self.sim.params().clone();
+        run.local_damping = alpha;
+        h = hash_bytes(h, format!("{run:?}").as_bytes());
+        h = hash_bytes(h, format!("{:?}", self.sim.model).as_bytes());
+        // the state as the settling starts from it: without loads
+        let mut start = self.sim.state.clone();
+        let p = &mut start.particles;
+        p.ext_force.iter_mut().for_each(|f| *f = Vector3::zeros());
+        p.ext_torque.iter_mut().for_each(|f| *f = Vector3::zeros());
+        match postcard::to_stdvec(&start) {
+            Ok(bytes) => hash_bytes(h, &bytes),
+            // not expected (the FMU state serialises the same type); an unkeyable state
+            // gets a key that no file matches twice
+            Err(_) => hash_bytes(h, &std::process::id().to_le_bytes()) ^ h.rotate_left(7),
+        }
+    }
+
+    /// [`Pavement::settle`] through an on-disk cache of the settled state in `dir` (see
+    /// [`crate::settled`]): a valid file for this key is loaded instead of settling (the
+    /// result is bitwise the freshly settled one); a missing, corrupt, truncated or
+    /// mismatched file is settled again and (re)written. A folder or file that cannot be
+    /// written is not an error: the settled state is valid and is used, the report's
+    /// `write_error` names the path (the next run settles again). Errors: bad `duration`
+    /// or `alpha` (named), a failed settling run.
+    pub fn settle_cached(
+        &mut self,
+        duration: f64,
+        alpha: f64,
+        dir: &std::path::Path,
+    ) -> Result<crate::settled::SettleReport, DemError> {
+        use crate::settled::{self, SettleReport, SettleSource};
+        if !(duration.is_finite() && duration >= 0.0) {
+            return Err(DemError::InvalidParameter {
+                name: "settle duration",
+                value: duration,
+                expected: "a finite time >= 0 (s)",
+            });
+        }
+        if !(0.0..=1.0).contains(&alpha) {
+            return Err(DemError::InvalidParameter {
+                name: "settle local damping",
+                value: alpha,
+                expected: "0 <= alpha <= 1",
+            });
+        }
+        let key = self.settle_key(duration, alpha);
+        let path = settled::cache_path(dir, key);
+        let rejected = match std::fs::read(&path) {
+            Ok(bytes) => match settled::decode(&bytes, key).and_then(|f| self.fits(f)) {
+                Ok(f) => {
+                    let p = &mut self.sim.state.particles;
+                    p.ext_force.iter_mut().for_each(|f| *f = Vector3::zeros());
+                    p.ext_torque.iter_mut().for_each(|f| *f = Vector3::zeros());
+                    self.version += 1;
+                    self.adopt_settled(&f.state);
+                    let report = SettleReport {
+                        vmax: f.vmax,
+                        bottom: Vector3::from(f.bottom),
+                        source: SettleSource::Loaded,
+                        path,
+                        bytes: bytes.len(),
+                        write_error: None,
+                    };
+                    self.settle_report = Some(report.clone());
+                    return Ok(report);
+                }
+                Err(why) => Some(why),
+            },
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+                ) =>
+            {
+                None
+            }
+            Err(e) => Some(format!("unreadable: {e}")),
+        };
+        let (vmax, bottom) = self.settle(duration, alpha)?;
+        let (bytes, write_error) = match settled::encode(key, vmax, bottom, &self.sim.state)
+            .and_then(|b| settled::write(&path, &b).map(|_| b.len()))
+        {
+            Ok(n) => (n, None),
+            Err(e) => (0, Some(e)),
+        };
+        let report = SettleReport {
+            vmax,
+            bottom,
+            source: rejected.map_or(SettleSource::Settled, SettleSource::Rebuilt),
+            path,
+            bytes,
+            write_error,
+        };
+        self.settle_report = Some(report.clone());
+        Ok(report)
+    }
+
+    /// A decoded settled state fits this model: same particles (ids, radii), clumps and
+    /// walls (the key already says so; this guards against a hash collision).
+    fn fits(&self, f: crate::settled::Payload) -> Result<crate::settled::Payload, String> {
+        let (a, b) = (&self.sim.state, &f.state);
+        let (pa, pb) = (&a.particles, &b.particles);
+        let n = pa.len();
+        let same = pb.gid.len() == n
+            && [
+                pb.pos.len(),
+                pb.vel.len(),
+                pb.radius.len(),
+                pb.local_of.len(),
+            ]
+            .iter()
+            .all(|&l| l == n)
+            && a.clumps.len() == b.clumps.len()
+            && a.walls.len() == b.walls.len()
+            && pa.gid.iter().enumerate().all(|(i, &g)| {
+                let local = pb.local_of.get(g as usize).map(|&l| l as usize);
+                local.is_some_and(|l| {
+                    pb.gid.get(l) == Some(&g)
+                        && pb.radius.get(l).map(|r| r.to_bits()) == Some(pa.radius[i].to_bits())
+                })
+            });
+        if same {
+            Ok(f)
+        } else {
+            Err(format!(
+                "its state ({} particles, {} clumps, {} walls) does not fit this model ({}, {}, {})",
+                b.particles.len(),
+                b.clumps.len(),
+                b.walls.len(),
+                a.particles.len(),
+                a.clumps.len(),
+                a.walls.len()
+            ))
+        }
+    }
+
+    /// What the last [`Pavement::settle_cached`] did (`None` before one).
+    pub fn settle_report(&self) -> Option<&crate::settled::SettleReport> {
+        self.settle_report.as_ref()
     }
 
     /// Rigid clumps: per clump (engine order) the critical step [s] of its members bonded
@@ -1151,7 +1318,14 @@ fn stone_critical_dt(sim: &Simulation<Law>, law: &Law, reach: f64) -> (f64, u32,
     let (p, nl) = (&st.particles, &st.neighbors);
     let floor = law.critical_km.unwrap_or(0.0);
     let mut km = vec![0.0f64; p.len()];
-    for i in 0..p.len() {
+    // without cohesion the neighbour list is not built yet: no bonds (a cohesionless
+    // rigid-clump specimen used to index past its empty row starts here)
+    let rows = if nl.row_start.len() == p.len() + 1 {
+        p.len()
+    } else {
+        0
+    };
+    for i in 0..rows {
         for k in nl.row_start[i] as usize..nl.row_start[i + 1] as usize {
             let h = &nl.hist[k];
             if h.bonded {
