@@ -900,7 +900,7 @@ impl FmuModel for TireFmu {
         log: &dyn Log,
     ) -> Result<(), ModelError> {
         let tire = self.tire.get()?;
-        let r = tire.advance(step, &inputs(values)).map(|_| ());
+        let r = simd::advance(tire, step, &inputs(values)).map(|_| ());
         forward_messages(tire, log);
         r.map_err(kernel_error)?;
         Self::write_outputs(tire, values);
@@ -912,6 +912,64 @@ impl FmuModel for TireFmu {
 }
 
 fmi_export::export_fmu!(TireFmu);
+
+/// Runtime dispatch of the tire step to the widest instruction set the CPU has.
+///
+/// The kernel (`tire_fem`, `#![forbid(unsafe_code)]`) offers [`Tire::advance`] for
+/// the build target (x86-64 baseline: SSE2) and `Tire::advance_avx2`, the same code
+/// compiled with AVX2 (no FMA, so the results are bitwise identical). Calling a
+/// `#[target_feature]` function from code without that feature is `unsafe`; the
+/// check that makes it sound is here, in the glue (the only place for `unsafe`).
+pub mod simd {
+    use tire_fem::{Inputs, Outputs, Result, Tire};
+
+    /// Instruction set the step runs with.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Isa {
+        /// The build target's baseline (x86-64: SSE2).
+        Baseline,
+        /// AVX2 (x86-64 CPUs that report it).
+        Avx2,
+    }
+
+    /// The widest [`Isa`] this CPU runs (`Avx2` if `is_x86_feature_detected!("avx2")`).
+    /// `TIRE_ISA=baseline` in the environment forces the baseline (for comparisons).
+    pub fn detected() -> Isa {
+        static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *ISA.get_or_init(|| {
+            if std::env::var("TIRE_ISA").is_ok_and(|v| v == "baseline") {
+                return Isa::Baseline;
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+            Isa::Baseline
+        })
+    }
+
+    /// [`Tire::advance`] with the instruction set of [`detected`].
+    pub fn advance<'t>(tire: &'t mut Tire, interval: f64, inp: &Inputs) -> Result<&'t Outputs> {
+        advance_with(detected(), tire, interval, inp)
+    }
+
+    /// [`Tire::advance`] with `isa`, falling back to the baseline if this CPU lacks it.
+    pub fn advance_with<'t>(
+        isa: Isa,
+        tire: &'t mut Tire,
+        interval: f64,
+        inp: &Inputs,
+    ) -> Result<&'t Outputs> {
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: `advance_avx2` is safe code compiled with AVX2 enabled; its only
+            // precondition is that the CPU supports AVX2, checked just above.
+            return unsafe { tire.advance_avx2(interval, inp) };
+        }
+        let _ = isa;
+        tire.advance(interval, inp)
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -935,5 +993,56 @@ mod tests {
             N_PARAMS,
             "every Params field is a parameter of the FMU"
         );
+    }
+
+    /// Bits of everything a step produces that the FMU outputs.
+    fn fingerprint(acc: &mut u64, o: &tire_fem::Outputs) {
+        let scalars = [
+            o.hub_fx,
+            o.hub_fy,
+            o.hub_fz,
+            o.hub_my,
+            o.omega,
+            o.peak_pressure,
+        ];
+        let field = o.field.fx.iter().chain(&o.field.fy).chain(&o.field.fz);
+        for v in scalars.iter().chain(field) {
+            *acc = (*acc ^ v.to_bits()).wrapping_mul(0x100000001b3);
+        }
+    }
+
+    #[test]
+    fn dispatched_step_is_bitwise_the_baseline_step() {
+        // free rolling and a locked wheel at 30 m/s with a hub oscillation: the AVX2
+        // build of the step (where the CPU has it) must give the same bits
+        for (mode, k) in [(DriveMode::Torque, 0.0), (DriveMode::Slip, -1.0)] {
+            let run = |isa: simd::Isa| {
+                let p = Params::default();
+                let z0 = p.radius - 0.0319;
+                let mut tire = Tire::new(p).unwrap();
+                let inp = |t: f64| Inputs {
+                    hub_z: z0 + 5e-4 * (60.0 * t).sin(),
+                    hub_vz: 0.03 * (60.0 * t).cos(),
+                    speed: 30.0,
+                    drive_mode: mode,
+                    slip: k,
+                    ..Inputs::default()
+                };
+                tire.initialize(&inp(0.0)).unwrap();
+                let mut acc = 0xcbf29ce484222325u64;
+                for s in 1..=60 {
+                    let o =
+                        simd::advance_with(isa, &mut tire, 1e-4, &inp(s as f64 * 1e-4)).unwrap();
+                    fingerprint(&mut acc, o);
+                }
+                acc
+            };
+            let base = run(simd::Isa::Baseline);
+            let wide = run(simd::Isa::Avx2);
+            assert_eq!(
+                base, wide,
+                "{mode:?} k = {k}: AVX2 step differs from the baseline"
+            );
+        }
     }
 }

@@ -10,7 +10,8 @@
 //! dump of another build in `compare_dir` (round-off agreement of a refactoring that is
 //! not bit-identical): max |ΔF| of the hub forces over the run relative to 5 kN, and
 //! the largest relative L2 difference of the F_z field per node and on 4 × 4-node
-//! (20 mm) blocks over the sampled steps.
+//! (20 mm) blocks over the sampled steps. The step runs with AVX2 where the CPU has it
+//! (`TIRE_ISA=baseline`: the SSE2 baseline build), as in the FMU.
 use tire_fem::{ContactGrid, DriveMode, Inputs, Params, Tire};
 fn h(acc: &mut u64, v: f64) {
     *acc = (*acc ^ v.to_bits()).wrapping_mul(0x100000001b3);
@@ -36,6 +37,35 @@ fn field_diff(g: ContactGrid, a: &[f64], r: &[f64], b: usize) -> f64 {
     }
 }
 
+/// Runtime dispatch (see `fmu_tire::simd`, which the FMU uses): AVX2 when the CPU has
+/// it, unless `TIRE_ISA=baseline`. The kernel forbids `unsafe`; the one call of its
+/// `#[target_feature]` entry point is here, after the CPU check.
+fn use_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::env::var("TIRE_ISA").map_or(true, |v| v != "baseline")
+            && std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+fn advance<'t>(
+    tire: &'t mut Tire,
+    avx2: bool,
+    dt: f64,
+    inp: &Inputs,
+) -> tire_fem::Result<&'t tire_fem::Outputs> {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is true only if `is_x86_feature_detected!("avx2")` was true
+        // (`use_avx2`), the only precondition of the AVX2 build of the step.
+        return unsafe { tire.advance_avx2(dt, inp) };
+    }
+    let _ = avx2;
+    tire.advance(dt, inp)
+}
+
 fn read_f64s(path: &std::path::Path) -> Vec<f64> {
     let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     b.chunks_exact(8)
@@ -44,6 +74,11 @@ fn read_f64s(path: &std::path::Path) -> Vec<f64> {
 }
 
 fn main() {
+    let avx2 = use_avx2();
+    println!(
+        "step built for {} (TIRE_ISA=baseline forces the baseline)",
+        if avx2 { "AVX2" } else { "the baseline (SSE2)" }
+    );
     let args: Vec<String> = std::env::args().collect();
     let steps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(300);
     let dump = args.get(2).map(std::path::PathBuf::from);
@@ -88,7 +123,7 @@ fn main() {
         for s in 0..steps {
             inp.hub_z = r0 - 0.0319 + 2e-4 * (s as f64 * 0.05).sin();
             inp.hub_vz = 2e-4 * 0.05 / 1e-4 * (s as f64 * 0.05).cos();
-            let o = tire.advance(1e-4, &inp).unwrap();
+            let o = advance(&mut tire, avx2, 1e-4, &inp).unwrap();
             fz = o.hub_fz;
             fx = o.hub_fx;
             for v in [o.hub_fz, o.hub_fx, o.hub_my, o.omega, o.peak_pressure] {

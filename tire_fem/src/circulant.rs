@@ -42,7 +42,8 @@ pub struct Circulant {
     /// Radices of N/2 (even N: two real stations packed into one complex row).
     half_radices: Vec<usize>,
     /// Dense inverses of Sₙ = Dᴴ Âₙ D per order n = 0..=N/2 (D = diag(1, 1, i) per
-    /// node and i for the rim), row-major.
+    /// node and i for the rim), transposed with rows padded to a multiple of
+    /// [`LANES`] (see [`symv2`]).
     factors: Vec<Vec<f64>>,
     /// Dimension of each block (m, or m + 1 for n = 0 with the rim).
     dims: Vec<usize>,
@@ -61,61 +62,82 @@ pub struct Circulant {
     y2: Vec<f64>,
 }
 
-/// z = A y for a dense symmetric `dim × dim` matrix (row-major) and two right-hand
-/// sides interleaved in `y2` (re, im), results in `zr`, `zi`.
-fn symv2(inv: &[f64], dim: usize, y2: &[f64], zr: &mut [f64], zi: &mut [f64]) {
-    let mut r = 0;
-    // four rows at a time: four independent accumulator chains
-    while r + 3 < dim {
-        let a0 = &inv[r * dim..(r + 1) * dim];
-        let a1 = &inv[(r + 1) * dim..(r + 2) * dim];
-        let a2 = &inv[(r + 2) * dim..(r + 3) * dim];
-        let a3 = &inv[(r + 3) * dim..(r + 4) * dim];
-        let mut acc = [0.0f64; 8];
-        for k in 0..dim {
-            let (u, v) = (y2[2 * k], y2[2 * k + 1]);
-            acc[0] += a0[k] * u;
-            acc[1] += a0[k] * v;
-            acc[2] += a1[k] * u;
-            acc[3] += a1[k] * v;
-            acc[4] += a2[k] * u;
-            acc[5] += a2[k] * v;
-            acc[6] += a3[k] * u;
-            acc[7] += a3[k] * v;
-        }
-        for q in 0..4 {
-            zr[r + q] = acc[2 * q];
-            zi[r + q] = acc[2 * q + 1];
-        }
-        r += 4;
+/// Cartesian rim-frame node components → polar (e_r, e_y, e_t) at a station with
+/// (sin φ, cos φ) = (s, c): e_r = (−s, 0, −c), e_t = (−c, 0, s).
+#[inline(always)]
+fn to_polar(dst: &mut [f64], src: &[f64], (s, c): (f64, f64)) {
+    // index loop (a `zip` of `chunks_exact` stays a call inside the inlined step)
+    let n = dst.len().min(src.len()) / 3;
+    let (dst, src) = (&mut dst[..3 * n], &src[..3 * n]);
+    for j in 0..n {
+        let (bx, by, bz) = (src[3 * j], src[3 * j + 1], src[3 * j + 2]);
+        dst[3 * j] = -s * bx - c * bz;
+        dst[3 * j + 1] = by;
+        dst[3 * j + 2] = -c * bx + s * bz;
     }
-    if r + 1 < dim {
-        let a0 = &inv[r * dim..(r + 1) * dim];
-        let a1 = &inv[(r + 1) * dim..(r + 2) * dim];
-        let mut acc = [0.0f64; 4];
-        for k in 0..dim {
-            let (u, v) = (y2[2 * k], y2[2 * k + 1]);
-            acc[0] += a0[k] * u;
-            acc[1] += a0[k] * v;
-            acc[2] += a1[k] * u;
-            acc[3] += a1[k] * v;
-        }
-        zr[r] = acc[0];
-        zi[r] = acc[1];
-        zr[r + 1] = acc[2];
-        zi[r + 1] = acc[3];
-        r += 2;
+}
+
+/// Polar components times `scale` → Cartesian (inverse of [`to_polar`]).
+#[inline(always)]
+fn from_polar(dst: &mut [f64], src: &[f64], (s, c): (f64, f64), scale: f64) {
+    let n = dst.len().min(src.len()) / 3;
+    let (dst, src) = (&mut dst[..3 * n], &src[..3 * n]);
+    for j in 0..n {
+        let (r, y, t) = (
+            src[3 * j] * scale,
+            src[3 * j + 1] * scale,
+            src[3 * j + 2] * scale,
+        );
+        dst[3 * j] = -s * r - c * t;
+        dst[3 * j + 1] = y;
+        dst[3 * j + 2] = -c * r + s * t;
     }
-    if r < dim {
-        let a0 = &inv[r * dim..(r + 1) * dim];
-        let (mut p0, mut q0) = (0.0, 0.0);
-        for k in 0..dim {
-            p0 += a0[k] * y2[2 * k];
-            q0 += a0[k] * y2[2 * k + 1];
+}
+
+/// Rows of the transposed block inverses are padded to a multiple of this many
+/// entries, and [`symv2`] accumulates this many outputs at a time.
+const LANES: usize = 12;
+
+/// z_r = Σ_k A[r][k] y_k for a dense `dim × dim` block inverse A and two right-hand
+/// sides interleaved in `y2` (re, im), results in `zr`, `zi`. `inv_t` holds A transposed with rows padded to
+/// `dimp` (a multiple of [`LANES`], zeros beyond `dim`): for each k the column
+/// A[·][k] is one contiguous row, so [`LANES`] outputs are accumulated side by side in
+/// fixed-size arrays (packed SIMD: 3 AVX or 6 SSE2 registers per right-hand side).
+/// Every output is still the sum over k = 0, 1, … in order, started from 0 — the same
+/// operations as the row-wise dot products, so the result is bitwise identical.
+#[inline(always)]
+fn symv2(inv_t: &[f64], dim: usize, dimp: usize, y2: &[f64], zr: &mut [f64], zi: &mut [f64]) {
+    let rows = &inv_t[..dim * dimp];
+    for b in (0..dimp).step_by(LANES) {
+        let mut ar = [0.0f64; LANES];
+        let mut ai = [0.0f64; LANES];
+        for (col, y) in rows.chunks_exact(dimp).zip(y2.chunks_exact(2)) {
+            let c: &[f64; LANES] = col[b..b + LANES].try_into().expect("padded row");
+            let (u, v) = (y[0], y[1]);
+            for l in 0..LANES {
+                ar[l] += c[l] * u;
+                ai[l] += c[l] * v;
+            }
         }
-        zr[r] = p0;
-        zi[r] = q0;
+        // fixed-size copies (`zr`, `zi` are padded to `dimp`): no memcpy call
+        let (zr4, zi4): (&mut [f64; LANES], &mut [f64; LANES]) = (
+            (&mut zr[b..b + LANES]).try_into().expect("padded z"),
+            (&mut zi[b..b + LANES]).try_into().expect("padded z"),
+        );
+        *zr4 = ar;
+        *zi4 = ai;
     }
+}
+
+/// `inv` (row-major `dim × dim`) transposed, rows padded with zeros to `dimp`.
+fn transpose_padded(inv: &[f64], dim: usize, dimp: usize) -> Vec<f64> {
+    let mut t = vec![0.0; dim * dimp];
+    for r in 0..dim {
+        for k in 0..dim {
+            t[k * dimp + r] = inv[r * dim + k];
+        }
+    }
+    t
 }
 
 fn radices_of(mut n: usize) -> Vec<usize> {
@@ -179,7 +201,7 @@ impl Circulant {
                 chol_solve_real(&l, dim, &mut e);
                 inv[q * dim..(q + 1) * dim].copy_from_slice(&e);
             }
-            factors.push(inv);
+            factors.push(transpose_padded(&inv, dim, dim.div_ceil(LANES) * LANES));
             dims.push(dim);
         }
         Some(Self {
@@ -200,8 +222,8 @@ impl Circulant {
             im2: vec![0.0; nc * m],
             tre: vec![0.0; 16 * m],
             tim: vec![0.0; 16 * m],
-            zr: vec![0.0; m + 1],
-            zi: vec![0.0; m + 1],
+            zr: vec![0.0; (m + 1).div_ceil(LANES) * LANES],
+            zi: vec![0.0; (m + 1).div_ceil(LANES) * LANES],
             y2: vec![0.0; 2 * m + 2],
         })
     }
@@ -399,6 +421,7 @@ impl Circulant {
     }
 
     /// Solves A x = b in place (`b` holds x on return).
+    #[inline(always)]
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
         let (nc, nw, m) = (self.nc, self.nw, self.m);
         let packed = nc % 2 == 0;
@@ -406,14 +429,7 @@ impl Circulant {
         let sn = 3 * nw;
         // 1. polar components; even N: station 2k → re row k, 2k+1 → im row k
         // (e_r = (−s, 0, −c), e_t = (−c, 0, s))
-        let to_polar = |dst: &mut [f64], src: &[f64], (s, c): (f64, f64)| {
-            for (d, v) in dst.chunks_exact_mut(3).zip(src.chunks_exact(3)) {
-                let (bx, by, bz) = (v[0], v[1], v[2]);
-                d[0] = -s * bx - c * bz;
-                d[1] = by;
-                d[2] = -c * bx + s * bz;
-            }
-        };
+        let to_polar = to_polar;
         if packed {
             for k in 0..nh {
                 let (i0, i1) = (2 * k, 2 * k + 1);
@@ -510,8 +526,9 @@ impl Circulant {
                     }
                 }
             }
-            let (zr, zi) = (&mut self.zr[..dim], &mut self.zi[..dim]);
-            symv2(&self.factors[n], dim, y2, zr, zi);
+            let dimp = dim.div_ceil(LANES) * LANES;
+            let (zr, zi) = (&mut self.zr[..dimp], &mut self.zi[..dimp]);
+            symv2(&self.factors[n], dim, dimp, y2, zr, zi);
             // x = D z back into the rows
             let (xr, xi) = (&mut self.re[o..o + m], &mut self.im[o..o + m]);
             if dim > m {
@@ -586,14 +603,6 @@ impl Circulant {
             self.fft(true, false);
             scale = inv_n;
         }
-        let from_polar = |dst: &mut [f64], src: &[f64], (s, c): (f64, f64)| {
-            for (d, v) in dst.chunks_exact_mut(3).zip(src.chunks_exact(3)) {
-                let (r, y, t) = (v[0] * scale, v[1] * scale, v[2] * scale);
-                d[0] = -s * r - c * t;
-                d[1] = y;
-                d[2] = -c * r + s * t;
-            }
-        };
         if packed {
             for k in 0..nh {
                 let (i0, i1) = (2 * k, 2 * k + 1);
@@ -601,11 +610,13 @@ impl Circulant {
                     &mut b[i0 * sn..(i0 + 1) * sn],
                     &self.re2[k * m..(k + 1) * m],
                     self.sc[i0],
+                    scale,
                 );
                 from_polar(
                     &mut b[i1 * sn..(i1 + 1) * sn],
                     &self.im2[k * m..(k + 1) * m],
                     self.sc[i1],
+                    scale,
                 );
             }
         } else {
@@ -614,6 +625,7 @@ impl Circulant {
                     &mut b[i * sn..(i + 1) * sn],
                     &self.re2[i * m..(i + 1) * m],
                     self.sc[i],
+                    scale,
                 );
             }
         }
@@ -622,6 +634,7 @@ impl Circulant {
 
     /// DFT of the rows of (re, im) into (re2, im2); `inverse` uses e^{+2πi…}
     /// (unscaled); `half` = length N/2 (packed real data).
+    #[inline(always)]
     fn fft(&mut self, inverse: bool, half: bool) {
         let nc = self.nc;
         let Self {
@@ -651,7 +664,7 @@ impl Circulant {
             tre,
             tim,
         };
-        ctx.rec(n, 1, 0, re, im, re2, im2, 0, rad);
+        ctx.run(n, re, im, re2, im2, rad);
     }
 }
 
@@ -666,16 +679,83 @@ struct Fft<'a> {
 }
 
 impl Fft<'_> {
-    #[inline]
+    #[inline(always)]
     fn w(&self, j: usize) -> (f64, f64) {
         let (c, s) = self.tw[(j % self.n_total) * self.tw_stride];
         if self.inverse { (c, -s) } else { (c, s) }
     }
 
-    /// Out-of-place DIT: DFT of length n of input rows in_off + k·stride into output
+    /// Out-of-place mixed-radix DIT: DFT of length n of the input rows into the output
+    /// rows, bottom-up without recursion (so it inlines into the AVX2 build of the
+    /// step). A sub-transform ("frame") at level d has length n_d = n/(p₀⋯p_{d−1}),
+    /// reads the input rows in_off + k·(p₀⋯p_{d−1}) and writes the output rows
+    /// out_off..out_off + n_d; its p_d children are the frames of level d + 1 with
+    /// in_off + q·(p₀⋯p_{d−1}) and out_off + q·n_{d+1}. Frames of one level write
+    /// disjoint rows, so running the levels from the deepest up performs exactly the
+    /// butterflies of the depth-first recursion (bitwise the same result).
+    #[inline(always)]
+    fn run(
+        &mut self,
+        n: usize,
+        ire: &[f64],
+        iim: &[f64],
+        ore: &mut [f64],
+        oim: &mut [f64],
+        radices: &[usize],
+    ) {
+        const MAXD: usize = 64;
+        let depth = radices.len();
+        assert!(depth < MAXD, "FFT length with too many factors");
+        // frame length and input stride per level
+        let mut nd = [0usize; MAXD + 1];
+        let mut sd = [0usize; MAXD + 1];
+        nd[0] = n;
+        sd[0] = 1;
+        for d in 0..depth {
+            nd[d + 1] = nd[d] / radices[d];
+            sd[d + 1] = sd[d] * radices[d];
+        }
+        // radix 2 and 5 over length-1 children read the input rows directly
+        let last_direct = depth > 0 && (radices[depth - 1] == 2 || radices[depth - 1] == 5);
+        let m = self.m;
+        let top = if last_direct { depth - 1 } else { depth };
+        for d in (0..=top).rev() {
+            // frames of level d: mixed-radix digits q_i < p_i, i < d
+            let mut digit = [0usize; MAXD];
+            for _ in 0..sd[d] {
+                let (mut in_off, mut out_off) = (0, 0);
+                for i in 0..d {
+                    in_off += digit[i] * sd[i];
+                    out_off += digit[i] * nd[i + 1];
+                }
+                if d == depth {
+                    let (i, o) = (in_off * m, out_off * m);
+                    ore[o..o + m].copy_from_slice(&ire[i..i + m]);
+                    oim[o..o + m].copy_from_slice(&iim[i..i + m]);
+                } else {
+                    let direct = last_direct && d == depth - 1;
+                    self.frame(
+                        nd[d], sd[d], in_off, ire, iim, ore, oim, out_off, radices[d], direct,
+                    );
+                }
+                // next frame
+                for i in (0..d).rev() {
+                    digit[i] += 1;
+                    if digit[i] < radices[i] {
+                        break;
+                    }
+                    digit[i] = 0;
+                }
+            }
+        }
+    }
+
+    /// The butterflies of one frame of [`Fft::run`] (its children done): length n,
+    /// radix p, input rows in_off + q·stride (read directly when `direct`), output
     /// rows out_off..out_off + n.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rec(
+    fn frame(
         &mut self,
         n: usize,
         stride: usize,
@@ -685,34 +765,11 @@ impl Fft<'_> {
         ore: &mut [f64],
         oim: &mut [f64],
         out_off: usize,
-        radices: &[usize],
+        p: usize,
+        direct: bool,
     ) {
         let m = self.m;
-        if n == 1 {
-            let (i, o) = (in_off * m, out_off * m);
-            ore[o..o + m].copy_from_slice(&ire[i..i + m]);
-            oim[o..o + m].copy_from_slice(&iim[i..i + m]);
-            return;
-        }
-        let p = radices[0];
         let s = n / p;
-        // radix 2 and 5 of length-1 children read the input rows directly (no copy)
-        let direct = s == 1 && (p == 2 || p == 5);
-        if !direct {
-            for q in 0..p {
-                self.rec(
-                    s,
-                    stride * p,
-                    in_off + q * stride,
-                    ire,
-                    iim,
-                    ore,
-                    oim,
-                    out_off + q * s,
-                    &radices[1..],
-                );
-            }
-        }
         let step_n = self.n_total / n; // W_n^j = tw[j·N/n]
         if p == 2 || p == 5 {
             // fused: twiddles applied while the p rows are read, butterfly in place
@@ -765,29 +822,61 @@ impl Fft<'_> {
         }
     }
 
-    /// Twiddled input t_q of row q, column c: from the input rows `src` (DIRECT, the
-    /// children have length 1) or in place from the output rows `d`; multiplied by
-    /// w[q] for q > 0 when TW.
+    /// The first p ≤ 5 rows (m entries each) of `x` starting at the ascending, disjoint
+    /// offsets `d` as separate slices (the others empty) (so the butterfly loops run on slices of known length:
+    /// no bounds checks, packed arithmetic).
+    #[inline(always)]
+    fn rows_mut<'a>(x: &'a mut [f64], d: &[usize; 5], m: usize, p: usize) -> [&'a mut [f64]; 5] {
+        // (explicit, no closures or `array::from_fn`: inside the large inlined step
+        // they stay calls)
+        let mut rows: [&'a mut [f64]; 5] = [&mut [], &mut [], &mut [], &mut [], &mut []];
+        let mut rest = x;
+        let mut pos = 0;
+        for q in 0..p.min(5) {
+            let tail = std::mem::take(&mut rest);
+            let (row, after) = tail[d[q] - pos..].split_at_mut(m);
+            rows[q] = row;
+            rest = after;
+            pos = d[q] + m;
+        }
+        rows
+    }
+
+    /// The 5 input rows `src` of (ire, iim) when DIRECT (the children have length 1),
+    /// else empty slices (the rows are then read in place from the output rows).
+    #[inline(always)]
+    fn rows_in<'a, const DIRECT: bool>(x: &'a [f64], src: &[usize; 5], m: usize) -> [&'a [f64]; 5] {
+        let mut rows: [&'a [f64]; 5] = [&[]; 5];
+        if DIRECT {
+            for q in 0..5 {
+                if src[q] + m <= x.len() {
+                    rows[q] = &x[src[q]..src[q] + m];
+                }
+            }
+        }
+        rows
+    }
+
+    /// Twiddled input t_q of column c: the input row (DIRECT) or the output row read in
+    /// place, multiplied by w[q] for q > 0 when TW.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn load<const DIRECT: bool, const TW: bool>(
-        ire: &[f64],
-        iim: &[f64],
-        ore: &[f64],
-        oim: &[f64],
-        d: &[usize; 5],
-        src: &[usize; 5],
-        w: &[(f64, f64); 5],
+        ir: &[f64],
+        ii: &[f64],
+        or: &[f64],
+        oi: &[f64],
+        w: (f64, f64),
         q: usize,
         c: usize,
     ) -> (f64, f64) {
         let (yr, yi) = if DIRECT {
-            (ire[src[q] + c], iim[src[q] + c])
+            (ir[c], ii[c])
         } else {
-            (ore[d[q] + c], oim[d[q] + c])
+            (or[c], oi[c])
         };
         if TW && q > 0 {
-            let (wr, wi) = w[q];
+            let (wr, wi) = w;
             (wr * yr - wi * yi, wr * yi + wi * yr)
         } else {
             (yr, yi)
@@ -795,6 +884,7 @@ impl Fft<'_> {
     }
 
     /// 2-point DFT of the (twiddled) rows into the rows `d` (see [`Fft::load`]).
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn fused2<const DIRECT: bool, const TW: bool>(
         &self,
@@ -806,18 +896,24 @@ impl Fft<'_> {
         src: [usize; 5],
         w: [(f64, f64); 5],
     ) {
-        for c in 0..self.m {
-            let (t0r, t0i) = Self::load::<DIRECT, TW>(ire, iim, ore, oim, &d, &src, &w, 0, c);
-            let (t1r, t1i) = Self::load::<DIRECT, TW>(ire, iim, ore, oim, &d, &src, &w, 1, c);
-            ore[d[0] + c] = t0r + t1r;
-            oim[d[0] + c] = t0i + t1i;
-            ore[d[1] + c] = t0r - t1r;
-            oim[d[1] + c] = t0i - t1i;
+        let m = self.m;
+        let [or0, or1, ..] = Self::rows_mut(ore, &d, m, 2);
+        let [oi0, oi1, ..] = Self::rows_mut(oim, &d, m, 2);
+        let [ir0, ir1, ..] = Self::rows_in::<DIRECT>(ire, &src, m);
+        let [ii0, ii1, ..] = Self::rows_in::<DIRECT>(iim, &src, m);
+        for c in 0..m {
+            let (t0r, t0i) = Self::load::<DIRECT, TW>(ir0, ii0, or0, oi0, w[0], 0, c);
+            let (t1r, t1i) = Self::load::<DIRECT, TW>(ir1, ii1, or1, oi1, w[1], 1, c);
+            or0[c] = t0r + t1r;
+            oi0[c] = t0i + t1i;
+            or1[c] = t0r - t1r;
+            oi1[c] = t0i - t1i;
         }
     }
 
     /// 5-point DFT with the conjugate-pair symmetry (4 real multiplies per output
     /// pair) of the (twiddled) rows into the rows `d` (see [`Fft::load`]).
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn fused5<const DIRECT: bool, const TW: bool>(
         &self,
@@ -833,36 +929,41 @@ impl Fft<'_> {
         let (c1, c2) = ((tau / 5.0).cos(), (2.0 * tau / 5.0).cos());
         let sg = if self.inverse { -1.0 } else { 1.0 };
         let (s1, s2) = (sg * (tau / 5.0).sin(), sg * (2.0 * tau / 5.0).sin());
-        for c in 0..self.m {
-            let t: [(f64, f64); 5] = std::array::from_fn(|q| {
-                Self::load::<DIRECT, TW>(ire, iim, ore, oim, &d, &src, &w, q, c)
-            });
+        let m = self.m;
+        let or = Self::rows_mut(ore, &d, m, 5);
+        let oi = Self::rows_mut(oim, &d, m, 5);
+        let ir = Self::rows_in::<DIRECT>(ire, &src, m);
+        let ii = Self::rows_in::<DIRECT>(iim, &src, m);
+        for c in 0..m {
+            let t = |q: usize| Self::load::<DIRECT, TW>(ir[q], ii[q], &*or[q], &*oi[q], w[q], q, c);
+            let t = [t(0), t(1), t(2), t(3), t(4)];
             let (t0r, t0i) = t[0];
             let (a1r, a1i) = (t[1].0 + t[4].0, t[1].1 + t[4].1);
             let (b1r, b1i) = (t[1].0 - t[4].0, t[1].1 - t[4].1);
             let (a2r, a2i) = (t[2].0 + t[3].0, t[2].1 + t[3].1);
             let (b2r, b2i) = (t[2].0 - t[3].0, t[2].1 - t[3].1);
-            ore[d[0] + c] = t0r + a1r + a2r;
-            oim[d[0] + c] = t0i + a1i + a2i;
+            or[0][c] = t0r + a1r + a2r;
+            oi[0][c] = t0i + a1i + a2i;
             // X1, X4 = t0 + c1 a1 + c2 a2 ∓ i (s1 b1 + s2 b2)
             let (pr, pi) = (t0r + c1 * a1r + c2 * a2r, t0i + c1 * a1i + c2 * a2i);
             let (qr, qi) = (s1 * b1r + s2 * b2r, s1 * b1i + s2 * b2i);
             // −i q = (q_i, −q_r)
-            ore[d[1] + c] = pr + qi;
-            oim[d[1] + c] = pi - qr;
-            ore[d[4] + c] = pr - qi;
-            oim[d[4] + c] = pi + qr;
+            or[1][c] = pr + qi;
+            oi[1][c] = pi - qr;
+            or[4][c] = pr - qi;
+            oi[4][c] = pi + qr;
             // X2, X3 = t0 + c2 a1 + c1 a2 ∓ i (s2 b1 − s1 b2)
             let (pr, pi) = (t0r + c2 * a1r + c1 * a2r, t0i + c2 * a1i + c1 * a2i);
             let (qr, qi) = (s2 * b1r - s1 * b2r, s2 * b1i - s1 * b2i);
-            ore[d[2] + c] = pr + qi;
-            oim[d[2] + c] = pi - qr;
-            ore[d[3] + c] = pr - qi;
-            oim[d[3] + c] = pi + qr;
+            or[2][c] = pr + qi;
+            oi[2][c] = pi - qr;
+            or[3][c] = pr - qi;
+            oi[3][c] = pi + qr;
         }
     }
 
     /// X_t = Σ_q t_q W_p^{qt} written to rows base + t·s (generic radix).
+    #[inline(always)]
     fn butterfly_generic(&self, ore: &mut [f64], oim: &mut [f64], base: usize, s: usize, p: usize) {
         let m = self.m;
         let step_p = self.n_total / p;

@@ -63,6 +63,7 @@ impl ContactGrid {
     }
 
     /// Half-extent (half-length along x, half-width along y) [m].
+    #[inline(always)]
     pub fn half_extent(&self) -> (f64, f64) {
         (
             0.5 * (self.nx as f64 - 1.0) * self.dx,
@@ -151,6 +152,7 @@ impl ContactField {
 
     /// Sets the forces of the nodes ix0..=ix1 × iy0..=iy1 to zero (the box a mapping
     /// touched; indices clamped to the grid).
+    #[inline(always)]
     pub fn clear_box(&mut self, [ix0, ix1, iy0, iy1]: [usize; 4]) {
         let g = self.grid;
         let (ix1, iy1) = (ix1.min(g.nx - 1), iy1.min(g.ny - 1));
@@ -173,6 +175,7 @@ impl ContactField {
 
     /// [`ContactField::spread`], returning the cell (ix, iy) whose 4 nodes
     /// (ix..=ix+1 × iy..=iy+1) received the force, or `None` outside the grid.
+    #[inline(always)]
     pub fn spread_cell(&mut self, xr: f64, y: f64, dz: f64, f: [f64; 3]) -> Option<(usize, usize)> {
         let g = self.grid;
         let c = g.locate(xr, y)?;

@@ -293,6 +293,7 @@ type Woodbury = ([Vec<f64>; 3], [[f64; 3]; 3]);
 
 impl Factor {
     /// x = (K_eff + a₁ c_h U Uᵀ)⁻¹ b in place.
+    #[inline(always)]
     fn solve(&mut self, model: &Model, b: &mut [f64]) {
         if let Some(c) = self.circ.as_mut() {
             // the circulant blocks include the damper's rank-3 term
@@ -352,7 +353,7 @@ struct Road<'a> {
 }
 
 impl Road<'_> {
-    #[inline]
+    #[inline(always)]
     fn height(&self, x: f64, y: f64) -> f64 {
         if self.has_field {
             self.q + self.grid.interpolate(self.uz, x - self.x_w, y)
@@ -375,6 +376,7 @@ struct SubInputs {
     torque: f64,
 }
 
+#[inline(always)]
 fn newmark(h: f64, diss: f64) -> [f64; 8] {
     let gamma = 0.5 + diss;
     let beta = 0.25 * (gamma + 0.5) * (gamma + 0.5);
@@ -390,13 +392,13 @@ fn newmark(h: f64, diss: f64) -> [f64; 8] {
     ]
 }
 
-#[inline]
+#[inline(always)]
 fn rot(theta: f64, v: [f64; 3]) -> [f64; 3] {
     let (s, c) = theta.sin_cos();
     [c * v[0] + s * v[2], v[1], -s * v[0] + c * v[2]]
 }
 
-#[inline]
+#[inline(always)]
 fn rot_t(theta: f64, v: [f64; 3]) -> [f64; 3] {
     let (s, c) = theta.sin_cos();
     [c * v[0] - s * v[2], v[1], s * v[0] + c * v[2]]
@@ -747,6 +749,7 @@ impl Tire {
     /// displacement of `u` (+ 1 mm for the tread-axis tilt and the motion within the
     /// sub-step), and the road reaches up to q + max(u_z). Hence
     /// α_req = acos((hub_z − q − max u_z)/(R0 + w_max + 1 mm)).
+    #[inline(always)]
     fn required_window(&self, u: &[f64], hub_z: f64, q: f64) -> f64 {
         // max(w) = max(R_b w)/R_b exactly (division by R_b > 0 is monotone): one
         // division instead of one per node
@@ -1260,6 +1263,30 @@ impl Tire {
     /// error the state is rolled back to the start of the step; errors with
     /// [`TireError::is_discard`] may succeed with a smaller interval.
     pub fn advance(&mut self, interval: f64, inp: &Inputs) -> Result<&Outputs> {
+        self.advance_impl(interval, inp)
+    }
+
+    /// [`Tire::advance`] compiled for AVX2 (x86-64 only): the same code — the whole
+    /// sub-step call tree is `#[inline(always)]` into this function — with 256-bit
+    /// packed arithmetic where the loops vectorise. FMA is **not** enabled, so every
+    /// packed operation is the lane-wise IEEE operation of the SSE2 build and the
+    /// results are bitwise identical (checked by `--example bitcheck` and the
+    /// `fmu_tire` test `dispatched_step_is_bitwise_the_baseline_step`).
+    ///
+    /// # Safety
+    ///
+    /// The function itself is safe code; calling it from code compiled without AVX2
+    /// is `unsafe` and sound only on a CPU that has AVX2 (check with
+    /// `is_x86_feature_detected!("avx2")`). This crate forbids `unsafe`, so the
+    /// runtime dispatch lives in the callers (`fmu_tire::simd`, the benchmark binary).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub fn advance_avx2(&mut self, interval: f64, inp: &Inputs) -> Result<&Outputs> {
+        self.advance_impl(interval, inp)
+    }
+
+    #[inline(always)]
+    fn advance_impl(&mut self, interval: f64, inp: &Inputs) -> Result<&Outputs> {
         if !(interval.is_finite() && interval > 0.0 && interval <= 10.0) {
             return Err(TireError::InvalidInput {
                 name: "interval",
@@ -1294,6 +1321,7 @@ impl Tire {
     /// the list of active tips. The start-of-step u, v, a reach the backup at the first
     /// sub-step commit by a swap of buffers (`backup_has_uva`); until then `state`
     /// still holds them.
+    #[inline(always)]
     fn save_backup(&mut self) {
         let st = &mut self.state;
         let (tips, u, v, a) = (
@@ -1373,6 +1401,7 @@ impl Tire {
         }
     }
 
+    #[inline(always)]
     fn advance_inner(&mut self, interval: f64, inp: &Inputs) -> Result<()> {
         let nsub = ((interval / self.params.max_substep) * (1.0 - 1e-12))
             .ceil()
@@ -1404,10 +1433,29 @@ impl Tire {
         self.compute_outputs()
     }
 
+    /// The sub-step, halved twice on a `Discard`. The first attempt is inlined (into
+    /// [`Tire::advance_avx2`] too); the halving path is out of line (cold, and the
+    /// recursion must not be inlined).
+    #[inline(always)]
     fn substep_robust(&mut self, h: f64, end: SubInputs, depth: usize) -> Result<()> {
         match self.substep(h, end) {
             Ok(()) => Ok(()),
-            Err(e) if e.is_discard() && depth < 2 => {
+            Err(e) if e.is_discard() && depth < 2 => self.substep_halved(h, end, depth),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// `substep_robust` out of line (the recursion of the halving).
+    #[inline(never)]
+    fn substep_robust_outlined(&mut self, h: f64, end: SubInputs, depth: usize) -> Result<()> {
+        self.substep_robust(h, end, depth)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn substep_halved(&mut self, h: f64, end: SubInputs, depth: usize) -> Result<()> {
+        {
+            {
                 self.counters.halvings += 1;
                 // linear interpolation to the midpoint
                 let st = &self.state;
@@ -1418,10 +1466,9 @@ impl Tire {
                     q: 0.5 * (st.road_height + end.q),
                     ..end
                 };
-                self.substep_robust(0.5 * h, mid, depth + 1)?;
-                self.substep_robust(0.5 * h, end, depth + 1)
+                self.substep_robust_outlined(0.5 * h, mid, depth + 1)?;
+                self.substep_robust_outlined(0.5 * h, end, depth + 1)
             }
-            Err(e) => Err(e),
         }
     }
 
@@ -1498,6 +1545,7 @@ impl Tire {
     }
 
     /// One implicit sub-step of length h to the sub-step end inputs.
+    #[inline(always)]
     fn substep(&mut self, h: f64, end: SubInputs) -> Result<()> {
         let prescribed = end.mode == DriveMode::Slip;
         let fi = self.factor_index(h, prescribed)?;
@@ -1535,8 +1583,18 @@ impl Tire {
             .zip(model.m_rim[..rim].chunks_exact(3).zip(&model.mass))
             .zip(&model.cblock)
         {
-            let t1: [f64; 3] = std::array::from_fn(|c| a0 * u[c] + a2 * v[c] + a3 * a[c]);
-            let t2: [f64; 3] = std::array::from_fn(|c| a1 * u[c] + a4 * v[c] + a5 * a[c]);
+            // (explicit arrays, not `array::from_fn`: inside the large inlined step the
+            // inliner leaves `from_fn` as a call per node)
+            let t1 = [
+                a0 * u[0] + a2 * v[0] + a3 * a[0],
+                a0 * u[1] + a2 * v[1] + a3 * a[1],
+                a0 * u[2] + a2 * v[2] + a3 * a[2],
+            ];
+            let t2 = [
+                a1 * u[0] + a4 * v[0] + a5 * a[0],
+                a1 * u[1] + a4 * v[1] + a5 * a[1],
+                a1 * u[2] + a4 * v[2] + a5 * a[2],
+            ];
             for c in 0..3 {
                 yrc[c] += mr[c] * t1[c];
                 ut2[c] += m * t2[c];
@@ -1983,6 +2041,7 @@ impl Tire {
         p_hub + t_rim * omega
     }
 
+    #[inline(always)]
     fn compute_outputs(&mut self) -> Result<()> {
         let t0 = Instant::now();
         let rim = self.model.rim_dof;
@@ -2269,6 +2328,7 @@ struct FrameArgs<'a> {
 /// Ω e_y × ū of v̄ = Uᵀu̇ + Ω e_y × ū is applied here, the u̇ part is implicit in the
 /// effective matrix), and rhs = rhs0 + (f + frame forces) for the belt DOFs, `f` being
 /// the contact forces (left unchanged). Returns the nonlinear rim-row term.
+#[inline(always)]
 fn frame_forces_rhs(model: &Model, g: FrameArgs, f: &[f64], rhs0: &[f64], rhs: &mut [f64]) -> f64 {
     let rim = model.rim_dof;
     let [a0, a2, a3, hg1, hg] = g.coef;
@@ -2285,8 +2345,13 @@ fn frame_forces_rhs(model: &Model, g: FrameArgs, f: &[f64], rhs0: &[f64], rhs: &
         .zip(&model.xref)
         .zip(&model.mass)
     {
-        let ua: [f64; 3] = std::array::from_fn(|c| a0 * (xs[c] - us[c]) - a2 * vs[c] - a3 * as_[c]);
-        let ud: [f64; 3] = std::array::from_fn(|c| vs[c] + hg1 * as_[c] + hg * ua[c]);
+        let acc = |c: usize| a0 * (xs[c] - us[c]) - a2 * vs[c] - a3 * as_[c];
+        let ua = [acc(0), acc(1), acc(2)];
+        let ud = [
+            vs[0] + hg1 * as_[0] + hg * ua[0],
+            vs[1] + hg1 * as_[1] + hg * ua[1],
+            vs[2] + hg1 * as_[2] + hg * ua[2],
+        ];
         let u = [xs[0], xs[1], xs[2]];
         let rr = [xr[0] + u[0], xr[1] + u[1], xr[2] + u[2]];
         let mut f = [fc[0], fc[1], fc[2]];
@@ -2314,6 +2379,7 @@ fn frame_forces_rhs(model: &Model, g: FrameArgs, f: &[f64], rhs0: &[f64], rhs: &
 /// max over the belt DOFs of |Δf_i|/(a₀ m_i) and, in torque mode, |ΔQ_θ| R_b/(a₀ I_rim)
 /// for the rim row — the mass-dominated part of A⁻¹Δf (a₀ m is ≈ 700× the tread
 /// stiffness of a node at h = 1e-4 s), i.e. an estimate of the next fixed-point update.
+#[inline(always)]
 fn single_solve_estimate(
     model: &Model,
     f: &[f64],
@@ -2392,6 +2458,7 @@ impl GapCache {
 
     /// Margin for the next iterate after a change of at most `du` in any belt DOF and
     /// `dtheta` in the rim angle, with belt displacements of at most `ubig`.
+    #[inline(always)]
     fn margin_for(&self, du: f64, dtheta: f64, ubig: f64) -> f64 {
         let t0 = self.r0 + 3f64.sqrt() * self.lip * ubig;
         let b = 2.0 * (dtheta * (t0 + self.lip * du) + self.lip * du) + 1e-12;
@@ -2414,6 +2481,7 @@ struct WindowCtl {
 /// contact lies in an edge element of the window, the window is grown by 30 % (up to
 /// the whole circumference), the growth is logged, and the search repeated. The edge
 /// elements are evaluated first, so a repeated search starts from clean outputs.
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn eval_contact_adaptive(
     model: &Model,
@@ -2467,6 +2535,7 @@ fn eval_contact_adaptive(
 /// to `f` (belt DOFs and the rim row), fills `points` with the trial tip states, and
 /// optionally adds the stick tangent to `tangent`. Returns the number of tread points
 /// evaluated.
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn eval_contact(
     model: &Model,
@@ -2519,8 +2588,8 @@ fn eval_contact(
     for e in order {
         let st = e.rem_euclid(nc) as usize;
         let edge = e == i_lo - 1 || e == i_hi;
-        let stations: [usize; 4] =
-            std::array::from_fn(|q| (e - 1 + q as isize).rem_euclid(nc) as usize);
+        let wrap = |i: isize| i.rem_euclid(nc) as usize;
+        let stations: [usize; 4] = [wrap(e - 1), wrap(e), wrap(e + 1), wrap(e + 2)];
         for sub in 0..nsub {
             let (cr, dcr) = model.sub_weights[sub];
             let mut prepared = false;
@@ -2542,7 +2611,8 @@ fn eval_contact(
                 }
                 evaluated += 1;
                 if !prepared {
-                    let [s0, s1, s2, s3] = stations.map(|i| &u[i * sn..(i + 1) * sn]);
+                    let row = |q: usize| &u[stations[q] * sn..(stations[q] + 1) * sn];
+                    let (s0, s1, s2, s3) = (row(0), row(1), row(2), row(3));
                     for r in 0..sn {
                         ur[r] = cr[0] * s0[r] + cr[1] * s1[r] + cr[2] * s2[r] + cr[3] * s3[r];
                         vr[r] = dcr[0] * s0[r] + dcr[1] * s1[r] + dcr[2] * s2[r] + dcr[3] * s3[r];
@@ -2552,7 +2622,11 @@ fn eval_contact(
                 let (j0, tau) = model.col_rows[col];
                 let (o0, o1, t1) = (3 * j0, 3 * j0 + 3, 1.0 - tau);
                 // base displacement
-                let ub: [f64; 3] = std::array::from_fn(|c| t1 * ur[o0 + c] + tau * ur[o1 + c]);
+                let ub = [
+                    t1 * ur[o0] + tau * ur[o1],
+                    t1 * ur[o0 + 1] + tau * ur[o1 + 1],
+                    t1 * ur[o0 + 2] + tau * ur[o1 + 2],
+                ];
                 // the tread axis follows the belt-surface rotation ψ = n·∂u/∂s:
                 // tip offset h n → h (n − ψ t)
                 et = tp.tangent;

@@ -4,7 +4,8 @@
 //! coarser meshes side by side.
 //!
 //! `cargo run --release -p tire_fem --bin tire_bench [-- steps [row]]` (row: one label,
-//! e.g. `100x7` or `100x7L`, to run only that row)
+//! e.g. `100x7` or `100x7L`, to run only that row). The step runs with AVX2 where the
+//! CPU has it; `TIRE_ISA=baseline` forces the SSE2 baseline build of the step.
 use std::time::Instant;
 
 use tire_fem::{Inputs, Params, Tire};
@@ -30,8 +31,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (100, 7, 40, false, true),
         (100, 7, 1, false, true),
     ];
+    let avx2 = use_avx2();
     println!(
-        "tire_fem benchmark: free rolling (L: locked wheel) {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up"
+        "tire_fem benchmark: free rolling (L: locked wheel) {speed} m/s, 5 kN, rigid road, macro step {dt:e} s, {steps} steps after 100 warm-up, step built for {}",
+        if avx2 { "AVX2" } else { "the baseline (SSE2)" }
     );
     println!(
         "{:>10} {:>6} {:>9} {:>11} {:>11} {:>12} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
@@ -81,14 +84,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         tire.initialize(&inp)?;
         for _ in 0..100 {
-            tire.advance(dt, &inp)?;
+            advance(&mut tire, avx2, dt, &inp)?;
         }
         let c0 = *tire.counters();
         let cpu0 = thread_cpu_seconds();
         let t = Instant::now();
         let mut fz = 0.0;
         for _ in 0..steps {
-            fz = tire.advance(dt, &inp)?.hub_fz;
+            fz = advance(&mut tire, avx2, dt, &inp)?.hub_fz;
         }
         let el = t.elapsed().as_secs_f64();
         let cpu = thread_cpu_seconds().map(|c1| c1 - cpu0.unwrap_or(c1));
@@ -135,6 +138,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          stage shares are of wall time"
     );
     Ok(())
+}
+
+/// Runtime dispatch (see `fmu_tire::simd`, which the FMU uses): AVX2 when the CPU has
+/// it, unless `TIRE_ISA=baseline`. The kernel forbids `unsafe`; the one call of its
+/// `#[target_feature]` entry point is here, after the CPU check.
+fn use_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::env::var("TIRE_ISA").map_or(true, |v| v != "baseline")
+            && std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+fn advance<'t>(
+    tire: &'t mut Tire,
+    avx2: bool,
+    dt: f64,
+    inp: &Inputs,
+) -> tire_fem::Result<&'t tire_fem::Outputs> {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is true only if `is_x86_feature_detected!("avx2")` was true
+        // (`use_avx2`), the only precondition of the AVX2 build of the step.
+        return unsafe { tire.advance_avx2(dt, inp) };
+    }
+    let _ = avx2;
+    tire.advance(dt, inp)
 }
 
 /// CPU time of the calling thread [s] from /proc/thread-self/schedstat (Linux), so the
