@@ -443,6 +443,10 @@ pub struct Tire {
     active: Vec<u32>,
     /// Contact forces of the first fixed-point pass (single-solve acceptance).
     fc_prev: Vec<f64>,
+    /// Per-node terms of the sums over the nodes (rim row of the Newmark rhs, hub
+    /// force, belt momentum): stored by the node loops and summed in node order
+    /// afterwards, so the loops carry no serial reduction and vectorise.
+    terms: Vec<[f64; 9]>,
     /// `true` once the first sub-step commit after [`Tire::save_backup`] has moved the
     /// start-of-step u, v, a into `backup` (the commit writes the new values into the
     /// backup's buffers and swaps them, so the backup costs no copy of the vectors);
@@ -539,6 +543,7 @@ impl Tire {
             gaps,
             active: Vec::new(),
             fc_prev: vec![0.0; n],
+            terms: vec![[0.0; 9]; n / 3],
             backup_has_uva: false,
             field_dirty: None,
             envelope_solver: false,
@@ -1574,7 +1579,7 @@ impl Tire {
         // with the predictor x = u + h v + h²/2 a and Uᵀx (frame term of the damper)
         let hh = 0.5 * h * h;
         let mut ux = [0.0; 3];
-        for ((((((r0, x), u), v), a), (mr, &m)), b) in self.rhs0[..rim]
+        for (((((((r0, x), u), v), a), (mr, &m)), b), tm) in self.rhs0[..rim]
             .chunks_exact_mut(3)
             .zip(self.x[..rim].chunks_exact_mut(3))
             .zip(st.u[..rim].chunks_exact(3))
@@ -1582,6 +1587,7 @@ impl Tire {
             .zip(st.a[..rim].chunks_exact(3))
             .zip(model.m_rim[..rim].chunks_exact(3).zip(&model.mass))
             .zip(&model.cblock)
+            .zip(self.terms.iter_mut())
         {
             // (explicit arrays, not `array::from_fn`: inside the large inlined step the
             // inliner leaves `from_fn` as a call per node)
@@ -1596,14 +1602,22 @@ impl Tire {
                 a1 * u[2] + a4 * v[2] + a5 * a[2],
             ];
             for c in 0..3 {
-                yrc[c] += mr[c] * t1[c];
-                ut2[c] += m * t2[c];
                 x[c] = u[c] + h * v[c] + hh * a[c];
-                ux[c] += m * x[c];
+                tm[c] = mr[c] * t1[c];
+                tm[3 + c] = m * t2[c];
+                tm[6 + c] = m * x[c];
             }
             r0[0] = (m * t1[0] + mr[0] * t1r) + (b[0] * t2[0] + b[1] * t2[2]);
             r0[1] = (m * t1[1] + mr[1] * t1r) + b[3] * t2[1];
             r0[2] = (m * t1[2] + mr[2] * t1r) + (b[1] * t2[0] + b[2] * t2[2]);
+        }
+        // the sums in node order (as the single loop added them)
+        for tm in &self.terms {
+            for c in 0..3 {
+                yrc[c] += tm[c];
+                ut2[c] += tm[3 + c];
+                ux[c] += tm[6 + c];
+            }
         }
         self.rhs0[rim] = model.m_thth * t1r + ((yrc[0] + yrc[2]) + yrc[1]);
         let im = 1.0 / model.belt_mass;
@@ -1749,6 +1763,7 @@ impl Tire {
                 &self.fc,
                 &self.rhs0,
                 &mut self.rhs,
+                &mut self.tmp,
             );
             self.counters.t_inertia += t1.elapsed().as_secs_f64();
             if prescribed {
@@ -2139,25 +2154,34 @@ impl Tire {
             .zip(st.u.chunks_exact(3).zip(st.v.chunks_exact(3)))
             .zip(st.a.chunks_exact(3))
             .zip(md.kblock.iter().zip(&md.cblock))
-            .zip(&md.mass);
-        for ((((x, (u, ud)), ua), (kb, cb)), &m) in nodes {
+            .zip(&md.mass)
+            .zip(self.terms.iter_mut());
+        for (((((x, (u, ud)), ua), (kb, cb)), &m), tm) in nodes {
             let f = [
                 kb[0][0] * u[0] + kb[0][1] * u[1] + kb[0][2] * u[2] + cb[0] * ud[0] + cb[1] * ud[2],
                 kb[1][0] * u[0] + kb[1][1] * u[1] + kb[1][2] * u[2] + cb[3] * ud[1],
                 kb[2][0] * u[0] + kb[2][1] * u[1] + kb[2][2] * u[2] + cb[1] * ud[0] + cb[2] * ud[2],
             ];
-            for c in 0..3 {
-                fr[c] += f[c];
-            }
-            vm[0] += m * (ud[0] + omega * u[2]);
-            vm[1] += m * ud[1];
-            vm[2] += m * (ud[2] - omega * u[0]);
+            tm[0] = f[0];
+            tm[1] = f[1];
+            tm[2] = f[2];
+            tm[3] = m * (ud[0] + omega * u[2]);
+            tm[4] = m * ud[1];
+            tm[5] = m * (ud[2] - omega * u[0]);
             let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
             let acc = [
                 ua[0] + 2.0 * omega * ud[2] - omega * omega * r[0] + omega_dot * r[2] + ah[0],
                 ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0] + ah[2],
             ];
-            dl += m * (r[2] * acc[0] - r[0] * acc[1]);
+            tm[6] = m * (r[2] * acc[0] - r[0] * acc[1]);
+        }
+        // the sums in node order (the loop above carries no reduction and vectorises)
+        for tm in &self.terms {
+            for c in 0..3 {
+                fr[c] += tm[c];
+                vm[c] += tm[3 + c];
+            }
+            dl += tm[6];
         }
         // belt-translation damper acts between belt centre of mass and rim
         let ch = self.params.belt_translation_damping;
@@ -2329,13 +2353,23 @@ struct FrameArgs<'a> {
 /// effective matrix), and rhs = rhs0 + (f + frame forces) for the belt DOFs, `f` being
 /// the contact forces (left unchanged). Returns the nonlinear rim-row term.
 #[inline(always)]
-fn frame_forces_rhs(model: &Model, g: FrameArgs, f: &[f64], rhs0: &[f64], rhs: &mut [f64]) -> f64 {
+fn frame_forces_rhs(
+    model: &Model,
+    g: FrameArgs,
+    f: &[f64],
+    rhs0: &[f64],
+    rhs: &mut [f64],
+    scratch: &mut [f64],
+) -> f64 {
     let rim = model.rim_dof;
     let [a0, a2, a3, hg1, hg] = g.coef;
     let (omega, omega_dot, ah) = (g.omega, g.omega_dot, g.ah);
     let w2 = omega * omega;
-    let mut trim = 0.0;
-    for (((((((fc, r), r0), xs), (us, vs)), as_), xr), &m) in f[..rim]
+    // the rim-row terms per node go to `scratch` and are summed in node order after
+    // the loop (the same sum): without the serial reduction the node loop has no
+    // loop-carried dependency
+    let tt = &mut scratch[..model.mass.len()];
+    for ((((((((fc, r), r0), xs), (us, vs)), as_), xr), &m), t) in f[..rim]
         .chunks_exact(3)
         .zip(rhs[..rim].chunks_exact_mut(3))
         .zip(rhs0[..rim].chunks_exact(3))
@@ -2344,6 +2378,7 @@ fn frame_forces_rhs(model: &Model, g: FrameArgs, f: &[f64], rhs0: &[f64], rhs: &
         .zip(g.a[..rim].chunks_exact(3))
         .zip(&model.xref)
         .zip(&model.mass)
+        .zip(tt.iter_mut())
     {
         let acc = |c: usize| a0 * (xs[c] - us[c]) - a2 * vs[c] - a3 * as_[c];
         let ua = [acc(0), acc(1), acc(2)];
@@ -2362,7 +2397,7 @@ fn frame_forces_rhs(model: &Model, g: FrameArgs, f: &[f64], rhs0: &[f64], rhs: &
         let xu = 2.0 * (xr[0] * u[0] + xr[2] * u[2]) + u[0] * u[0] + u[2] * u[2];
         let ru = rr[0] * ud[0] + rr[2] * ud[2];
         let rah = rr[2] * ah[0] - rr[0] * ah[2];
-        trim -= m * (eyu + omega_dot * xu + 2.0 * omega * ru + rah);
+        *t = m * (eyu + omega_dot * xu + 2.0 * omega * ru + rah);
         if let Some((s, vc)) = g.damper {
             f[0] += s * m * vc[0];
             f[1] += s * m * vc[1];
@@ -2371,6 +2406,10 @@ fn frame_forces_rhs(model: &Model, g: FrameArgs, f: &[f64], rhs0: &[f64], rhs: &
         for c in 0..3 {
             r[c] = r0[c] + f[c];
         }
+    }
+    let mut trim = 0.0;
+    for &t in tt.iter() {
+        trim -= t;
     }
     trim
 }
@@ -2388,19 +2427,31 @@ fn single_solve_estimate(
     rim_inertia: Option<f64>,
 ) -> f64 {
     let rim = model.rim_dof;
-    let mut e = 0.0f64;
-    for ((fa, fb), &m) in f[..rim]
-        .chunks_exact(3)
-        .zip(f0[..rim].chunks_exact(3))
-        .zip(&model.mass)
-    {
-        let d = (fa[0] - fb[0])
+    // the largest of the per-node values in four lanes (four nodes at a time, packed;
+    // a maximum does not depend on the order, NaN is ignored as by `f64::max`)
+    let node = |fa: &[f64], fb: &[f64], m: f64| {
+        (fa[0] - fb[0])
             .abs()
             .max((fa[1] - fb[1]).abs())
             .max((fa[2] - fb[2]).abs())
-            / m;
-        e = e.max(d);
+            / m
+    };
+    let mut el = [0.0f64; 4];
+    let (fa4, fb4, m4) = (
+        f[..rim].chunks_exact(12),
+        f0[..rim].chunks_exact(12),
+        model.mass.chunks_exact(4),
+    );
+    let (fa_t, fb_t, m_t) = (fa4.remainder(), fb4.remainder(), m4.remainder());
+    for ((fa, fb), m) in fa4.zip(fb4).zip(m4) {
+        for l in 0..4 {
+            el[l] = el[l].max(node(&fa[3 * l..3 * l + 3], &fb[3 * l..3 * l + 3], m[l]));
+        }
     }
+    for ((fa, fb), &m) in fa_t.chunks_exact(3).zip(fb_t.chunks_exact(3)).zip(m_t) {
+        el[0] = el[0].max(node(fa, fb, m));
+    }
+    let e = el[0].max(el[1]).max(el[2].max(el[3]));
     let mut est = e / a0;
     if let Some(i) = rim_inertia {
         est = est.max((f[rim] - f0[rim]).abs() * model.rb / (a0 * i));
