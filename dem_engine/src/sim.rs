@@ -539,12 +539,16 @@ impl<M: ContactModel> Simulation<M> {
     /// member. A force `u` at a point `p` (relative to the clump's centre of mass, principal
     /// frame) meets the mobility `uᵀ K(p) u`, `K(p) = 1/M + [p]ₓᵀ J⁻¹ [p]ₓ`. Normal forces
     /// act through the member's centre `r`: `m_n = 1/λ_max(K(r))` (exact). Tangential
-    /// forces act at the member's surface `p = r + R n`: the largest mobility in the tangent
+    /// forces act at the contact point `p = r + a n`, `a` the law's lever arm
+    /// ([`ContactModel::lever_arm`]: `R_i`, or the true radius of a law that inflates its
+    /// spheres by a bonding reach): the largest mobility in the tangent
     /// plane over 400 directions `n` (Fibonacci sphere; sampling ≤ 1 % low), which a solid
     /// sphere of mass m meets as `3.5/m` (the factor of the laws' tangential limit), gives
     /// `m_t = 3.5 / λ_t`. The stand-in is `min(m_n, m_t)`: a one-sphere clump gives its
     /// mass exactly, two touching equal spheres `7/6 m_sphere` (against the clump mass
     /// `2 m_sphere`, which would overestimate the stable dt by 31 % for a linear law).
+    /// (Before 2026-12-20 the arm was always `R_i`: a one-ball clump of a law with a reach
+    /// of 0.1 R got 0.87 of its mass, a 7 % smaller step than the same free sphere.)
     pub fn critical_mass(&self, gid: u32) -> f64 {
         let p = &self.state.particles;
         let i = p.idx(gid);
@@ -555,7 +559,7 @@ impl<M: ContactModel> Simulation<M> {
         let Some(m) = c.members.iter().position(|&g| g == gid) else {
             return p.mass[i];
         };
-        clump_point_mass(c, m, p.radius[i])
+        clump_point_mass(c, m, self.model.lever_arm(p.radius[i]))
     }
 
     /// Recompute the critical time step and the step in use.
@@ -714,6 +718,8 @@ impl<M: ContactModel> Simulation<M> {
     /// Add a rigid clump made of spheres at world centres `centers` with radii `radii` and
     /// density `rho` (kg/m³); mass properties from [`crate::clump::mass_properties`] with
     /// `resolution`. Returns the clump index; member ids follow the existing particles.
+    /// Updates the time step, which visits every clump member: to add many clumps use
+    /// [`Simulation::add_clumps`] (one update for all; the same state bit for bit).
     pub fn add_clump(
         &mut self,
         centers: &[V3],
@@ -721,20 +727,61 @@ impl<M: ContactModel> Simulation<M> {
         rho: f64,
         resolution: usize,
     ) -> Result<usize, DemError> {
-        let mut c = crate::clump::clump_from_spheres(centers, radii, rho, resolution);
-        let ci = self.state.clumps.len() as u32;
-        for (x, r) in centers.iter().zip(radii) {
-            let id = self.state.particles.add_sphere_mass(*x, *r, c.mass);
-            let i = self.state.particles.idx(id);
-            self.state.particles.inv_mass[i] = 0.0;
-            self.state.particles.inv_inertia[i] = 0.0;
-            self.state.particles.body[i] = ci;
-            c.members.push(id);
+        self.add_clumps([(centers, radii)], rho, resolution)
+            .map(|r| r.start)
+    }
+
+    /// Add many rigid clumps, each given by its spheres' world centres and radii (as
+    /// [`Simulation::add_clump`], in order), with one time-step update at the end: linear in
+    /// the number of members (calling `add_clump` for each is quadratic, every call
+    /// updates the step over all members so far) and bitwise the same state, step and
+    /// results. Returns the range of the new clump indices. A clump without spheres, or
+    /// with a different number of radii than centres, is refused (naming its position in
+    /// the list) before anything is added.
+    pub fn add_clumps<'a, I>(
+        &mut self,
+        clumps: I,
+        rho: f64,
+        resolution: usize,
+    ) -> Result<std::ops::Range<usize>, DemError>
+    where
+        I: IntoIterator<Item = (&'a [V3], &'a [f64])>,
+    {
+        let clumps: Vec<(&[V3], &[f64])> = clumps.into_iter().collect();
+        if let Some(k) = clumps
+            .iter()
+            .position(|(c, r)| c.is_empty() || c.len() != r.len())
+        {
+            let (c, r) = clumps[k];
+            return Err(DemError::InvalidParameter {
+                name: "clump (its index in the list)",
+                value: k as f64,
+                expected: if c.is_empty() {
+                    "a clump of at least one sphere (none given)"
+                } else if r.len() < c.len() {
+                    "a clump with one radius per centre (fewer radii given)"
+                } else {
+                    "a clump with one radius per centre (more radii given)"
+                },
+            });
         }
-        self.state.clumps.push(c);
+        let first = self.state.clumps.len();
+        for (centers, radii) in clumps {
+            let mut c = crate::clump::clump_from_spheres(centers, radii, rho, resolution);
+            let ci = self.state.clumps.len() as u32;
+            for (x, r) in centers.iter().zip(radii) {
+                let id = self.state.particles.add_sphere_mass(*x, *r, c.mass);
+                let i = self.state.particles.idx(id);
+                self.state.particles.inv_mass[i] = 0.0;
+                self.state.particles.inv_inertia[i] = 0.0;
+                self.state.particles.body[i] = ci;
+                c.members.push(id);
+            }
+            self.state.clumps.push(c);
+        }
         self.invalidate();
         self.update_dt()?;
-        Ok(ci as usize)
+        Ok(first..self.state.clumps.len())
     }
 
     /// Mark the neighbour list and forces stale (after editing particles or walls).

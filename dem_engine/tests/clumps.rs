@@ -435,3 +435,133 @@ fn a_member_of_a_clump_that_does_not_exist_is_refused_not_indexed() {
         "{err}"
     );
 }
+
+/// `n` clumps of one to four spheres (radius 1 mm, some overlapping, density 2700) on a
+/// grid, lifted 2 mm above a floor, as (centres, radii).
+fn clump_set(n: usize) -> Vec<(Vec<Vector3<f64>>, Vec<f64>)> {
+    let r = 1e-3;
+    (0..n)
+        .map(|k| {
+            let base = Vector3::new(
+                (k % 10) as f64 * 6e-3,
+                ((k / 10) % 10) as f64 * 6e-3,
+                2e-3 + (k / 100) as f64 * 6e-3,
+            );
+            let m = 1 + k % 4;
+            let c: Vec<Vector3<f64>> = (0..m)
+                .map(|j| base + Vector3::new(j as f64 * 1.5e-3, (j % 2) as f64 * 0.7e-3, 0.0))
+                .collect();
+            (c, vec![r; m])
+        })
+        .collect()
+}
+
+fn clump_sim() -> Simulation<HertzMindlin> {
+    let mut p = Particles::default();
+    p.add_sphere(Vector3::new(0.03, 0.03, 0.02), 1e-3, 2700.0);
+    let prm = Params {
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(HertzMindlin::material(5e7, 0.3, 0.5, 0.5), prm, p).unwrap();
+    sim.add_wall(Wall::new(Vector3::zeros(), Vector3::z()));
+    sim
+}
+
+#[test]
+fn add_clumps_in_one_batch_is_bitwise_adding_them_one_by_one() {
+    let set = clump_set(60);
+    let mut one = clump_sim();
+    for (c, r) in &set {
+        one.add_clump(c, r, 2700.0, 40).unwrap();
+    }
+    let mut batch = clump_sim();
+    let range = batch
+        .add_clumps(set.iter().map(|(c, r)| (&c[..], &r[..])), 2700.0, 40)
+        .unwrap();
+    assert_eq!(range, 0..60);
+    assert_eq!(
+        batch.state.particles.len(),
+        1 + set.iter().map(|s| s.1.len()).sum::<usize>()
+    );
+    let json = |s: &Simulation<HertzMindlin>| serde_json::to_string(&s.state).unwrap();
+    assert_eq!(json(&one), json(&batch));
+    assert_eq!(one.dt().to_bits(), batch.dt().to_bits());
+    assert_eq!(one.critical_dt().to_bits(), batch.critical_dt().to_bits());
+    // and they fall onto the floor identically
+    one.advance(2e-3).unwrap();
+    batch.advance(2e-3).unwrap();
+    assert!(
+        one.state.clumps.iter().any(|c| c.vel.norm() > 1e-3),
+        "nothing moved"
+    );
+    assert_eq!(json(&one), json(&batch));
+    // a later batch appends after the existing clumps
+    let more = batch
+        .add_clumps([(&set[0].0[..], &set[0].1[..])], 2700.0, 40)
+        .unwrap();
+    assert_eq!(more, 60..61);
+}
+
+#[test]
+fn add_clumps_refuses_a_clump_without_spheres_or_radii_and_adds_nothing() {
+    let mut sim = clump_sim();
+    let c = [Vector3::new(0.0, 0.0, 2e-3), Vector3::new(2e-3, 0.0, 2e-3)];
+    let before = serde_json::to_string(&sim.state).unwrap();
+    for (clumps, why) in [
+        (
+            vec![(&c[..], &[1e-3, 1e-3][..]), (&c[..], &[1e-3][..])],
+            "fewer radii",
+        ),
+        (vec![(&c[..1], &[1e-3, 1e-3][..])], "more radii"),
+        (
+            vec![(&c[..], &[1e-3, 1e-3][..]), (&c[..0], &[][..])],
+            "none given",
+        ),
+    ] {
+        let k = clumps.len() - 1;
+        let e = sim.add_clumps(clumps, 2700.0, 40).unwrap_err().to_string();
+        assert!(e.contains("clump") && e.contains(why), "{e}");
+        assert!(
+            e.contains(&format!("{:e}", k as f64)),
+            "names clump {k}: {e}"
+        );
+        assert_eq!(serde_json::to_string(&sim.state).unwrap(), before);
+    }
+    assert!(sim.add_clump(&c, &[1e-3], 2700.0, 40).is_err());
+}
+
+#[test]
+#[ignore = "timing; run with --ignored --nocapture"]
+fn add_clumps_cost_against_add_clump_one_by_one() {
+    // thread CPU time (/proc/thread-self/schedstat, ns)
+    let cpu = || {
+        std::fs::read_to_string("/proc/thread-self/schedstat")
+            .ok()
+            .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+            .map_or(f64::NAN, |ns| ns * 1e-9)
+    };
+    for n in [100, 200, 400] {
+        let set = clump_set(n);
+        let balls: usize = set.iter().map(|s| s.1.len()).sum();
+        let mut one = clump_sim();
+        let t0 = cpu();
+        for (c, r) in &set {
+            one.add_clump(c, r, 2700.0, 40).unwrap();
+        }
+        let t_one = cpu() - t0;
+        let mut batch = clump_sim();
+        let t0 = cpu();
+        batch
+            .add_clumps(set.iter().map(|(c, r)| (&c[..], &r[..])), 2700.0, 40)
+            .unwrap();
+        let t_batch = cpu() - t0;
+        // of which the one time-step update (stand-in masses of every member)
+        let t0 = cpu();
+        batch.set_dt(None).unwrap();
+        let t_dt = cpu() - t0;
+        println!(
+            "{n} clumps ({balls} balls): add_clump one by one {t_one:.3} s CPU, add_clumps {t_batch:.4} s (one step update {t_dt:.4} s)"
+        );
+    }
+}

@@ -449,6 +449,12 @@ impl ContactModel for CohesiveBurgers {
         let km = self.critical_km.unwrap_or_else(|| self.stiffest_km());
         (m / (km * l)).sqrt()
     }
+
+    /// The true radius `r − reach`: a pair bonded at creation overlaps by 2·reach minus
+    /// its gap, so its contact point lies within reach/2 of the true surface.
+    fn lever_arm(&self, r: f64) -> f64 {
+        (r - self.reach).max(0.0)
+    }
 }
 
 /// Zero force in lane `l`.

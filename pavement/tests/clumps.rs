@@ -112,7 +112,28 @@ fn a_clump_specimen_has_the_mass_of_its_balls_one_clump_per_aggregate_and_its_st
         "dt {} from the limits {free}, {stone}",
         pave.dt()
     );
-    assert!(pave.dt() >= 0.9 * bonded.dt());
+    // a one-ball clump opposes its ball's mass, as a free ball: the engine's stand-in mass
+    // takes the lever arm at the true radius (CohesiveBurgers::lever_arm), not the radius
+    // inflated by the bond reach (0.87 m and a 7 % smaller step before 2026-12-20)
+    let sim = pave.simulation();
+    let singles: Vec<_> = st.clumps.iter().filter(|c| c.members.len() == 1).collect();
+    assert!(!singles.is_empty());
+    for c in &singles {
+        let m = sim.critical_mass(c.members[0]);
+        assert!(
+            (m / c.mass - 1.0).abs() < 1e-8,
+            "stand-in {m} of {}",
+            c.mass
+        );
+    }
+    // so the one-ball aggregates bonded stone on stone set the step as in the bonded
+    // clusters (where every ball is bounded by the aggregate bond)
+    assert!(
+        (pave.dt() / bonded.dt() - 1.0).abs() < 1e-6,
+        "dt rigid {} bonded {}",
+        pave.dt(),
+        bonded.dt()
+    );
     // the bonded clusters' model has no clumps and its mass is the same balls'
     assert_eq!(bonded.clumps(), 0);
     assert!((bonded.mass() / (bonded.len() as f64 * m_ball) - 1.0).abs() < 1e-12);

@@ -183,4 +183,15 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug + Clone {
     fn dt_limit_factor(&self) -> f64 {
         1.0
     }
+
+    /// Lever arm (m) of a contact's tangential force on a sphere of engine radius `r`
+    /// touching a neighbour at rest: the distance from its centre to the contact point
+    /// (`r − overlap/2` in the force kernels). [`crate::Simulation::critical_mass`] takes
+    /// a clump member's tangential mobility there. Default `r` (contacts start when the
+    /// spheres touch); a law whose spheres are inflated by a bonding reach, so that its
+    /// resting contacts overlap by about twice the reach, returns the true radius
+    /// `r − reach`.
+    fn lever_arm(&self, r: f64) -> f64 {
+        r
+    }
 }

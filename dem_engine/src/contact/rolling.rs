@@ -135,4 +135,8 @@ impl<M: ContactModel> ContactModel for RollingResistance<M> {
     fn dt_limit_factor(&self) -> f64 {
         self.inner.dt_limit_factor()
     }
+
+    fn lever_arm(&self, r: f64) -> f64 {
+        self.inner.lever_arm(r)
+    }
 }
