@@ -2926,15 +2926,28 @@ fn clump_point_mass(c: &Clump, m: usize, rad: f64) -> f64 {
     let m_n = 1.0 / lmax(mob(&r));
     const N: usize = 400;
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let jd = V3::new(1.0 / c.inertia.x, 1.0 / c.inertia.y, 1.0 / c.inertia.z);
     let mut lt = 0.0f64;
     for s in 0..N {
         let z = 1.0 - (2 * s + 1) as f64 / N as f64;
         let rho = (1.0 - z * z).max(0.0).sqrt();
         let phi = golden * s as f64;
         let n = V3::new(rho * phi.cos(), rho * phi.sin(), z);
-        // tangent-plane block of the mobility at the surface point
-        let pr = Matrix3::identity() - n * n.transpose();
-        lt = lt.max(lmax(pr * mob(&(r + n * rad)) * pr));
+        // Largest eigenvalue of the tangent-plane block of the mobility at the contact
+        // point q: in an orthonormal tangent basis (t1, t2) the 2 × 2 block is
+        // K_ab = t_a·t_b / M + (q × t_a)ᵀ J⁻¹ (q × t_b), whose larger eigenvalue is
+        // (k11 + k22)/2 + hypot((k11 − k22)/2, k12) (a 3 × 3 eigen-solve per direction cost
+        // 0.2 ms per member: 17 s for the 86 181-ball seed-002 specimen).
+        let q = r + n * rad;
+        let e = if n.x.abs() < 0.6 { V3::x() } else { V3::y() };
+        let t1 = n.cross(&e).normalize();
+        let t2 = n.cross(&t1);
+        let (u1, u2) = (q.cross(&t1), q.cross(&t2));
+        let k11 = 1.0 / c.mass + u1.component_mul(&jd).dot(&u1);
+        let k22 = 1.0 / c.mass + u2.component_mul(&jd).dot(&u2);
+        let k12 = u1.component_mul(&jd).dot(&u2);
+        let l = 0.5 * (k11 + k22) + (0.5 * (k11 - k22)).hypot(k12);
+        lt = lt.max(l);
     }
     m_n.min(3.5 / lt)
 }
@@ -3349,4 +3362,69 @@ fn kick_slices(kp: &KickParams, sl: KickSlices<'_>, base: usize) -> (bool, f64) 
         }
     }
     (bad, v2max)
+}
+
+#[cfg(test)]
+mod clump_mass_tests {
+    use super::*;
+    use nalgebra::{Matrix3, SymmetricEigen};
+
+    /// The tangential stand-in mass by a 3 × 3 eigen-solve of the projected mobility per
+    /// direction (the rule before the closed-form 2 × 2 block).
+    fn reference(c: &Clump, m: usize, rad: f64) -> f64 {
+        let ji = Matrix3::from_diagonal(&V3::new(
+            1.0 / c.inertia.x,
+            1.0 / c.inertia.y,
+            1.0 / c.inertia.z,
+        ));
+        let mob = |q: &V3| {
+            let qx = q.cross_matrix();
+            Matrix3::identity() / c.mass + qx.transpose() * ji * qx
+        };
+        let lmax = |k: Matrix3<f64>| SymmetricEigen::new(k).eigenvalues.max();
+        let r = c.offsets[m];
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let mut lt = 0.0f64;
+        for s in 0..400 {
+            let z = 1.0 - (2 * s + 1) as f64 / 400.0;
+            let rho = (1.0 - z * z).max(0.0).sqrt();
+            let phi = golden * s as f64;
+            let n = V3::new(rho * phi.cos(), rho * phi.sin(), z);
+            let pr = Matrix3::identity() - n * n.transpose();
+            lt = lt.max(lmax(pr * mob(&(r + n * rad)) * pr));
+        }
+        (1.0 / lmax(mob(&r))).min(3.5 / lt)
+    }
+
+    #[test]
+    fn closed_form_tangent_block_equals_the_eigen_solve() {
+        let shapes: [&[V3]; 4] = [
+            &[V3::zeros()],
+            &[V3::zeros(), V3::new(2e-3, 0.0, 0.0)],
+            &[
+                V3::zeros(),
+                V3::new(2e-3, 0.0, 0.0),
+                V3::new(0.0, 2e-3, 0.0),
+            ],
+            &[
+                V3::new(0.3e-3, -0.2e-3, 0.1e-3),
+                V3::new(2.1e-3, 0.4e-3, 0.0),
+                V3::new(0.2e-3, 2.2e-3, 0.7e-3),
+                V3::new(-0.4e-3, 0.9e-3, 2.3e-3),
+            ],
+        ];
+        let mut worst = 0.0f64;
+        for centres in shapes {
+            let radii = vec![1e-3; centres.len()];
+            let c = crate::clump::clump_from_spheres(centres, &radii, 2700.0, 40);
+            for m in 0..centres.len() {
+                for arm in [1e-3, 1.1e-3, 0.9e-3] {
+                    let (a, b) = (clump_point_mass(&c, m, arm), reference(&c, m, arm));
+                    worst = worst.max((a / b - 1.0).abs());
+                }
+            }
+        }
+        println!("closed form against the eigen-solve: largest relative difference {worst:e}");
+        assert!(worst < 1e-12, "relative difference {worst:e}");
+    }
 }
