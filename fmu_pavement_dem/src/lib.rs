@@ -16,13 +16,13 @@
 //! `specimen_cache` (empty: `$TIREPAVE_SPECIMEN_CACHE`, else `tirepave-specimens` in the
 //! system temporary folder); so is the state settled by `settle_time`
 //! (`pavement::settled`): a second instantiation loads it instead of settling again. How
-//! the settled state was obtained is logged at instantiation (a rejected or unwritable
-//! cache file as a warning).
+//! the specimen and the settled state were obtained is logged at instantiation (a rejected
+//! or unwritable cache file as a warning).
 
 use fmi_export::{FmuModel, Log, ModelError, ModelInfo, Values, Variable};
 use pavement::cohesive::BondStrength;
 use pavement::model::{Cohesion, Grid, Pavement, PavementParams};
-use pavement::specimen::{AggregateModel, Kind, Packing, Specimen, SpecimenSpec};
+use pavement::specimen::{AggregateModel, CacheOutcome, Kind, Packing, Specimen, SpecimenSpec};
 use serde::{Deserialize, Serialize};
 
 /// Value references.
@@ -1047,8 +1047,26 @@ impl fmi_export::Kernel for PavementKernel {
     type Model = Pavement;
     fn build(config: &Config) -> Result<Pavement, ModelError> {
         let dir = config.cache_folder();
-        let (specimen, _) = Specimen::load_or_generate(&config.spec, &dir)
+        let path = Specimen::cache_path(&config.spec, &dir);
+        let existed = path.exists();
+        let (specimen, how) = Specimen::load_or_generate(&config.spec, &dir)
             .map_err(|e| ModelError::error(e.to_string()))?;
+        let note = match (how, existed) {
+            (CacheOutcome::Loaded, _) => {
+                (false, format!("specimen loaded from {}", path.display()))
+            }
+            (CacheOutcome::Generated, false) => (
+                false,
+                format!("specimen generated and cached in {}", path.display()),
+            ),
+            (CacheOutcome::Generated, true) => (
+                true,
+                format!(
+                    "specimen cache {} rejected (corrupt, mismatched or of another format): specimen generated again and rewritten",
+                    path.display()
+                ),
+            ),
+        };
         let [km, cm, kk, ck] = config.burgers;
         let params = PavementParams {
             burgers: dem_engine::contact::BurgersElement { km, cm, kk, ck },
@@ -1088,6 +1106,7 @@ impl fmi_export::Kernel for PavementKernel {
         };
         let mut pave =
             Pavement::new(&specimen, params, grid).map_err(|e| ModelError::error(e.to_string()))?;
+        pave.note(note.0, note.1);
         if config.settle_time > 0.0 {
             pave.settle_cached(config.settle_time, SETTLE_DAMPING, &dir)
                 .map_err(|e| ModelError::error(format!("settling the specimen: {e}")))?;
@@ -1423,12 +1442,11 @@ impl FmuModel for PavementFmu {
             probes: None,
             lazy_version: None,
         };
-        if let Some(r) = m.live()?.settle_report() {
-            let text = r.message();
-            if r.is_warning() {
-                log.warning(&text);
+        for n in m.live()?.take_notes() {
+            if n.warning {
+                log.warning(&n.text);
             } else {
-                log.info(&text);
+                log.info(&n.text);
             }
         }
         let x = m.load(values, start_time);

@@ -637,8 +637,13 @@ fn the_settled_state_is_cached_loaded_bitwise_and_a_corrupt_file_rebuilt_with_a_
         log.iter().any(|m| needles.iter().all(|n| m.contains(n)))
     };
     let (log1, fresh) = run();
+    assert!(
+        has(&log1, &["specimen generated and cached in"]),
+        "{log1:?}"
+    );
     assert!(has(&log1, &["specimen settled", "written"]), "{log1:?}");
     let (log2, loaded) = run();
+    assert!(has(&log2, &["specimen loaded from"]), "{log2:?}");
     assert!(has(&log2, &["settled state loaded from"]), "{log2:?}");
     assert_eq!(
         loaded, fresh,
@@ -661,7 +666,26 @@ fn the_settled_state_is_cached_loaded_bitwise_and_a_corrupt_file_rebuilt_with_a_
     assert!(has(&log3, &["rejected", "checksum"]), "{log3:?}");
     assert_eq!(rebuilt, fresh);
     let (log4, again) = run();
-    assert!(has(&log4, &["loaded"]), "{log4:?}");
+    assert!(has(&log4, &["settled state loaded from"]), "{log4:?}");
     assert_eq!(again, fresh);
+    // a corrupt specimen file: regenerated with a warning, the same specimen, so the
+    // settled state still loads
+    let spec_file = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("specimen-"))
+        })
+        .expect("a specimen file in the cache folder");
+    let text = std::fs::read_to_string(&spec_file).unwrap();
+    std::fs::write(&spec_file, &text[..text.len() / 2]).unwrap();
+    let (log5, regenerated) = run();
+    assert!(
+        has(&log5, &["specimen cache", "rejected", "generated again"]),
+        "{log5:?}"
+    );
+    assert!(has(&log5, &["settled state loaded from"]), "{log5:?}");
+    assert_eq!(regenerated, fresh);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -216,6 +216,18 @@ pub struct Pavement {
     clump_crit: Vec<f64>,
     /// See [`Pavement::settle_report`].
     settle_report: Option<crate::settled::SettleReport>,
+    /// See [`Pavement::take_notes`].
+    notes: Vec<Note>,
+}
+
+/// A message for the host's log about how the model was built (a cache file loaded,
+/// rejected or not written).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Note {
+    /// A warning (else information).
+    pub warning: bool,
+    /// The message.
+    pub text: String,
 }
 
 impl Pavement {
@@ -483,6 +495,7 @@ impl Pavement {
             step_limits,
             clump_crit,
             settle_report: None,
+            notes: Vec::new(),
         })
     }
 
@@ -619,6 +632,7 @@ impl Pavement {
                         bytes: bytes.len(),
                         write_error: None,
                     };
+                    self.note(report.is_warning(), report.message());
                     self.settle_report = Some(report.clone());
                     return Ok(report);
                 }
@@ -649,6 +663,7 @@ impl Pavement {
             bytes,
             write_error,
         };
+        self.note(report.is_warning(), report.message());
         self.settle_report = Some(report.clone());
         Ok(report)
     }
@@ -695,6 +710,17 @@ impl Pavement {
     /// What the last [`Pavement::settle_cached`] did (`None` before one).
     pub fn settle_report(&self) -> Option<&crate::settled::SettleReport> {
         self.settle_report.as_ref()
+    }
+
+    /// Adds a message for the host's log (e.g. how the specimen was obtained).
+    pub fn note(&mut self, warning: bool, text: String) {
+        self.notes.push(Note { warning, text });
+    }
+
+    /// The messages noted since the last call ([`Pavement::settle_cached`] notes its
+    /// report's message), oldest first.
+    pub fn take_notes(&mut self) -> Vec<Note> {
+        std::mem::take(&mut self.notes)
     }
 
     /// Rigid clumps: per clump (engine order) the critical step [s] of its members bonded
