@@ -689,3 +689,37 @@ fn the_settled_state_is_cached_loaded_bitwise_and_a_corrupt_file_rebuilt_with_a_
     assert_eq!(regenerated, fresh);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+#[ignore = "timing of the seed-000 layer (~1 min: generates it); run with --ignored --nocapture"]
+fn settled_cache_timing_of_the_seed_000_layer() {
+    // thread CPU time (/proc/thread-self/schedstat, ns): the FMU runs in this thread
+    let cpu = || {
+        std::fs::read_to_string("/proc/thread-self/schedstat")
+            .ok()
+            .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+            .map_or(f64::NAN, |ns| ns * 1e-9)
+    };
+    let f = lib();
+    let dir = std::env::temp_dir().join(format!("fmu-pave-settle-timing-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let folder = dir.to_string_lossy().to_string();
+    for run in ["first (generate, settle 10 ms)", "second (both caches)"] {
+        let i = f.instantiate("seed000", PavementFmu::INFO.instantiation_token);
+        assert_eq!(i.set_str(&[Vr::SpecimenCache as u32], &[&folder]), OK);
+        assert_eq!(i.set_f64(&[Vr::SettleTime as u32], &[0.01]), OK);
+        let t0 = cpu();
+        let w0 = std::time::Instant::now();
+        assert_eq!(i.init(), OK, "{:?}", i.messages());
+        println!(
+            "{run}: initialisation {:.3} s CPU, {:.3} s wall; {:?}",
+            cpu() - t0,
+            w0.elapsed().as_secs_f64(),
+            i.messages()
+                .iter()
+                .map(|(_, m)| m.as_str())
+                .collect::<Vec<_>>()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
