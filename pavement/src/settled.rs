@@ -304,6 +304,17 @@ pub(crate) fn decode(bytes: &[u8], key: u64) -> Result<Payload, String> {
     postcard::from_bytes(&unpacked).map_err(|e| format!("payload does not decode: {e}"))
 }
 
+/// A temporary name next to `path` that no other writer uses at the same time (process id
+/// and a per-process counter: two instances in one process may write the same file at
+/// once, e.g. a master instantiating two equal FMUs on two threads).
+pub(crate) fn unique_tmp(path: &Path) -> PathBuf {
+    static COUNT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(format!(".{}-{k}.tmp", std::process::id()));
+    path.with_file_name(name)
+}
+
 /// Writes `bytes` to `path` through a temporary file and a rename, creating the folder;
 /// the error names the path and what failed.
 pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
@@ -311,7 +322,7 @@ pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cache folder {} could not be created: {e}", dir.display()))?;
     }
-    let tmp = path.with_extension(format!("bin.{}.tmp", std::process::id()));
+    let tmp = unique_tmp(path);
     std::fs::write(&tmp, bytes)
         .and_then(|_| std::fs::rename(&tmp, path))
         .map_err(|e| {
@@ -374,6 +385,19 @@ mod tests {
         assert!(
             cut.contains("malformed") || cut.contains("header says"),
             "{cut}"
+        );
+    }
+
+    #[test]
+    fn temporary_names_are_unique_and_beside_the_file() {
+        let p = Path::new("/some/dir/settled-00ff.bin");
+        let (a, b) = (unique_tmp(p), unique_tmp(p));
+        assert_ne!(a, b);
+        assert_eq!(a.parent(), p.parent());
+        let name = a.file_name().unwrap().to_string_lossy().to_string();
+        assert!(
+            name.starts_with("settled-00ff.bin.") && name.ends_with(".tmp"),
+            "{name}"
         );
     }
 

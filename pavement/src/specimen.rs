@@ -786,13 +786,16 @@ impl Specimen {
             source,
         })?;
         // Write to a temporary name and rename: a crash never leaves a half file.
-        let tmp = path.with_extension("json.tmp");
+        let tmp = crate::settled::unique_tmp(&path);
         let text = serde_json::to_string(&file).unwrap_or_default();
         std::fs::write(&tmp, text)
             .and_then(|_| std::fs::rename(&tmp, &path))
-            .map_err(|source| SpecimenError::Cache {
-                path: path.clone(),
-                source,
+            .map_err(|source| {
+                let _ = std::fs::remove_file(&tmp);
+                SpecimenError::Cache {
+                    path: path.clone(),
+                    source,
+                }
             })?;
         Ok((file.specimen, CacheOutcome::Generated))
     }

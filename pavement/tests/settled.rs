@@ -136,6 +136,9 @@ fn a_cached_settled_state_is_bitwise_the_fresh_one_and_stays_so_under_load() {
     );
     assert!(a != reference, "the load moved nothing");
     assert!(b == a && c == a, "the loaded runs differ");
+    // one file in the folder, no temporary left behind
+    let files: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+    assert_eq!(files.len(), 1, "{files:?}");
     let _ = std::fs::remove_dir_all(&d);
 }
 
