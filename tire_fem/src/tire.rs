@@ -376,6 +376,10 @@ struct SubInputs {
     torque: f64,
 }
 
+/// Nodes per block of the node loops that take their sums over the nodes from a
+/// per-block buffer of terms (no serial reduction in the loop, so it vectorises).
+const NODE_BLOCK: usize = 32;
+
 #[inline(always)]
 fn newmark(h: f64, diss: f64) -> [f64; 8] {
     let gamma = 0.5 + diss;
@@ -443,10 +447,7 @@ pub struct Tire {
     active: Vec<u32>,
     /// Contact forces of the first fixed-point pass (single-solve acceptance).
     fc_prev: Vec<f64>,
-    /// Per-node terms of the sums over the nodes (rim row of the Newmark rhs, hub
-    /// force, belt momentum): stored by the node loops and summed in node order
-    /// afterwards, so the loops carry no serial reduction and vectorise.
-    terms: Vec<[f64; 9]>,
+
     /// `true` once the first sub-step commit after [`Tire::save_backup`] has moved the
     /// start-of-step u, v, a into `backup` (the commit writes the new values into the
     /// backup's buffers and swaps them, so the backup costs no copy of the vectors);
@@ -543,7 +544,7 @@ impl Tire {
             gaps,
             active: Vec::new(),
             fc_prev: vec![0.0; n],
-            terms: vec![[0.0; 9]; n / 3],
+
             backup_has_uva: false,
             field_dirty: None,
             envelope_solver: false,
@@ -1579,44 +1580,62 @@ impl Tire {
         // with the predictor x = u + h v + h²/2 a and Uᵀx (frame term of the damper)
         let hh = 0.5 * h * h;
         let mut ux = [0.0; 3];
-        for (((((((r0, x), u), v), a), (mr, &m)), b), tm) in self.rhs0[..rim]
-            .chunks_exact_mut(3)
-            .zip(self.x[..rim].chunks_exact_mut(3))
-            .zip(st.u[..rim].chunks_exact(3))
-            .zip(st.v[..rim].chunks_exact(3))
-            .zip(st.a[..rim].chunks_exact(3))
-            .zip(model.m_rim[..rim].chunks_exact(3).zip(&model.mass))
-            .zip(&model.cblock)
-            .zip(self.terms.iter_mut())
+        // blocks of NODE_BLOCK nodes: the per-node terms of the three sums go to a small
+        // buffer (L1-resident) and are summed in node order after each block — the
+        // same additions as in one loop, but the node loop carries no reduction
+        let mut tb = [[0.0f64; 9]; NODE_BLOCK];
+        let nb3 = 3 * NODE_BLOCK;
+        for ((((((r0b, xb), ub), vb), ab), (mrb, mb)), bb) in self.rhs0[..rim]
+            .chunks_mut(nb3)
+            .zip(self.x[..rim].chunks_mut(nb3))
+            .zip(st.u[..rim].chunks(nb3))
+            .zip(st.v[..rim].chunks(nb3))
+            .zip(st.a[..rim].chunks(nb3))
+            .zip(
+                model.m_rim[..rim]
+                    .chunks(nb3)
+                    .zip(model.mass.chunks(NODE_BLOCK)),
+            )
+            .zip(model.cblock.chunks(NODE_BLOCK))
         {
-            // (explicit arrays, not `array::from_fn`: inside the large inlined step the
-            // inliner leaves `from_fn` as a call per node)
-            let t1 = [
-                a0 * u[0] + a2 * v[0] + a3 * a[0],
-                a0 * u[1] + a2 * v[1] + a3 * a[1],
-                a0 * u[2] + a2 * v[2] + a3 * a[2],
-            ];
-            let t2 = [
-                a1 * u[0] + a4 * v[0] + a5 * a[0],
-                a1 * u[1] + a4 * v[1] + a5 * a[1],
-                a1 * u[2] + a4 * v[2] + a5 * a[2],
-            ];
-            for c in 0..3 {
-                x[c] = u[c] + h * v[c] + hh * a[c];
-                tm[c] = mr[c] * t1[c];
-                tm[3 + c] = m * t2[c];
-                tm[6 + c] = m * x[c];
+            for (((((((r0, x), u), v), a), (mr, &m)), b), tm) in r0b
+                .chunks_exact_mut(3)
+                .zip(xb.chunks_exact_mut(3))
+                .zip(ub.chunks_exact(3))
+                .zip(vb.chunks_exact(3))
+                .zip(ab.chunks_exact(3))
+                .zip(mrb.chunks_exact(3).zip(mb))
+                .zip(bb)
+                .zip(tb.iter_mut())
+            {
+                // (explicit arrays, not `array::from_fn`: inside the large inlined step
+                // the inliner leaves `from_fn` as a call per node)
+                let t1 = [
+                    a0 * u[0] + a2 * v[0] + a3 * a[0],
+                    a0 * u[1] + a2 * v[1] + a3 * a[1],
+                    a0 * u[2] + a2 * v[2] + a3 * a[2],
+                ];
+                let t2 = [
+                    a1 * u[0] + a4 * v[0] + a5 * a[0],
+                    a1 * u[1] + a4 * v[1] + a5 * a[1],
+                    a1 * u[2] + a4 * v[2] + a5 * a[2],
+                ];
+                for c in 0..3 {
+                    x[c] = u[c] + h * v[c] + hh * a[c];
+                    tm[c] = mr[c] * t1[c];
+                    tm[3 + c] = m * t2[c];
+                    tm[6 + c] = m * x[c];
+                }
+                r0[0] = (m * t1[0] + mr[0] * t1r) + (b[0] * t2[0] + b[1] * t2[2]);
+                r0[1] = (m * t1[1] + mr[1] * t1r) + b[3] * t2[1];
+                r0[2] = (m * t1[2] + mr[2] * t1r) + (b[1] * t2[0] + b[2] * t2[2]);
             }
-            r0[0] = (m * t1[0] + mr[0] * t1r) + (b[0] * t2[0] + b[1] * t2[2]);
-            r0[1] = (m * t1[1] + mr[1] * t1r) + b[3] * t2[1];
-            r0[2] = (m * t1[2] + mr[2] * t1r) + (b[1] * t2[0] + b[2] * t2[2]);
-        }
-        // the sums in node order (as the single loop added them)
-        for tm in &self.terms {
-            for c in 0..3 {
-                yrc[c] += tm[c];
-                ut2[c] += tm[3 + c];
-                ux[c] += tm[6 + c];
+            for tm in &tb[..mb.len()] {
+                for c in 0..3 {
+                    yrc[c] += tm[c];
+                    ut2[c] += tm[3 + c];
+                    ux[c] += tm[6 + c];
+                }
             }
         }
         self.rhs0[rim] = model.m_thth * t1r + ((yrc[0] + yrc[2]) + yrc[1]);
@@ -2148,40 +2167,63 @@ impl Tire {
         let mut vm = [0.0; 3];
         let mut dl = 0.0;
         let md = &self.model;
-        let nodes = md
+        // in blocks of NODE_BLOCK nodes, the per-node terms summed in node order after
+        // each block (see the Newmark rhs pass)
+        let mut tb = [[0.0f64; 9]; NODE_BLOCK];
+        let nb3 = 3 * NODE_BLOCK;
+        let blocks = md
             .xref
-            .iter()
-            .zip(st.u.chunks_exact(3).zip(st.v.chunks_exact(3)))
-            .zip(st.a.chunks_exact(3))
-            .zip(md.kblock.iter().zip(&md.cblock))
-            .zip(&md.mass)
-            .zip(self.terms.iter_mut());
-        for (((((x, (u, ud)), ua), (kb, cb)), &m), tm) in nodes {
-            let f = [
-                kb[0][0] * u[0] + kb[0][1] * u[1] + kb[0][2] * u[2] + cb[0] * ud[0] + cb[1] * ud[2],
-                kb[1][0] * u[0] + kb[1][1] * u[1] + kb[1][2] * u[2] + cb[3] * ud[1],
-                kb[2][0] * u[0] + kb[2][1] * u[1] + kb[2][2] * u[2] + cb[1] * ud[0] + cb[2] * ud[2],
-            ];
-            tm[0] = f[0];
-            tm[1] = f[1];
-            tm[2] = f[2];
-            tm[3] = m * (ud[0] + omega * u[2]);
-            tm[4] = m * ud[1];
-            tm[5] = m * (ud[2] - omega * u[0]);
-            let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
-            let acc = [
-                ua[0] + 2.0 * omega * ud[2] - omega * omega * r[0] + omega_dot * r[2] + ah[0],
-                ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0] + ah[2],
-            ];
-            tm[6] = m * (r[2] * acc[0] - r[0] * acc[1]);
-        }
-        // the sums in node order (the loop above carries no reduction and vectorises)
-        for tm in &self.terms {
-            for c in 0..3 {
-                fr[c] += tm[c];
-                vm[c] += tm[3 + c];
+            .chunks(NODE_BLOCK)
+            .zip(st.u.chunks(nb3).zip(st.v.chunks(nb3)))
+            .zip(st.a.chunks(nb3))
+            .zip(
+                md.kblock
+                    .chunks(NODE_BLOCK)
+                    .zip(md.cblock.chunks(NODE_BLOCK)),
+            )
+            .zip(md.mass.chunks(NODE_BLOCK));
+        for ((((xb, (ub, vb)), ab), (kbb, cbb)), mb) in blocks {
+            let nodes = xb
+                .iter()
+                .zip(ub.chunks_exact(3).zip(vb.chunks_exact(3)))
+                .zip(ab.chunks_exact(3))
+                .zip(kbb.iter().zip(cbb))
+                .zip(mb)
+                .zip(tb.iter_mut());
+            for (((((x, (u, ud)), ua), (kb, cb)), &m), tm) in nodes {
+                let f = [
+                    kb[0][0] * u[0]
+                        + kb[0][1] * u[1]
+                        + kb[0][2] * u[2]
+                        + cb[0] * ud[0]
+                        + cb[1] * ud[2],
+                    kb[1][0] * u[0] + kb[1][1] * u[1] + kb[1][2] * u[2] + cb[3] * ud[1],
+                    kb[2][0] * u[0]
+                        + kb[2][1] * u[1]
+                        + kb[2][2] * u[2]
+                        + cb[1] * ud[0]
+                        + cb[2] * ud[2],
+                ];
+                tm[0] = f[0];
+                tm[1] = f[1];
+                tm[2] = f[2];
+                tm[3] = m * (ud[0] + omega * u[2]);
+                tm[4] = m * ud[1];
+                tm[5] = m * (ud[2] - omega * u[0]);
+                let r = [x[0] + u[0], x[1] + u[1], x[2] + u[2]];
+                let acc = [
+                    ua[0] + 2.0 * omega * ud[2] - omega * omega * r[0] + omega_dot * r[2] + ah[0],
+                    ua[2] - 2.0 * omega * ud[0] - omega * omega * r[2] - omega_dot * r[0] + ah[2],
+                ];
+                tm[6] = m * (r[2] * acc[0] - r[0] * acc[1]);
             }
-            dl += tm[6];
+            for tm in &tb[..mb.len()] {
+                for c in 0..3 {
+                    fr[c] += tm[c];
+                    vm[c] += tm[3 + c];
+                }
+                dl += tm[6];
+            }
         }
         // belt-translation damper acts between belt centre of mass and rim
         let ch = self.params.belt_translation_damping;
