@@ -12,6 +12,12 @@
 //! the force on the bottom boundary (seed 000 Fig. 10), the tracked surface particle's
 //! displacement (Fig. 12), the load actually applied.
 //!
+//! The layered specimens' gradations, layer thicknesses, air voids and asphalt contents are
+//! the seeds' by default; the string parameter `layers` (a JSON list, one object per layer,
+//! as many as the specimen has) replaces them, checked at instantiation (a gradation whose
+//! passing rate rises, thicknesses that do not sum to `thickness`, … are an Error naming
+//! `layers` and the layer).
+//!
 //! Specimens are generated once per description and cached in the folder
 //! `specimen_cache` (empty: `$TIREPAVE_SPECIMEN_CACHE`, else `tirepave-specimens` in the
 //! system temporary folder); so is the state settled by `settle_time`
@@ -154,6 +160,7 @@ pub enum Vr {
     AggregateRatio = 139,
     AggregateModel = 140,
     SettleTime = 141,
+    Layers = 142,
 }
 
 /// Slots of the per-layer outputs (layer 0 = top).
@@ -207,7 +214,7 @@ pub const VARIABLES: &[Variable] = &[
         Vr::SpecimenKind as u32,
         "specimen",
         1,
-        "0 = simple-cubic lattice (verification), 1 = seed 000 wearing layer, 2 = seed 002 three layers (AC-13/AC-20/AC-25, lattice of r_max balls, thicknesses 4/6/8 scaled to 'thickness'), 3 = seed 001 four layers (AC-13/HMAC-20/ATB-25/base 4/6/8/18 scaled)",
+        "0 = simple-cubic lattice (verification), 1 = seed 000 wearing layer, 2 = seed 002 three layers (AC-13/AC-20/AC-25, lattice of r_max balls, thicknesses 4/6/8 scaled to 'thickness'), 3 = seed 001 four layers (AC-13/HMAC-20/ATB-25/base 4/6/8/18 scaled); the layered specimens' thicknesses, gradations, air voids and asphalt contents can be set in 'layers'",
     )
     .range(0.0, 3.0),
     p(
@@ -280,6 +287,12 @@ pub const VARIABLES: &[Variable] = &[
         "Coarse aggregates of the layered specimens (2, 3): 0 = bonded clusters of lattice balls (bonds inside an aggregate at aggregate_ratio x the mastic), 1 = rigid clumps (one rigid body per aggregate, no contacts inside it; the step is bounded by the clump's point mass at its stone-on-stone contacts)",
     )
     .range(0.0, 1.0),
+    Variable::string_parameter(
+        Vr::Layers as u32,
+        "layers",
+        "",
+        "Layer table of the layered specimens (2: three asphalt layers, 3: three asphalt layers + base), top first, as many layers as the specimen has (each keeps its layer's bond materials); empty = the seeds' tables (seed 002 Table 1/2, thicknesses 4/6/8(/18) scaled to 'thickness'). JSON list, e.g. [{\"thickness\":0.04,\"passing\":[100,100,100,100,95,76.5,53],\"air_voids\":3,\"asphalt\":6}, ...]: thickness [m] (the layers sum to 'thickness' within 1e-6 m), passing [%] at the sieves 31.5, 26.5, 19, 16, 13.2, 9.5, 4.75 mm (100 at 31.5 mm, non-increasing towards the finer sieves; none for the base), air_voids [%] in [0, 30), asphalt [%] in [0, 15] (none for the base). Checked at instantiation: a bad table is an Error naming 'layers' and the fault",
+    ),
     p(
         Vr::SettleTime,
         "settle_time",
@@ -1338,6 +1351,8 @@ fn config_from(values: &Values) -> Result<Config, ModelError> {
                 ))
             })?
         },
+        layers: pavement::specimen::parse_layers(values.str(Vr::Layers))
+            .map_err(|e| ModelError::error(format!("parameter 'layers': {e}")))?,
     };
     spec.validate()
         .map_err(|e| ModelError::error(e.to_string()))?;

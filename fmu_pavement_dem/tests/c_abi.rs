@@ -723,3 +723,93 @@ fn settled_cache_timing_of_the_seed_000_layer() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_layer_table_is_a_string_parameter_and_bad_tables_are_refused_at_instantiation() {
+    let f = lib();
+    let dir = std::env::temp_dir().join(format!("fmu-pave-layers-{}", std::process::id()));
+    let dir_s = dir.to_string_lossy().into_owned();
+    // the small seed-002 specimen (10 x 10 x 11 balls of 2 mm, 4.5 cm) with a layer table
+    let make = |name: &str, layers: &str| {
+        let i = f.instantiate(name, PavementFmu::INFO.instantiation_token);
+        assert_eq!(
+            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
+            OK
+        );
+        assert_eq!(
+            i.set_i32(&[Vr::SpecimenKind as u32, Vr::LoadMode as u32], &[2, 1]),
+            OK
+        );
+        let (vrs, vals) = small_seed002_reals();
+        assert_eq!(i.set_f64(&vrs, &vals), OK);
+        assert_eq!(
+            i.set_str(
+                &[Vr::Layers as u32, Vr::SpecimenCache as u32],
+                &[layers, &dir_s]
+            ),
+            OK
+        );
+        i
+    };
+    let table = |voids: [f64; 3], thick: [f64; 3], sieve_475: f64| {
+        format!(
+            "[{{\"thickness\":{},\"passing\":[100,100,100,100,95,76.5,{sieve_475}],\"air_voids\":{},\"asphalt\":6}},\
+              {{\"thickness\":{},\"passing\":[100,100,95,85,71,61,41],\"air_voids\":{},\"asphalt\":5}},\
+              {{\"thickness\":{},\"passing\":[100,95,82.5,74,66.5,55,38],\"air_voids\":{},\"asphalt\":5}}]",
+            thick[0], voids[0], thick[1], voids[1], thick[2], voids[2]
+        )
+    };
+    // A passing rate that rises towards the finer sieve (80 % at 4.75 mm after 76.5 % at
+    // 9.5 mm): Error, the message names the parameter, the layer and the fault.
+    let i = make("rising", &table([3.0, 4.0, 5.0], [0.01, 0.015, 0.02], 80.0));
+    assert_eq!(i.get_str(&[Vr::Layers as u32]).0, OK);
+    assert_eq!(i.init(), ERROR);
+    assert!(
+        i.logged(&[
+            "'layers'",
+            "layer 0 (AC-13)",
+            "passing rate rises",
+            "does not sum"
+        ]),
+        "{:?}",
+        i.messages()
+    );
+    // thicknesses that sum to 4.4 cm on a 4.5 cm specimen
+    let i = make("sum", &table([3.0, 4.0, 5.0], [0.01, 0.015, 0.019], 53.0));
+    assert_eq!(i.init(), ERROR);
+    assert!(
+        i.logged(&[
+            "'layers'",
+            "the layers' thicknesses sum to 0.044 m but thickness is 0.045 m"
+        ]),
+        "{:?}",
+        i.messages()
+    );
+    // not JSON: the parse error quoted
+    let i = make("json", "[{thickness: 0.01}]");
+    assert_eq!(i.init(), ERROR);
+    assert!(
+        i.logged(&["'layers'", "not a JSON list of layers", "line 1 column 3"]),
+        "{:?}",
+        i.messages()
+    );
+    assert!(!dir.exists(), "no specimen generated for a refused table");
+    // a valid table is used: 10 % air voids in every layer leave fewer balls than the
+    // seed's 3 / 4 / 5 % (1100 sites: about 110 deleted against 45)
+    let count = |layers: &str| {
+        let i = make("ok", layers);
+        assert_eq!(i.init(), OK, "{:?}", i.messages());
+        let (rc, n) = i.get_i32(&[Vr::Particles as u32], 1);
+        assert_eq!(rc, OK);
+        n[0]
+    };
+    let (seed, custom) = (
+        count(""),
+        count(&table([10.0, 10.0, 10.0], [0.01, 0.015, 0.02], 53.0)),
+    );
+    assert!(
+        custom < seed && seed - custom > 40,
+        "particles: seed tables {seed}, 10 % voids {custom}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -137,6 +137,7 @@ fn main() {
         seed,
         packing,
         aggregate_model,
+        layers: None,
     };
     let t0 = std::time::Instant::now();
     let sp = Specimen::generate(&spec).expect("specimen");

@@ -54,12 +54,14 @@ pub enum Kind {
     /// `thickness`): a simple-cubic lattice of balls of radius `r_max` (seed 002: 2 mm);
     /// coarse aggregates (≥ 4.75 mm, Table 2 gradations) as clusters of the lattice balls
     /// inside randomly placed spheres, mastic as the remaining balls, air voids 3 / 4 / 5 %
-    /// by deleting mastic balls next to aggregates (seed 002's algorithm).
+    /// by deleting mastic balls next to aggregates (seed 002's algorithm). Thicknesses,
+    /// gradations, air voids and asphalt contents: [`SpecimenSpec::layers`] if given.
     Seed002,
     /// Seed 001's four layers AC-13 4 cm / HMAC-20 6 cm / ATB-25 8 cm / cement-stabilised
     /// base 18 cm (scaled to `thickness`), built as `Seed002` with the AC-13 / AC-20 /
     /// AC-25 gradations of seed 002 Table 2 and its air voids for the asphalt layers (seed 001
-    /// gives neither); the base as base balls without voids.
+    /// gives neither); the base as base balls without voids. A user table
+    /// ([`SpecimenSpec::layers`]) has four layers, the base without gradation.
     Seed001,
 }
 
@@ -126,6 +128,56 @@ pub struct LayerDef {
     pub air_voids: f64,
     /// Asphalt content [%] (seed 002 Table 1).
     pub asphalt: f64,
+}
+
+/// One layer of a user layer table ([`SpecimenSpec::layers`]) of a layered kind, top layer
+/// first. JSON (FMU parameter `layers`): `{"thickness":0.04,"passing":[100,100,100,100,95,
+/// 76.5,53],"air_voids":3,"asphalt":6}`; seed 001's base: `{"thickness":0.18,
+/// "air_voids":0}` (no `passing`, no `asphalt`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayerSpec {
+    /// Thickness [m]; the layers' thicknesses sum to the specimen's `thickness`.
+    pub thickness: f64,
+    /// Passing rates [%] at the sieves of [`SIEVES`] (31.5 … 4.75 mm), non-increasing
+    /// towards the finer sieves, 100 at 31.5 mm; `None` only for seed 001's base.
+    #[serde(default)]
+    pub passing: Option<[f64; 7]>,
+    /// Air voids [%], in [0, 30).
+    pub air_voids: f64,
+    /// Asphalt content [%] of the mix, in [0, 15]; required for an asphalt layer, absent
+    /// (or 0) for seed 001's base.
+    #[serde(default)]
+    pub asphalt: Option<f64>,
+}
+
+impl LayerSpec {
+    /// The seed's layer `def` as a table entry of thickness `share` × `total`.
+    pub fn from_def(def: &LayerDef, total: f64) -> LayerSpec {
+        LayerSpec {
+            thickness: def.share * total,
+            passing: def.passing,
+            air_voids: def.air_voids,
+            asphalt: def.passing.map(|_| def.asphalt),
+        }
+    }
+}
+
+/// Parses a layer table from JSON (the FMU's `layers` string): empty or blank text is
+/// `None` (the seed's tables); otherwise a JSON list of [`LayerSpec`] objects. The error
+/// quotes serde_json's message (with line and column). Not validated here: see
+/// [`SpecimenSpec::validate`].
+pub fn parse_layers(text: &str) -> Result<Option<Vec<LayerSpec>>, String> {
+    if text.trim().is_empty() {
+        return Ok(None);
+    }
+    serde_json::from_str::<Vec<LayerSpec>>(text)
+        .map(Some)
+        .map_err(|e| {
+            format!(
+                "not a JSON list of layers {{\"thickness\": m, \"passing\": [7 rates in %], \"air_voids\": %, \"asphalt\": %}}: \"{e}\""
+            )
+        })
 }
 
 /// Bond materials (mastic, intra-aggregate) per layer of a layered kind, from the seeds:
@@ -226,6 +278,14 @@ pub struct SpecimenSpec {
     /// Default: bonded clusters.
     #[serde(default)]
     pub aggregate_model: AggregateModel,
+    /// User layer table of the layered kinds (seed 002: three asphalt layers; seed 001:
+    /// three asphalt layers and the base), top first, as many layers as the kind has (the
+    /// per-layer bond materials of [`layer_materials`] are mapped by layer index). `None`:
+    /// the seeds' tables ([`Kind::layers`]). Part of the cache key only when given, so a
+    /// spec without it keeps its cache file ([`Specimen::cache_path`]). Always serialised
+    /// (no `skip_serializing_if`: the FMU state is postcard, which is not self-describing).
+    #[serde(default)]
+    pub layers: Option<Vec<LayerSpec>>,
 }
 
 impl Default for SpecimenSpec {
@@ -241,6 +301,7 @@ impl Default for SpecimenSpec {
             seed: 1,
             packing: Packing::Settled,
             aggregate_model: AggregateModel::BondedCluster,
+            layers: None,
         }
     }
 }
@@ -258,6 +319,9 @@ pub enum SpecimenError {
         /// What is expected.
         expected: &'static str,
     },
+    /// A bad user layer table ([`SpecimenSpec::layers`]).
+    #[error("specimen parameter 'layers': {0}")]
+    Layers(String),
     /// The DEM engine failed while settling.
     #[error("settling the specimen failed: {0}")]
     Settle(#[from] dem_engine::DemError),
@@ -272,8 +336,162 @@ pub enum SpecimenError {
 }
 
 impl SpecimenSpec {
-    /// Checks every field.
+    /// Checks every field, the layer table included ([`SpecimenSpec::layers`]: see
+    /// [`SpecimenSpec::validate_layers`]).
     pub fn validate(&self) -> Result<(), SpecimenError> {
+        self.validate_box()?;
+        self.validate_layers(true)
+    }
+
+    /// The layers the generator builds: the user table if given (named after the seed's
+    /// layers, shares = thickness / sum of the thicknesses), else the seed's
+    /// ([`Kind::layers`]). Empty for the single-layer kinds.
+    pub fn layer_defs(&self) -> Vec<LayerDef> {
+        let seed = self.kind.layers();
+        let Some(table) = &self.layers else {
+            return seed;
+        };
+        let total: f64 = table.iter().map(|l| l.thickness).sum();
+        seed.iter()
+            .zip(table)
+            .map(|(d, l)| LayerDef {
+                name: d.name,
+                share: l.thickness / total,
+                passing: l.passing,
+                air_voids: l.air_voids,
+                asphalt: l.asphalt.unwrap_or(0.0),
+            })
+            .collect()
+    }
+
+    /// Checks the user layer table, if any: only for the layered kinds, as many layers as
+    /// the kind has, each thickness positive, (`check_sum`) their sum equal to `thickness`
+    /// within 1e-6 m, passing rates (asphalt layers only, not seed 001's base) finite,
+    /// within 0..100, 100 at 31.5 mm and non-increasing towards the finer sieves (a rising
+    /// rate would make a negative retained fraction: a gradation that does not sum), air
+    /// voids in [0, 30) %, asphalt content in [0, 15] % (none for the base), and room left
+    /// for the mastic (coarse volume share + voids < 1). Errors name the layer.
+    pub fn validate_layers(&self, check_sum: bool) -> Result<(), SpecimenError> {
+        let Some(table) = &self.layers else {
+            return Ok(());
+        };
+        let err = |m: String| Err(SpecimenError::Layers(m));
+        let seed = self.kind.layers();
+        let kind_name = match self.kind {
+            Kind::Seed002 => "seed 002 (specimen 2)",
+            Kind::Seed001 => "seed 001 (specimen 3)",
+            Kind::Lattice => "the lattice (specimen 0)",
+            Kind::WearingLayer => "seed 000's wearing layer (specimen 1)",
+        };
+        if seed.is_empty() {
+            return err(format!(
+                "{kind_name} has a single layer: a layer table is only for the layered specimens (seed 002, seed 001)"
+            ));
+        }
+        let names: Vec<&str> = seed.iter().map(|d| d.name).collect();
+        if table.len() != seed.len() {
+            return err(format!(
+                "{} layers given, {kind_name} has {} ({}), top first",
+                table.len(),
+                seed.len(),
+                names.join(", ")
+            ));
+        }
+        for (li, (l, d)) in table.iter().zip(&seed).enumerate() {
+            let at = format!("layer {li} ({})", d.name);
+            if !(l.thickness.is_finite() && l.thickness > 0.0) {
+                return err(format!(
+                    "{at}: thickness {} m must be positive",
+                    l.thickness
+                ));
+            }
+            if !(l.air_voids.is_finite() && (0.0..30.0).contains(&l.air_voids)) {
+                return err(format!(
+                    "{at}: air voids {} % must be in [0, 30)",
+                    l.air_voids
+                ));
+            }
+            match (d.passing.is_some(), l.passing, l.asphalt) {
+                (false, Some(_), _) => {
+                    return err(format!(
+                        "{at}: the base has no aggregate gradation (give no 'passing')"
+                    ));
+                }
+                (false, None, Some(a)) if a != 0.0 => {
+                    return err(format!(
+                        "{at}: the base has no asphalt (asphalt {a} %: give none)"
+                    ));
+                }
+                (true, None, _) => {
+                    return err(format!(
+                        "{at}: 'passing' missing: an asphalt layer needs its passing rates [%] at the sieves {SIEVES:?} mm"
+                    ));
+                }
+                (true, _, None) => {
+                    return err(format!("{at}: 'asphalt' (asphalt content, %) missing"));
+                }
+                _ => {}
+            }
+            if let Some(a) = l.asphalt
+                && !(a.is_finite() && (0.0..=15.0).contains(&a))
+            {
+                return err(format!("{at}: asphalt content {a} % must be in [0, 15]"));
+            }
+            let Some(p) = l.passing else { continue };
+            for (c, &x) in p.iter().enumerate() {
+                if !(x.is_finite() && (0.0..=100.0).contains(&x)) {
+                    return err(format!(
+                        "{at}: passing rate {x} % at the {} mm sieve must be within 0..100",
+                        SIEVES[c]
+                    ));
+                }
+            }
+            if p[0] != 100.0 {
+                return err(format!(
+                    "{at}: passing rate {} % at the 31.5 mm sieve must be 100 (the generator has no class above 31.5 mm: the retained fractions would not sum to the coarse share)",
+                    p[0]
+                ));
+            }
+            for c in 1..p.len() {
+                if p[c] > p[c - 1] {
+                    return err(format!(
+                        "{at}: passing rate rises from {} % at the {} mm sieve to {} % at the {} mm sieve: the gradation does not sum (the fraction retained between them would be negative); passing rates must not increase towards the finer sieves",
+                        p[c - 1],
+                        SIEVES[c - 1],
+                        p[c],
+                        SIEVES[c]
+                    ));
+                }
+            }
+            let coarse = coarse_volume_share(&LayerDef {
+                name: d.name,
+                share: 0.0,
+                passing: l.passing,
+                air_voids: l.air_voids,
+                asphalt: l.asphalt.unwrap_or(0.0),
+            });
+            if coarse + l.air_voids / 100.0 >= 1.0 {
+                return err(format!(
+                    "{at}: coarse aggregates ({:.1} % of the volume) and air voids ({} %) leave no room for the mastic",
+                    100.0 * coarse,
+                    l.air_voids
+                ));
+            }
+        }
+        if check_sum {
+            let total: f64 = table.iter().map(|l| l.thickness).sum();
+            if (total - self.thickness).abs() > 1e-6 {
+                return err(format!(
+                    "the layers' thicknesses sum to {total} m but thickness is {} m",
+                    self.thickness
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the fields other than the layer table.
+    fn validate_box(&self) -> Result<(), SpecimenError> {
         let bad = |name, value: f64, expected| {
             Err(SpecimenError::Invalid {
                 name,
@@ -492,7 +710,7 @@ impl Specimen {
     /// The lattice is bonded in place, so it is at equilibrium by construction (no
     /// settling: the bonds start unloaded).
     fn layered(spec: &SpecimenSpec) -> Specimen {
-        Self::layered_from(spec, &spec.kind.layers(), None)
+        Self::layered_from(spec, &spec.layer_defs(), None)
     }
 
     /// A homogeneous block of layer `layer`'s material of a layered kind (seed 002 / 001),
@@ -500,14 +718,19 @@ impl Specimen {
     /// layer's bond materials through its tags) but filling the whole `spec` box: for
     /// calibrating the layer's modulus away from the other layers and from interfaces.
     /// Aggregates are limited to the diameter `max_aggregate` (the layer's thickness in the
-    /// specimen it stands for: the generator skips classes larger than the layer).
+    /// specimen it stands for: the generator skips classes larger than the layer). The
+    /// layer is `spec`'s ([`SpecimenSpec::layer_defs`]: its layer table if given, checked
+    /// except that its thicknesses need not sum to the block's `thickness`).
     pub fn layer_block(
         spec: &SpecimenSpec,
         layer: usize,
         max_aggregate: f64,
     ) -> Result<Specimen, SpecimenError> {
-        spec.validate()?;
-        let layers = spec.kind.layers();
+        // the block's box, and the layer table of the specimen it stands for (whose
+        // thicknesses sum to that specimen's thickness, not the block's)
+        spec.validate_box()?;
+        spec.validate_layers(false)?;
+        let layers = spec.layer_defs();
         let Some(def) = layers.get(layer) else {
             return Err(SpecimenError::Invalid {
                 name: "layer",
@@ -751,10 +974,13 @@ impl Specimen {
 
     /// The cache file for a spec in `dir`.
     pub fn cache_path(spec: &SpecimenSpec, dir: &Path) -> PathBuf {
-        let key = format!(
-            "{CACHE_FORMAT}:{}",
-            serde_json::to_string(spec).unwrap_or_default()
-        );
+        let mut json = serde_json::to_string(spec).unwrap_or_default();
+        if spec.layers.is_none() {
+            // a spec without a layer table keeps the key it had before the tables
+            // (2026-12-20): its JSON then was this one without the field
+            json = json.replacen(",\"layers\":null", "", 1);
+        }
+        let key = format!("{CACHE_FORMAT}:{json}");
         dir.join(format!("specimen-{:016x}.json", fnv1a(key.as_bytes())))
     }
 
