@@ -795,7 +795,8 @@ fn the_layer_table_is_a_string_parameter_and_bad_tables_are_refused_at_instantia
     );
     assert!(!dir.exists(), "no specimen generated for a refused table");
     // a valid table is used: 10 % air voids in every layer leave fewer balls than the
-    // seed's 3 / 4 / 5 % (1100 sites: about 110 deleted against 45)
+    // seed's 3 / 4 / 5 % (1100 sites: 110 deleted against 47; measured 2026-12-20 with the
+    // loose balls pruned: 965 against 1047 particles)
     let count = |layers: &str| {
         let i = make("ok", layers);
         assert_eq!(i.init(), OK, "{:?}", i.messages());
@@ -807,6 +808,7 @@ fn the_layer_table_is_a_string_parameter_and_bad_tables_are_refused_at_instantia
         count(""),
         count(&table([10.0, 10.0, 10.0], [0.01, 0.015, 0.02], 53.0)),
     );
+    println!("particles: seed tables {seed}, 10 % voids {custom}");
     assert!(
         custom < seed && seed - custom > 40,
         "particles: seed tables {seed}, 10 % voids {custom}"
