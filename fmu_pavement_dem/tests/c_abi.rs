@@ -4,39 +4,23 @@
 //! and bad parameters or inputs are refused by name.
 
 use fmi_export::FmuModel;
-use fmi_export::testing::{ERROR, Fmi3, Instance, OK, cdylib_next_to_test};
+use fmi_export::testing::{ERROR, Fmi3, Instance, OK};
 use fmu_pavement_dem::{PavementFmu, Vr};
 
-fn lib() -> Fmi3 {
-    Fmi3::load(&cdylib_next_to_test("fmu_pavement_dem"))
-}
+mod common;
+use common::lib;
 
+/// The 0.06 × 0.06 × 0.02 m lattice of 5 mm balls under a 0.1 MPa plate, damped.
 fn small<'a>(f: &'a Fmi3, name: &str) -> Instance<'a> {
-    let i = f.instantiate(name, PavementFmu::INFO.instantiation_token);
-    assert_eq!(
-        i.configure(&[(Vr::GridNx as u32, 9), (Vr::GridNy as u32, 9)]),
-        OK
-    );
-    assert_eq!(
-        i.set_i32(&[Vr::SpecimenKind as u32, Vr::LoadMode as u32], &[0, 1]),
-        OK
-    );
-    let vrs = [
-        Vr::Length,
-        Vr::Width,
-        Vr::Thickness,
-        Vr::RMin,
-        Vr::RMax,
-        Vr::LoadPressure,
-        Vr::LoadLength,
-        Vr::LoadWidth,
-        Vr::LoadX0,
-        Vr::LocalDamping,
-    ];
-    let vals = [0.06, 0.06, 0.02, 0.005, 0.005, 1e5, 0.03, 0.03, 0.03, 0.7];
-    let vrs: Vec<u32> = vrs.iter().map(|&v| v as u32).collect();
-    assert_eq!(i.set_f64(&vrs, &vals), OK);
-    i
+    common::lattice_plate(
+        f,
+        name,
+        [0.06, 0.06, 0.02],
+        0.005,
+        1e5,
+        [0.03, 0.03, 0.03],
+        &[(Vr::LocalDamping, 0.7)],
+    )
 }
 
 #[test]

@@ -7,35 +7,15 @@
 use std::time::Instant;
 
 use fmi_export::FmuModel;
-use fmi_export::testing::{Fmi3, Instance, OK, cdylib_next_to_test};
+use fmi_export::testing::{Fmi3, Instance, OK};
 use fmu_pavement_dem::{PavementFmu, Vr};
+
+mod common;
+use common::lib;
 
 /// 0.4 × 0.4 × 0.04 m at 4 mm spacing = 100 × 100 × 10 = 10⁵ balls, a 0.2 MPa plate.
 fn lattice_of_1e5<'a>(f: &'a Fmi3, name: &str) -> Instance<'a> {
-    let i = f.instantiate(name, PavementFmu::INFO.instantiation_token);
-    assert_eq!(
-        i.configure(&[(Vr::GridNx as u32, 9), (Vr::GridNy as u32, 9)]),
-        OK
-    );
-    assert_eq!(
-        i.set_i32(&[Vr::SpecimenKind as u32, Vr::LoadMode as u32], &[0, 1]),
-        OK
-    );
-    let vrs = [
-        Vr::Length,
-        Vr::Width,
-        Vr::Thickness,
-        Vr::RMin,
-        Vr::RMax,
-        Vr::LoadPressure,
-        Vr::LoadLength,
-        Vr::LoadWidth,
-        Vr::LoadX0,
-    ];
-    let vals = [0.4, 0.4, 0.04, 0.002, 0.002, 2e5, 0.1, 0.1, 0.2];
-    let vrs: Vec<u32> = vrs.iter().map(|&v| v as u32).collect();
-    assert_eq!(i.set_f64(&vrs, &vals), OK);
-    i
+    common::lattice_plate(f, name, [0.4, 0.4, 0.04], 0.002, 2e5, [0.1, 0.1, 0.2], &[])
 }
 
 #[test]
@@ -93,8 +73,4 @@ fn state_of_1e5_particles_rolls_back_and_serializes_bit_identically() {
     );
     assert_eq!(a.free_state(state), OK);
     assert_eq!(b.free_state(restored), OK);
-}
-
-fn lib() -> Fmi3 {
-    Fmi3::load(&cdylib_next_to_test("fmu_pavement_dem"))
 }
