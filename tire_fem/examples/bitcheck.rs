@@ -37,34 +37,9 @@ fn field_diff(g: ContactGrid, a: &[f64], r: &[f64], b: usize) -> f64 {
     }
 }
 
-/// Runtime dispatch (see `fmu_tire::simd`, which the FMU uses): AVX2 when the CPU has
-/// it, unless `TIRE_ISA=baseline`. The kernel forbids `unsafe`; the one call of its
-/// `#[target_feature]` entry point is here, after the CPU check.
-fn use_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::env::var("TIRE_ISA").map_or(true, |v| v != "baseline")
-            && std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    false
-}
-
-fn advance<'t>(
-    tire: &'t mut Tire,
-    avx2: bool,
-    dt: f64,
-    inp: &Inputs,
-) -> tire_fem::Result<&'t tire_fem::Outputs> {
-    #[cfg(target_arch = "x86_64")]
-    if avx2 {
-        // SAFETY: `avx2` is true only if `is_x86_feature_detected!("avx2")` was true
-        // (`use_avx2`), the only precondition of the AVX2 build of the step.
-        return unsafe { tire.advance_avx2(dt, inp) };
-    }
-    let _ = avx2;
-    tire.advance(dt, inp)
-}
+#[path = "../dev/isa_dispatch.rs"]
+mod isa_dispatch;
+use isa_dispatch::{advance, use_avx2};
 
 fn read_f64s(path: &std::path::Path) -> Vec<f64> {
     let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
