@@ -404,6 +404,36 @@ fn small_seed002_reals() -> (Vec<u32>, Vec<f64>) {
     (vrs, vals)
 }
 
+/// The small seed-002 specimen (`specimen` 2, a 5 × 5 grid at 4 mm, the reals of
+/// [`small_seed002_reals`]) with the integer parameters `ints` and the real parameters
+/// `extra` on top.
+fn small_seed002<'a>(
+    f: &'a Fmi3,
+    name: &str,
+    ints: &[(Vr, i32)],
+    extra: &[(Vr, f64)],
+) -> Instance<'a> {
+    let i = f.instantiate(name, PavementFmu::INFO.instantiation_token);
+    assert_eq!(
+        i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
+        OK
+    );
+    let mut ivrs = vec![Vr::SpecimenKind as u32];
+    let mut ivals = vec![2];
+    for &(v, x) in ints {
+        ivrs.push(v as u32);
+        ivals.push(x);
+    }
+    assert_eq!(i.set_i32(&ivrs, &ivals), OK);
+    let (mut vrs, mut vals) = small_seed002_reals();
+    for &(v, x) in extra {
+        vrs.push(v as u32);
+        vals.push(x);
+    }
+    assert_eq!(i.set_f64(&vrs, &vals), OK);
+    i
+}
+
 #[test]
 fn aggregate_packing_and_ratio_are_parameters_and_bad_values_are_refused_by_name() {
     let f = lib();
@@ -417,24 +447,12 @@ fn aggregate_packing_and_ratio_are_parameters_and_bad_values_are_refused_by_name
     // a small seed-002 specimen (10 x 10 x 11 balls of 2 mm) with each packing: the
     // settled skeleton has more balls of one aggregate touching another's
     let internal = |packing: i32| {
-        let i = f.instantiate("seed002", PavementFmu::INFO.instantiation_token);
-        assert_eq!(
-            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
-            OK
+        let i = small_seed002(
+            &f,
+            "seed002",
+            &[(Vr::AggregatePacking, packing), (Vr::LoadMode, 1)],
+            &[],
         );
-        assert_eq!(
-            i.set_i32(
-                &[
-                    Vr::SpecimenKind as u32,
-                    Vr::AggregatePacking as u32,
-                    Vr::LoadMode as u32
-                ],
-                &[2, packing, 1]
-            ),
-            OK
-        );
-        let (vrs, vals) = small_seed002_reals();
-        assert_eq!(i.set_f64(&vrs, &vals), OK);
         assert_eq!(i.init(), OK, "{:?}", i.messages());
         assert_eq!(i.step(0.0, 1e-5), OK);
         let (rc, cc) = i.get_f64(&[Vr::PairContacts as u32], 24);
@@ -468,25 +486,16 @@ fn aggregate_model_rigid_clumps_have_no_contacts_inside_and_bad_values_are_refus
     // the small seed-002 specimen of the packing test (settled), bonded then rigid:
     // (coarse-coarse contacts between aggregates, bonds inside aggregates) over 3 layers
     let run = |model: i32| {
-        let i = f.instantiate("seed002", PavementFmu::INFO.instantiation_token);
-        assert_eq!(
-            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
-            OK
+        let i = small_seed002(
+            &f,
+            "seed002",
+            &[
+                (Vr::AggregatePacking, 1),
+                (Vr::AggregateModel, model),
+                (Vr::LoadMode, 1),
+            ],
+            &[],
         );
-        assert_eq!(
-            i.set_i32(
-                &[
-                    Vr::SpecimenKind as u32,
-                    Vr::AggregatePacking as u32,
-                    Vr::AggregateModel as u32,
-                    Vr::LoadMode as u32
-                ],
-                &[2, 1, model, 1]
-            ),
-            OK
-        );
-        let (vrs, vals) = small_seed002_reals();
-        assert_eq!(i.set_f64(&vrs, &vals), OK);
         assert_eq!(i.init(), OK, "{:?}", i.messages());
         assert_eq!(i.step(0.0, 1e-5), OK);
         let (rc, cc) = i.get_f64(&[Vr::PairContacts as u32], 24);
@@ -577,27 +586,13 @@ fn the_settled_state_is_cached_loaded_bitwise_and_a_corrupt_file_rebuilt_with_a_
     // the small rigid-clump seed-002 specimen settled 1 ms, loaded by the plate for 0.2 ms:
     // (log of the instantiation, every output read bitwise)
     let run = || {
-        let i = f.instantiate("settled", PavementFmu::INFO.instantiation_token);
-        assert_eq!(
-            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
-            OK
-        );
-        assert_eq!(
-            i.set_i32(
-                &[
-                    Vr::SpecimenKind as u32,
-                    Vr::AggregateModel as u32,
-                    Vr::LoadMode as u32
-                ],
-                &[2, 1, 1]
-            ),
-            OK
+        let i = small_seed002(
+            &f,
+            "settled",
+            &[(Vr::AggregateModel, 1), (Vr::LoadMode, 1)],
+            &[(Vr::SettleTime, 1e-3)],
         );
         assert_eq!(i.set_str(&[Vr::SpecimenCache as u32], &[&folder]), OK);
-        let (mut vrs, mut vals) = small_seed002_reals();
-        vrs.push(Vr::SettleTime as u32);
-        vals.push(1e-3);
-        assert_eq!(i.set_f64(&vrs, &vals), OK);
         assert_eq!(i.init(), OK, "{:?}", i.messages());
         let log: Vec<String> = i.messages().into_iter().map(|(_, m)| m).collect();
         assert_eq!(i.step(0.0, 2e-4), OK);
@@ -715,17 +710,7 @@ fn the_layer_table_is_a_string_parameter_and_bad_tables_are_refused_at_instantia
     let dir_s = dir.to_string_lossy().into_owned();
     // the small seed-002 specimen (10 x 10 x 11 balls of 2 mm, 4.5 cm) with a layer table
     let make = |name: &str, layers: &str| {
-        let i = f.instantiate(name, PavementFmu::INFO.instantiation_token);
-        assert_eq!(
-            i.configure(&[(Vr::GridNx as u32, 5), (Vr::GridNy as u32, 5)]),
-            OK
-        );
-        assert_eq!(
-            i.set_i32(&[Vr::SpecimenKind as u32, Vr::LoadMode as u32], &[2, 1]),
-            OK
-        );
-        let (vrs, vals) = small_seed002_reals();
-        assert_eq!(i.set_f64(&vrs, &vals), OK);
+        let i = small_seed002(&f, name, &[(Vr::LoadMode, 1)], &[]);
         assert_eq!(
             i.set_str(
                 &[Vr::Layers as u32, Vr::SpecimenCache as u32],
